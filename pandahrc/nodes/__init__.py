@@ -1,0 +1,1 @@
+"""rclpy nodes: thin shells that translate messages and parameters to and from the cores."""

@@ -1,0 +1,385 @@
+"""``hardware_node``: the simulated Panda behind franka_ros2-style topics.
+
+Wraps :class:`pandahrc.plant.simulated_panda.SimulatedPanda`. Topics and services are
+listed in :mod:`pandahrc.ros.topics` and the README.
+
+Clock modes (parameter ``clock_mode``, read-only):
+
+- ``lockstep``: simulated time. The node publishes state k, then steps the physics only once
+  the command answering state k (``header.stamp`` equal to state k's stamp) has arrived
+  (and, with ``wait_for_applied_wrench``, the applied wrench answering it). If no answer
+  comes within ``resend_timeout`` s of wall time the same state is published again (lost
+  messages during discovery cannot deadlock the loop). Same seed and inputs give the same
+  joint-state stream bit for bit.
+- ``realtime``: a wall-clock 1 kHz loop in its own thread with zero-order hold of the last
+  command; cycles without a fresh command lower ``control_command_success_rate`` and 20 in
+  a row trigger ``communication_constraints_violation``.
+
+Bad input: NaN/inf or wrong-length commands are refused with a logged reason (throttled),
+counted in the status topic, and never applied.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+import numpy as np
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+from pandahrc.model.limits import PANDA_LIMITS, Q_READY
+from pandahrc.plant.robot_state import RobotMode, RobotState
+from pandahrc.plant.simulated_panda import CommandRejected, PlantConfig, SimulatedPanda
+from pandahrc.ros import topics
+from pandahrc.ros.conventions import (
+    BASE_FRAME,
+    MessageRejected,
+    fill_joint_state,
+    fill_pose,
+    fill_wrench,
+    joint_vector,
+    libfranka_sign,
+    new_joint_state,
+    ns_to_stamp,
+    stamp_to_ns,
+    wrench_vector,
+)
+from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_array, finite_in, one_of
+
+STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _scene_from_parameter(text: str) -> dict[str, Any]:
+    """``scene`` parameter: YAML text, or a path to a YAML file (a scenario file's ``scene`` block)."""
+    if not text.strip():
+        return {}
+    if "\n" not in text and text.strip().endswith((".yaml", ".yml")):
+        with open(text.strip()) as f:
+            data = yaml.safe_load(f) or {}
+        return dict(data.get("scene", data))
+    data = yaml.safe_load(text) or {}
+    if not isinstance(data, dict):
+        raise ValueError("scene parameter must be a YAML mapping")
+    return dict(data.get("scene", data))
+
+
+PARAMETERS = (
+    ParameterSpec("clock_mode", "lockstep", "lockstep (simulated time) or realtime (wall clock 1 kHz)",
+                  one_of("lockstep", "realtime"), read_only=True),
+    ParameterSpec("seed", 0, "seed of every random draw of the plant (noise, stiction)", read_only=True),
+    ParameterSpec("q0", Q_READY.tolist(), "initial joint angles [rad]",
+                  finite_array(7), read_only=True),
+    ParameterSpec("scene", "", "scene YAML text or path (objects, payload, hold_joints)", read_only=True),
+    ParameterSpec("torque_noise_std", 0.02, "torque sensor noise std [Nm]", finite_in(0.0, 1.0), read_only=True),
+    ParameterSpec("friction_model_scale", 0.9, "internal friction compensation / true friction",
+                  finite_in(0.0, 2.0), read_only=True),
+    ParameterSpec("observer_gain", 150.0, "momentum observer gain K_O [1/s]", finite_in(1.0, 2000.0),
+                  read_only=True),
+    ParameterSpec("observer_cutoff_hz", 100.0, "tau_ext_hat_filtered low-pass cutoff [Hz] (>=1000: off)",
+                  finite_in(0.1, 1000.0), read_only=True),
+    ParameterSpec("torque_thresholds_upper", [35.0, 35.0, 32.0, 30.0, 29.0, 27.0, 24.0],
+                  "external joint torque above which joint_reflex triggers [Nm]", finite_array(7, 0.0, 1000.0)),
+    ParameterSpec("force_thresholds_upper", [40.0, 40.0, 40.0, 35.0, 35.0, 35.0],
+                  "external EE wrench above which cartesian_reflex triggers [N, Nm]", finite_array(6, 0.0, 1000.0)),
+    ParameterSpec("wait_for_applied_wrench", False,
+                  "lockstep: also wait for an applied wrench answering each state", read_only=True),
+    ParameterSpec("publish_ground_truth", True, "publish /ground_truth/* (evaluation only)"),
+    ParameterSpec("resend_timeout", 0.05, "lockstep: republish the state after this wall time [s]",
+                  finite_in(0.001, 10.0)),
+    ParameterSpec("status_rate", 100.0, "status topic rate [Hz] (plus on every mode change)",
+                  finite_in(0.1, 1000.0)),
+)
+
+
+class HardwareNode(Node):
+    """The robot. Real-time path: ``_on_command`` (lockstep) or ``_realtime_loop``."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("hardware", **kwargs)
+        p = declare_parameters(self, PARAMETERS, self._apply_parameters)
+        self.clock_mode = p["clock_mode"]
+        plant_cfg = PlantConfig.from_mapping(
+            {
+                "q0": p["q0"],
+                "seed": int(p["seed"]),
+                "torque_noise_std": p["torque_noise_std"],
+                "friction_model_scale": p["friction_model_scale"],
+                "observer_gain": p["observer_gain"],
+                "observer_cutoff_hz": p["observer_cutoff_hz"],
+                "torque_thresholds_upper": p["torque_thresholds_upper"],
+                "force_thresholds_upper": p["force_thresholds_upper"],
+                "realtime": self.clock_mode == "realtime",
+            },
+            scene=_scene_from_parameter(p["scene"]),
+        )
+        self.plant = SimulatedPanda(plant_cfg)
+        self.publish_ground_truth = bool(p["publish_ground_truth"])
+        self.wait_for_wrench = bool(p["wait_for_applied_wrench"])
+        self.resend_timeout = float(p["resend_timeout"])
+        self.status_every = max(1, int(round(1000.0 / float(p["status_rate"]))))
+        self.rejected = 0
+        self._lock = threading.Lock()
+
+        self.pub_joint_states = self.create_publisher(JointState, topics.JOINT_STATES, STATE_QOS)
+        self.pub_tau_ext = self.create_publisher(JointState, topics.EXTERNAL_JOINT_TORQUES, STATE_QOS)
+        self.pub_wrench = self.create_publisher(WrenchStamped, topics.EXTERNAL_WRENCH, STATE_QOS)
+        self.pub_pose = self.create_publisher(PoseStamped, topics.CURRENT_POSE, STATE_QOS)
+        self.pub_desired = self.create_publisher(JointState, topics.DESIRED_JOINT_STATES, STATE_QOS)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, STATE_QOS)
+        self.pub_status = self.create_publisher(DiagnosticStatus, topics.HARDWARE_STATUS, STATE_QOS)
+        self.pub_gt_tau = self.create_publisher(JointState, topics.GT_EXTERNAL_JOINT_TORQUES, STATE_QOS)
+        self.pub_gt_applied = self.create_publisher(WrenchStamped, topics.GT_APPLIED_WRENCH, STATE_QOS)
+        self.pub_gt_contact = self.create_publisher(WrenchStamped, topics.GT_CONTACT_WRENCH, STATE_QOS)
+        self.pub_gt_friction = self.create_publisher(JointState, topics.GT_FRICTION_TORQUES, STATE_QOS)
+
+        self.create_subscription(JointState, topics.TORQUE_COMMAND, self._on_torque, STATE_QOS)
+        self.create_subscription(JointState, topics.VELOCITY_COMMAND, self._on_velocity, STATE_QOS)
+        self.create_subscription(WrenchStamped, topics.APPLIED_WRENCH, self._on_wrench, STATE_QOS)
+        self.create_service(Trigger, topics.ERROR_RECOVERY, self._on_error_recovery)
+        self.create_service(SetBool, topics.USER_STOP, self._on_user_stop)
+
+        # reused messages (no allocation per cycle beyond list conversion)
+        self._m_js = new_joint_state()
+        self._m_tau = new_joint_state()
+        self._m_des = new_joint_state()
+        self._m_gt_tau = new_joint_state()
+        self._m_gt_fric = new_joint_state()
+        self._m_wrench = WrenchStamped()
+        self._m_wrench.header.frame_id = BASE_FRAME
+        self._m_gt_applied = WrenchStamped()
+        self._m_gt_applied.header.frame_id = BASE_FRAME
+        self._m_gt_contact = WrenchStamped()
+        self._m_gt_contact.header.frame_id = BASE_FRAME
+        self._m_pose = PoseStamped()
+        self._m_pose.header.frame_id = BASE_FRAME
+        self._m_clock = Clock()
+
+        self._pending_command = False
+        self._pending_fresh = False
+        self._pending_wrench = False
+        self._last_mode = self.plant.mode
+        self._cycle = 0
+        self._last_publish_wall = time.monotonic()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.step_times: list[float] = []  # per-step compute time [s] (bench)
+        self._refresh_listeners()
+
+        self._publish_state(self.plant.state)
+        if self.clock_mode == "lockstep":
+            self.create_timer(self.resend_timeout, self._resend_if_stalled)
+        else:
+            self._fresh = False
+            self._thread = threading.Thread(target=self._realtime_loop, name="hardware-1kHz", daemon=True)
+            self._thread.start()
+
+    # -- parameters ------------------------------------------------------------------
+    def _apply_parameters(self, changed: dict[str, Any]) -> None:
+        cfg = self.plant.config if hasattr(self, "plant") else None
+        if cfg is None:
+            return
+        if "torque_thresholds_upper" in changed:
+            cfg.torque_thresholds_upper = np.asarray(changed["torque_thresholds_upper"], dtype=float)
+        if "force_thresholds_upper" in changed:
+            cfg.force_thresholds_upper = np.asarray(changed["force_thresholds_upper"], dtype=float)
+        if "publish_ground_truth" in changed:
+            self.publish_ground_truth = bool(changed["publish_ground_truth"])
+        if "resend_timeout" in changed:
+            self.resend_timeout = float(changed["resend_timeout"])
+        if "status_rate" in changed:
+            self.status_every = max(1, int(round(1000.0 / float(changed["status_rate"]))))
+
+    # -- inputs ----------------------------------------------------------------------
+    def _refuse(self, reason: str) -> None:
+        self.rejected += 1
+        self.get_logger().warning(f"refused: {reason}", throttle_duration_sec=1.0)
+
+    def _on_torque(self, msg: JointState) -> None:
+        self._on_command("torque", msg, "effort")
+
+    def _on_velocity(self, msg: JointState) -> None:
+        self._on_command("velocity", msg, "velocity")
+
+    def _on_command(self, interface: str, msg: JointState, field: str) -> None:
+        stamp = stamp_to_ns(msg.header.stamp)
+        with self._lock:
+            if self.clock_mode == "lockstep" and stamp != self.plant.time_ns:
+                return  # a stale or duplicate answer
+            try:
+                self.plant.submit(interface, joint_vector(msg, field), stamp)
+            except (MessageRejected, CommandRejected) as exc:
+                self._refuse(str(exc))
+                if self.clock_mode == "lockstep":
+                    # refused: the robot still advances, holding the last valid command
+                    # (counted as a miss), so a misbehaving controller cannot freeze time
+                    self._pending_command, self._pending_fresh = True, False
+                    self._maybe_step()
+                return
+            if self.clock_mode == "lockstep":
+                self._pending_command, self._pending_fresh = True, True
+                self._maybe_step()
+            else:
+                self._fresh = True
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        stamp = stamp_to_ns(msg.header.stamp)
+        with self._lock:
+            if self.clock_mode == "lockstep" and self.wait_for_wrench and stamp != self.plant.time_ns:
+                return
+            try:
+                w = wrench_vector(msg)
+                self.plant.apply_wrench(msg.header.frame_id or "panda_hand", w[:3], w[3:])
+            except (MessageRejected, CommandRejected) as exc:
+                self._refuse(str(exc))
+            if self.clock_mode == "lockstep" and self.wait_for_wrench:
+                self._pending_wrench = True
+                self._maybe_step()
+
+    def _on_error_recovery(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        with self._lock:
+            ok, message = self.plant.error_recovery()
+            self._publish_status(self.plant.state, force=True)
+        response.success, response.message = ok, message
+        return response
+
+    def _on_user_stop(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        with self._lock:
+            self.plant.set_user_stop(bool(request.data))
+            self._publish_status(self.plant.state, force=True)
+        response.success, response.message = True, f"user stop {'engaged' if request.data else 'released'}"
+        return response
+
+    # -- stepping --------------------------------------------------------------------
+    def _maybe_step(self) -> None:
+        """Lockstep: step once every awaited input for the current state has arrived."""
+        if not self._pending_command:
+            return
+        if self.wait_for_wrench and not self._pending_wrench:
+            return
+        self._pending_command = False
+        self._pending_wrench = False
+        t0 = time.perf_counter()
+        state = self.plant.step(fresh=self._pending_fresh)
+        self._publish_state(state)
+        self.step_times.append(time.perf_counter() - t0)
+
+    def _resend_if_stalled(self) -> None:
+        with self._lock:
+            if time.monotonic() - self._last_publish_wall >= self.resend_timeout:
+                self._publish_state(self.plant.state)
+
+    def _realtime_loop(self) -> None:
+        period = 1e-3
+        next_t = time.perf_counter() + period
+        while not self._stop.is_set():
+            now = time.perf_counter()
+            if now < next_t:
+                remaining = next_t - now
+                if remaining > 2e-4:
+                    time.sleep(remaining - 1.5e-4)
+                while time.perf_counter() < next_t:
+                    pass
+            next_t += period
+            if time.perf_counter() - next_t > 0.05:  # fell far behind: resync, do not burst
+                next_t = time.perf_counter() + period
+            with self._lock:
+                fresh, self._fresh = self._fresh, False
+                t0 = time.perf_counter()
+                state = self.plant.step(fresh=fresh)
+                self._publish_state(state)
+                self.step_times.append(time.perf_counter() - t0)
+
+    # -- outputs -------------------------------------------------------------------
+    def _refresh_listeners(self) -> None:
+        """Which optional topics have subscribers (re-checked every 200 cycles, ~2 us each).
+
+        A topic nobody subscribes to is not serialized; a new subscriber is served within 0.2 s
+        of simulated time (discovery itself takes longer than that).
+        """
+        self._listened = {
+            pub: pub.get_subscription_count() > 0
+            for pub in (
+                self.pub_clock, self.pub_tau_ext, self.pub_wrench, self.pub_pose, self.pub_desired,
+                self.pub_gt_tau, self.pub_gt_applied, self.pub_gt_contact, self.pub_gt_friction,
+            )
+        }
+
+    def _publish_state(self, s: RobotState) -> None:
+        t = s.time_ns
+        self._last_publish_wall = time.monotonic()
+        if self._cycle % 200 == 0:
+            self._refresh_listeners()
+        on = self._listened
+        if on[self.pub_clock]:
+            ns_to_stamp(t, self._m_clock.clock)
+            self.pub_clock.publish(self._m_clock)
+        if on[self.pub_tau_ext]:
+            self.pub_tau_ext.publish(
+                fill_joint_state(self._m_tau, t, effort=libfranka_sign(s.tau_ext_hat_filtered))
+            )
+        if on[self.pub_wrench]:
+            self.pub_wrench.publish(fill_wrench(self._m_wrench, t, libfranka_sign(s.wrench_ext_hat)))
+        if on[self.pub_pose]:
+            self.pub_pose.publish(fill_pose(self._m_pose, t, s.ee_position, s.ee_quaternion))
+        if on[self.pub_desired]:
+            self.pub_desired.publish(fill_joint_state(self._m_des, t, velocity=s.dq_d, effort=s.tau_J_d))
+        if self.publish_ground_truth:
+            if on[self.pub_gt_tau]:
+                self.pub_gt_tau.publish(fill_joint_state(self._m_gt_tau, t, effort=s.gt_tau_ext))
+            if on[self.pub_gt_applied]:
+                self.pub_gt_applied.publish(fill_wrench(self._m_gt_applied, t, s.gt_applied_wrench))
+            if on[self.pub_gt_contact]:
+                self.pub_gt_contact.publish(fill_wrench(self._m_gt_contact, t, s.gt_contact_wrench))
+            if on[self.pub_gt_friction]:
+                self.pub_gt_friction.publish(fill_joint_state(self._m_gt_fric, t, effort=s.gt_friction))
+        self._publish_status(s)
+        # joint states last: in lockstep this is what controllers answer
+        self.pub_joint_states.publish(fill_joint_state(self._m_js, t, s.q, s.dq, s.tau_J))
+        self._cycle += 1
+
+    def _publish_status(self, s: RobotState, force: bool = False) -> None:
+        mode = self.plant.mode
+        if not force and mode == self._last_mode and self._cycle % self.status_every:
+            return
+        self._last_mode = mode
+        msg = DiagnosticStatus()
+        msg.name = "hardware"
+        msg.hardware_id = "panda (simulated)"
+        msg.level = DiagnosticStatus.ERROR if mode == RobotMode.REFLEX else DiagnosticStatus.OK
+        msg.message = mode.name.lower()
+        values = {
+            "robot_mode": mode.name.lower(),
+            "robot_mode_id": str(int(mode)),
+            "control_command_success_rate": f"{s.control_command_success_rate:.4f}",
+            "current_errors": ",".join(sorted(self.plant.current_errors)),
+            "last_motion_errors": ",".join(sorted(self.plant.last_motion_errors)),
+            "rejected_commands": str(self.rejected),
+            "time": f"{ns_to_stamp(s.time_ns).sec}.{ns_to_stamp(s.time_ns).nanosec:09d}",
+            "clock_mode": self.clock_mode,
+        }
+        msg.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        self.pub_status.publish(msg)
+
+    def destroy_node(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    from pandahrc.nodes.composition import run_single
+
+    run_single(HardwareNode, args)
+
+
+__all__ = ["HardwareNode", "PANDA_LIMITS", "main"]

@@ -1,0 +1,1 @@
+"""The simulated Panda: MuJoCo scene, joint friction with stiction, momentum observer, reflexes."""

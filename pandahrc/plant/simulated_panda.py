@@ -1,0 +1,465 @@
+"""The simulated Panda as a pure-Python core: command in, physics step, state out.
+
+This is what ``hardware_node`` wraps; scenarios and tests can also drive it directly
+(offline, no ROS). One call of :meth:`SimulatedPanda.step` is one 1 ms robot cycle:
+
+1. desired torque ``tau_d`` from the active interface (torque command, or the internal
+   joint velocity controller), or the brake law in IDLE/REFLEX/USER_STOPPED;
+2. saturation ``|tau_d| <= tau_max`` and torque-rate limit ``|d tau_d| <= 1000 Nm/s``;
+3. motor torque ``tau_c = tau_d + g_model(q) + tau_f,model(dq)`` (libfranka);
+4. MuJoCo step with the true friction (:mod:`pandahrc.plant.friction`), contacts and
+   applied wrenches;
+5. link-side torque sensor ``tau_J = tau_c + tau_friction + tau_hold + noise``;
+6. momentum observer (:mod:`pandahrc.plant.observer`) -> ``tau_ext_hat_filtered`` and wrench;
+7. reflex checks (position/velocity limits, external torque/force above the upper collision
+   thresholds; in real-time mode the 20-cycle command watchdog) -> REFLEX, error latched
+   until :meth:`error_recovery`.
+
+Commands are validated in :meth:`submit`: NaN/inf or wrong length raise
+:class:`CommandRejected` (counted, never applied).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal, NamedTuple
+
+import mujoco
+import numpy as np
+
+from pandahrc.control.orientation import quat_from_matrix
+from pandahrc.model.dynamics import Payload, RobotModel
+from pandahrc.model.limits import PANDA_LIMITS, Q_READY
+from pandahrc.plant.friction import FrictionCompensation, FrictionParameters, JointFriction
+from pandahrc.plant.observer import MomentumObserver, wrench_from_joint_torque
+from pandahrc.plant.robot_state import (
+    CARTESIAN_REFLEX,
+    COMMUNICATION_CONSTRAINTS_VIOLATION,
+    JOINT_POSITION_LIMITS_VIOLATION,
+    JOINT_REFLEX,
+    JOINT_VELOCITY_VIOLATION,
+    RobotMode,
+    RobotState,
+)
+from pandahrc.plant.scene import BuiltScene, SceneConfig, build_scene
+
+DT = 1e-3
+DT_NS = 1_000_000
+
+# efc row types: contacts are the three highest enum values
+_CONTACT_MIN = int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
+_DRY_FRICTION = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
+_EQUALITY = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+assert int(mujoco.mjtConstraint.mjCNSTR_CONTACT_ELLIPTIC) == _CONTACT_MIN + 2
+
+
+class CommandRejected(ValueError):
+    """A command that is never applied; the message says why."""
+
+
+class Command(NamedTuple):
+    """A joint command answering the state stamped ``stamp_ns``."""
+
+    interface: Literal["torque", "velocity"]
+    values: np.ndarray
+    stamp_ns: int
+
+
+@dataclass
+class PlantConfig:
+    """Everything configurable about the simulated robot (scenario ``plant`` block)."""
+
+    q0: np.ndarray = field(default_factory=lambda: Q_READY.copy())
+    seed: int = 0
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    friction: FrictionParameters = field(default_factory=FrictionParameters)
+    friction_model_scale: float = 0.9  # internal compensation = scale x true Coulomb/viscous
+    torque_noise_std: float = 0.02  # Nm, white noise on each torque sensor
+    observer_gain: float = 150.0  # K_O [1/s]
+    observer_cutoff_hz: float = 100.0  # tau_ext_hat_filtered low-pass
+    velocity_bandwidth: float = 40.0  # rad/s, internal joint velocity controller
+    rate_limit: bool = True
+    torque_thresholds_upper: np.ndarray = field(
+        default_factory=lambda: np.array([35.0, 35.0, 32.0, 30.0, 29.0, 27.0, 24.0])
+    )  # Nm, franka_ros2 defaults; above -> joint_reflex
+    force_thresholds_upper: np.ndarray = field(
+        default_factory=lambda: np.array([40.0, 40.0, 40.0, 35.0, 35.0, 35.0])
+    )  # N / Nm; above -> cartesian_reflex
+    watchdog_cycles: int = 20  # real-time mode: cycles without a fresh command -> reflex
+    realtime: bool = False
+
+    @classmethod
+    def from_mapping(cls, spec: Mapping[str, Any] | None, scene: Mapping[str, Any] | None = None) -> PlantConfig:
+        """Build from a scenario's ``plant`` block (unknown keys are an error)."""
+        spec = dict(spec or {})
+        cfg = cls(scene=SceneConfig.from_mapping(scene))
+        friction_spec = spec.pop("friction", None) or {}
+        if friction_spec:
+            base = cfg.friction
+            cfg.friction = FrictionParameters(
+                coulomb=np.asarray(friction_spec.get("coulomb", base.coulomb), dtype=float),
+                viscous=np.asarray(friction_spec.get("viscous", base.viscous), dtype=float),
+                stiction_sigma=np.asarray(friction_spec.get("stiction_sigma", base.stiction_sigma), dtype=float),
+                stiction_velocity=float(friction_spec.get("stiction_velocity", base.stiction_velocity)),
+                tanh_velocity=float(friction_spec.get("tanh_velocity", base.tanh_velocity)),
+            )
+        for key, value in spec.items():
+            if not hasattr(cfg, key) or key == "scene":
+                raise ValueError(f"unknown plant option {key!r}")
+            current = getattr(cfg, key)
+            if isinstance(current, np.ndarray):
+                value = np.asarray(value, dtype=float)
+                if value.shape != current.shape:
+                    raise ValueError(f"plant option {key!r} needs shape {current.shape}, got {value.shape}")
+            elif isinstance(current, bool):
+                value = bool(value)
+            elif isinstance(current, int):
+                value = int(value)
+            elif isinstance(current, float):
+                value = float(value)
+            setattr(cfg, key, value)
+        cfg.validate()
+        return cfg
+
+    def validate(self) -> None:
+        if self.q0.shape != (7,) or not np.all(np.isfinite(self.q0)):
+            raise ValueError("q0 must be 7 finite joint angles")
+        if np.any(self.q0 < PANDA_LIMITS.q_min) or np.any(self.q0 > PANDA_LIMITS.q_max):
+            raise ValueError(f"q0 {self.q0.tolist()} outside the Panda joint limits")
+        if self.torque_noise_std < 0:
+            raise ValueError("torque_noise_std must be >= 0")
+        if not 0.0 <= self.friction_model_scale <= 2.0:
+            raise ValueError("friction_model_scale must be in [0, 2]")
+
+
+class SimulatedPanda:
+    """MuJoCo Panda with franka-like sensing, safety and reflexes. Not thread-safe."""
+
+    def __init__(self, config: PlantConfig | None = None) -> None:
+        self.config = cfg = config or PlantConfig()
+        cfg.validate()
+        self.scene: BuiltScene = build_scene(cfg.scene)
+        self.mj_model = self.scene.model
+        self.mj_data = mujoco.MjData(self.mj_model)
+        # The controllers' model: same URDF, but without the plant's payload (model error).
+        self.model = RobotModel()
+        self.limits = PANDA_LIMITS
+        self.rng = np.random.default_rng(cfg.seed)
+        self.friction = JointFriction(cfg.friction, self.rng)
+        self.compensation = FrictionCompensation(cfg.friction.scaled(cfg.friction_model_scale))
+        self.observer = MomentumObserver(cfg.observer_gain, cfg.observer_cutoff_hz, DT)
+        self._dof = self.scene.dof_ids
+        self._qpos = self.scene.qpos_ids
+        self._body_names = [self.mj_model.body(i).name for i in range(self.mj_model.nbody)]
+        self._geom_body = self.mj_model.geom_bodyid.copy()
+        self._robot_bodies = self.scene.robot_body_ids
+        self._held = np.zeros(7, dtype=bool)
+        for idx, _ in cfg.scene.hold_joints:
+            self._held[idx] = True
+        self.rejected_commands = 0
+        self.reset(cfg.q0)
+
+    # -- lifecycle ---------------------------------------------------------------
+    def reset(self, q0: np.ndarray | None = None) -> RobotState:
+        """Put the robot at rest at ``q0`` (held joints at their hold angle); sim time 0."""
+        mujoco.mj_resetData(self.mj_model, self.mj_data)
+        q = np.array(self.config.q0 if q0 is None else q0, dtype=float)
+        for idx, angle in self.config.scene.hold_joints:
+            q[idx] = angle
+        self.mj_data.qpos[self._qpos] = q
+        self.mj_data.qvel[:] = 0.0
+        mujoco.mj_forward(self.mj_model, self.mj_data)
+        self._step_count = 0
+        self.mode = RobotMode.IDLE
+        self.current_errors: frozenset[str] = frozenset()
+        self.last_motion_errors: frozenset[str] = frozenset()
+        self._command: Command | None = None
+        self._fresh_history: deque[bool] = deque(maxlen=100)
+        self._cycles_without_command = 0
+        self._tau_d = np.zeros(7)
+        self._dq_d = np.zeros(7)
+        self._vel_integral = np.zeros(7)
+        self._hold_q = q.copy()
+        self._wrenches: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        dyn = self.model.compute(q, np.zeros(7), coriolis_matrix=True)
+        self.observer.reset(dyn, np.zeros(7))
+        self._dyn = dyn
+        self._state = self._make_state(np.zeros(7), np.zeros(7), np.zeros(6), np.zeros(7), ())
+        return self._state
+
+    @property
+    def state(self) -> RobotState:
+        return self._state
+
+    @property
+    def time_ns(self) -> int:
+        return self._step_count * DT_NS
+
+    # -- inputs ------------------------------------------------------------------
+    def submit(self, interface: str, values: Any, stamp_ns: int | None = None) -> Command:
+        """Validate and latch a command (ZOH until the next one). Raises :class:`CommandRejected`."""
+        if interface not in ("torque", "velocity"):
+            self.rejected_commands += 1
+            raise CommandRejected(f"unknown interface {interface!r} (torque|velocity)")
+        arr = np.asarray(values, dtype=float).reshape(-1)
+        if arr.shape != (7,):
+            self.rejected_commands += 1
+            raise CommandRejected(f"{interface} command needs 7 values, got {arr.size}")
+        if not np.all(np.isfinite(arr)):
+            self.rejected_commands += 1
+            raise CommandRejected(f"{interface} command contains NaN/inf: {arr.tolist()}")
+        if interface == "velocity" and np.any(np.abs(arr) > self.limits.dq_max):
+            self.rejected_commands += 1
+            raise CommandRejected(
+                f"velocity command exceeds dq_max {self.limits.dq_max.tolist()}: {arr.tolist()}"
+            )
+        cmd = Command(interface, arr.copy(), self.time_ns if stamp_ns is None else int(stamp_ns))  # type: ignore[arg-type]
+        if self._command is not None and self._command.interface != cmd.interface:
+            self._vel_integral[:] = 0.0
+        self._command = cmd
+        return cmd
+
+    def apply_wrench(self, body: str, force: Any, torque: Any = (0.0, 0.0, 0.0)) -> None:
+        """Apply (until replaced) a wrench on ``body``: force on the robot in base frame, torque about the body origin."""
+        if body not in self._body_names or self.mj_model.body(body).id not in self._robot_bodies:
+            raise CommandRejected(f"unknown robot body {body!r}")
+        f = np.asarray(force, dtype=float).reshape(-1)
+        t = np.asarray(torque, dtype=float).reshape(-1)
+        if f.shape != (3,) or t.shape != (3,) or not (np.all(np.isfinite(f)) and np.all(np.isfinite(t))):
+            raise CommandRejected("applied wrench needs finite 3-vectors for force and torque")
+        if np.linalg.norm(f) > 500.0 or np.linalg.norm(t) > 100.0:
+            raise CommandRejected("applied wrench above 500 N / 100 Nm refused")
+        if not f.any() and not t.any():
+            self._wrenches.pop(body, None)
+        else:
+            self._wrenches[body] = (f, t)
+
+    def clear_wrenches(self) -> None:
+        self._wrenches.clear()
+
+    def set_object_pose(self, name: str, position: Any, quaternion_xyzw: Any | None = None) -> None:
+        """Move a ``movable`` scene object (mocap body)."""
+        if name not in self.scene.mocap_ids:
+            raise KeyError(f"{name!r} is not a movable scene object ({sorted(self.scene.mocap_ids)})")
+        mid = self.scene.mocap_ids[name]
+        self.mj_data.mocap_pos[mid] = np.asarray(position, dtype=float)
+        if quaternion_xyzw is not None:
+            x, y, z, w = np.asarray(quaternion_xyzw, dtype=float)
+            self.mj_data.mocap_quat[mid] = [w, x, y, z]
+
+    def error_recovery(self) -> tuple[bool, str]:
+        """Clear latched errors (franka ``error_recovery``). Refused while still violating."""
+        if self.mode != RobotMode.REFLEX:
+            return True, "no error to recover from"
+        q = self.mj_data.qpos[self._qpos]
+        if np.any(q < self.limits.q_min - 1e-3) or np.any(q > self.limits.q_max + 1e-3):
+            return False, "joint position outside limits; move the robot back first"
+        self.current_errors = frozenset()
+        self.mode = RobotMode.IDLE
+        self._command = None
+        self._tau_d = np.zeros(7)
+        self._cycles_without_command = 0
+        return True, "errors cleared; robot idle"
+
+    def set_user_stop(self, stopped: bool) -> None:
+        if stopped:
+            self.mode = RobotMode.USER_STOPPED
+            self._hold_q = self.mj_data.qpos[self._qpos].copy()
+        elif self.mode == RobotMode.USER_STOPPED:
+            self.mode = RobotMode.IDLE
+            self._command = None
+
+    # -- the cycle ---------------------------------------------------------------
+    def step(self, fresh: bool = True) -> RobotState:
+        """Advance one 1 ms cycle. ``fresh``: a new command arrived for this cycle."""
+        m, d, cfg = self.mj_model, self.mj_data, self.config
+        q = d.qpos[self._qpos].copy()
+        dq = d.qvel[self._dof].copy()
+        dyn = self._dyn  # model terms at (q, dq), computed at the end of the previous step
+        self._fresh_history.append(bool(fresh and self._command is not None))
+        self._cycles_without_command = 0 if fresh else self._cycles_without_command + 1
+
+        if self.mode in (RobotMode.IDLE, RobotMode.MOVE) and self._command is not None:
+            self.mode = RobotMode.MOVE
+            if cfg.realtime and self._cycles_without_command >= cfg.watchdog_cycles:
+                self._trigger_reflex({COMMUNICATION_CONSTRAINTS_VIOLATION}, q)
+        if self.mode == RobotMode.MOVE:
+            assert self._command is not None
+            if self._command.interface == "torque":
+                tau_d = self._command.values.copy()
+                self._dq_d = np.zeros(7)
+            else:
+                tau_d = self._velocity_control(dyn, dq, self._command.values)
+        else:
+            tau_d = self._brake(dyn, q, dq)
+
+        tau_d = np.clip(tau_d, -self.limits.tau_max, self.limits.tau_max)
+        if cfg.rate_limit:
+            step = self.limits.dtau_max * DT
+            tau_d = self._tau_d + np.clip(tau_d - self._tau_d, -step, step)
+        tau_d[self._held] = 0.0
+        self._tau_d = tau_d
+        tau_c = tau_d + dyn.g + self.compensation.torque(dq)
+
+        # true friction
+        smooth = self.friction.smooth_torque(dq)
+        m.dof_frictionloss[self._dof] = self.friction.stiction_magnitude(dq)
+        d.qfrc_applied[:] = 0.0
+        d.qfrc_applied[self._dof] = tau_c + smooth
+        d.xfrc_applied[:] = 0.0
+        for body, (f, t) in self._wrenches.items():
+            bid = m.body(body).id
+            torque_com = t + np.cross(d.xpos[bid] - d.xipos[bid], f)
+            d.xfrc_applied[bid, :3] = f
+            d.xfrc_applied[bid, 3:] = torque_com
+        mujoco.mj_step(m, d)
+        self._step_count += 1
+
+        # what the efc rows did during this step (contacts, dry friction, holds)
+        tau_contact, tau_dry, tau_hold = self._constraint_torques()
+        tau_friction = smooth + tau_dry
+        noise = self.rng.normal(0.0, cfg.torque_noise_std, size=7) if cfg.torque_noise_std > 0 else 0.0
+        tau_J = tau_c + tau_friction + tau_hold + noise
+
+        q_new = d.qpos[self._qpos].copy()
+        dq_new = d.qvel[self._dof].copy()
+        self._dyn = self.model.compute(q_new, dq_new, coriolis_matrix=True)
+        tau_ext_hat = self.observer.update(self._dyn, dq_new, tau_J).copy()
+        wrench_hat = wrench_from_joint_torque(self._dyn.J, tau_ext_hat)
+        self._check_reflexes(q_new, dq_new, tau_ext_hat, wrench_hat)
+        tau_applied, contacts = self._applied_and_contacts()
+        self._state = self._make_state(
+            tau_J, tau_ext_hat, wrench_hat, tau_friction, contacts, tau_contact, tau_applied
+        )
+        return self._state
+
+    # -- internals -----------------------------------------------------------------
+    def _velocity_control(self, dyn: Any, dq: np.ndarray, dq_d: np.ndarray) -> np.ndarray:
+        """Internal joint velocity controller: ``tau = M (2w (dq_d - dq) + w^2 int(dq_d - dq)) + C dq``."""
+        w = self.config.velocity_bandwidth
+        err = dq_d - dq
+        self._vel_integral += err * DT
+        self._dq_d = dq_d.copy()
+        return dyn.M @ (2.0 * w * err + w * w * self._vel_integral) + dyn.coriolis
+
+    def _brake(self, dyn: Any, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Idle/reflex/user stop: hold the latched posture with a stiff, damped joint law (brakes)."""
+        w = 30.0
+        return dyn.M @ (w * w * (self._hold_q - q) - 2.0 * w * dq) + dyn.coriolis
+
+    def _trigger_reflex(self, errors: set[str], q: np.ndarray) -> None:
+        self.mode = RobotMode.REFLEX
+        self.current_errors = frozenset(errors)
+        self.last_motion_errors = frozenset(errors)
+        self._hold_q = np.clip(q, self.limits.q_min, self.limits.q_max)
+        self._command = None
+
+    def _check_reflexes(self, q: np.ndarray, dq: np.ndarray, tau_ext: np.ndarray, wrench: np.ndarray) -> None:
+        if self.mode == RobotMode.REFLEX:
+            return
+        errors: set[str] = set()
+        if np.any(q < self.limits.q_min) or np.any(q > self.limits.q_max):
+            errors.add(JOINT_POSITION_LIMITS_VIOLATION)
+        if np.any(np.abs(dq) > self.limits.dq_max):
+            errors.add(JOINT_VELOCITY_VIOLATION)
+        if np.any(np.abs(tau_ext) > self.config.torque_thresholds_upper):
+            errors.add(JOINT_REFLEX)
+        if np.any(np.abs(wrench) > self.config.force_thresholds_upper):
+            errors.add(CARTESIAN_REFLEX)
+        if errors and self.mode in (RobotMode.MOVE, RobotMode.IDLE):
+            self._trigger_reflex(errors, q)
+
+    def _constraint_torques(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        d = self.mj_data
+        nefc = d.nefc
+        contact = np.zeros(7)
+        dry = np.zeros(7)
+        hold = np.zeros(7)
+        if nefc:
+            J = d.efc_J.reshape(nefc, -1)[:, self._dof]
+            f = d.efc_force[:nefc]
+            types = d.efc_type[:nefc]
+            is_contact = types >= _CONTACT_MIN
+            if is_contact.any():
+                contact = J[is_contact].T @ f[is_contact]
+            is_dry = types == _DRY_FRICTION
+            dry = J[is_dry].T @ f[is_dry]
+            if self._held.any():
+                eq = types == _EQUALITY
+                hold = J[eq].T @ f[eq]
+        return contact, dry, hold
+
+    def _applied_and_contacts(self) -> tuple[np.ndarray, tuple[tuple[str, str], ...]]:
+        m, d = self.mj_model, self.mj_data
+        tau = np.zeros(7)
+        if self._wrenches:
+            jp = np.zeros((3, m.nv))
+            jr = np.zeros((3, m.nv))
+            for body, (f, t) in self._wrenches.items():
+                mujoco.mj_jacBody(m, d, jp, jr, m.body(body).id)
+                tau += jp[:, self._dof].T @ f + jr[:, self._dof].T @ t
+        contacts = []
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = self._geom_body[c.geom1], self._geom_body[c.geom2]
+            r1, r2 = b1 in self._robot_bodies, b2 in self._robot_bodies
+            if r1 != r2:
+                robot_b, env_g = (b1, c.geom2) if r1 else (b2, c.geom1)
+                contacts.append((self._body_names[robot_b], m.geom(env_g).name))
+        return tau, tuple(sorted(set(contacts)))
+
+    def _ee_wrench_from_torque(self, tau: np.ndarray) -> np.ndarray:
+        return wrench_from_joint_torque(self._dyn.J, tau)
+
+    def _make_state(
+        self,
+        tau_J: np.ndarray,
+        tau_ext_hat: np.ndarray,
+        wrench_hat: np.ndarray,
+        tau_friction: np.ndarray,
+        contacts: tuple[tuple[str, str], ...],
+        tau_contact: np.ndarray | None = None,
+        tau_applied: np.ndarray | None = None,
+    ) -> RobotState:
+        d = self.mj_data
+        dyn = self._dyn
+        tau_contact = np.zeros(7) if tau_contact is None else tau_contact
+        tau_applied = np.zeros(7) if tau_applied is None else tau_applied
+        applied = np.zeros(6)
+        p_ee = dyn.position
+        for body, (f, t) in self._wrenches.items():
+            bid = self.mj_model.body(body).id
+            applied[:3] += f
+            applied[3:] += t + np.cross(d.xpos[bid] - p_ee, f)
+        history = self._fresh_history
+        rate = (sum(history) / len(history)) if history else 0.0
+        return RobotState(
+            time_ns=self.time_ns,
+            q=d.qpos[self._qpos].copy(),
+            dq=d.qvel[self._dof].copy(),
+            tau_J=np.asarray(tau_J, dtype=float).copy(),
+            tau_J_d=self._tau_d.copy(),
+            dq_d=self._dq_d.copy(),
+            tau_ext_hat_filtered=tau_ext_hat,
+            wrench_ext_hat=wrench_hat,
+            ee_position=dyn.position.copy(),
+            ee_quaternion=quat_from_matrix(dyn.rotation),
+            robot_mode=self.mode,
+            current_errors=self.current_errors,
+            last_motion_errors=self.last_motion_errors,
+            control_command_success_rate=rate,
+            gt_tau_ext=tau_contact + tau_applied,
+            gt_applied_wrench=applied,
+            gt_contact_wrench=self._ee_wrench_from_torque(tau_contact) if tau_contact.any() else np.zeros(6),
+            gt_friction=np.asarray(tau_friction, dtype=float).copy(),
+            gt_contact_bodies=contacts,
+        )
+
+
+def plant_from_payload(config: PlantConfig) -> Payload | None:
+    """The plant's payload as a :class:`Payload` (for a controller that is told about it)."""
+    if config.scene.payload_mass <= 0:
+        return None
+    return Payload(config.scene.payload_mass, config.scene.payload_com)

@@ -1,0 +1,1 @@
+"""ROS conventions: DDS environment, topic names, message conversion, parameter helpers."""

@@ -1,0 +1,1 @@
+"""Scenarios: YAML files in ``config/scenarios/``, run by :mod:`pandahrc.scenarios.runner`."""
