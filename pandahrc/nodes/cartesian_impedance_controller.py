@@ -26,7 +26,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from pandahrc.control.cartesian_impedance import CartesianImpedance, ImpedanceGains, ImpedanceInputs
 from pandahrc.control.orientation import quat_from_matrix
 from pandahrc.model.dynamics import RobotModel
-from pandahrc.nodes.hardware_node import STATE_QOS
+from pandahrc.nodes.hardware_node import STATE_QOS, write_step_stats
 from pandahrc.ros import topics
 from pandahrc.ros.conventions import (
     MessageRejected,
@@ -49,6 +49,8 @@ PARAMETERS = (
     ParameterSpec("nullspace_stiffness", 0.5, "k_n [Nm/rad]", finite_in(0.0, 100.0), float_range=(0.0, 100.0)),
     ParameterSpec("q_nullspace", [], "null-space posture (7) [rad]; empty = q at start", finite_array((0, 7))),
     ParameterSpec("delta_tau_max", 1.0, "torque change limit per 1 ms cycle [Nm]", finite_in(0.0, 10.0)),
+    ParameterSpec("stats_file", "", "on shutdown, write per-step compute-time statistics (JSON) here",
+                  read_only=True),
     ParameterSpec("equilibrium_filter", 0.005, "per-cycle smoothing of equilibrium jumps (1 = none)",
                   finite_in(1e-4, 1.0)),
 )
@@ -172,6 +174,12 @@ class CartesianImpedanceControllerNode(Node):
         self._status.data = np.concatenate([out.error, out.force]).tolist()
         self.pub_status.publish(self._status)
         self.step_times.append(time.perf_counter() - t0)
+
+
+    def destroy_node(self) -> None:
+        if self._values.get("stats_file"):
+            write_step_stats(str(self._values["stats_file"]), self.step_times)
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> None:

@@ -21,6 +21,7 @@ counted in the status topic, and never applied.
 
 from __future__ import annotations
 
+import hashlib
 import threading
 import time
 from typing import Any
@@ -95,6 +96,12 @@ PARAMETERS = (
     ParameterSpec("publish_ground_truth", True, "publish /ground_truth/* (evaluation only)"),
     ParameterSpec("resend_timeout", 0.05, "lockstep: republish the state after this wall time [s]",
                   finite_in(0.001, 10.0)),
+    ParameterSpec("autostart", True, "publish the first state at start-up (false: wait for start())",
+                  read_only=True),
+    ParameterSpec("max_sim_time", 0.0, "stop stepping once simulated time reaches this [s] (0: never)",
+                  finite_in(0.0, 1e7), read_only=True),
+    ParameterSpec("stats_file", "", "on shutdown, write per-step compute-time statistics (JSON) here",
+                  read_only=True),
     ParameterSpec("status_rate", 100.0, "status topic rate [Hz] (plus on every mode change)",
                   finite_in(0.1, 1000.0)),
 )
@@ -126,6 +133,11 @@ class HardwareNode(Node):
         self.wait_for_wrench = bool(p["wait_for_applied_wrench"])
         self.resend_timeout = float(p["resend_timeout"])
         self.status_every = max(1, int(round(1000.0 / float(p["status_rate"]))))
+        self.max_sim_ns = int(round(float(p["max_sim_time"]) * 1e9))
+        self.stats_file = str(p["stats_file"])
+        self.finished = False
+        self._digest = hashlib.sha256()
+        self._digested_ns = -1
         self.rejected = 0
         self._lock = threading.Lock()
 
@@ -173,14 +185,26 @@ class HardwareNode(Node):
         self._thread: threading.Thread | None = None
         self.step_times: list[float] = []  # per-step compute time [s] (bench)
         self._refresh_listeners()
+        self._started = False
+        self._fresh = False
+        if p["autostart"]:
+            self.start()
 
+    def start(self) -> None:
+        """Publish the first state (lockstep) or start the 1 kHz thread (realtime). Idempotent."""
+        if self._started:
+            return
+        self._started = True
         self._publish_state(self.plant.state)
         if self.clock_mode == "lockstep":
             self.create_timer(self.resend_timeout, self._resend_if_stalled)
         else:
-            self._fresh = False
             self._thread = threading.Thread(target=self._realtime_loop, name="hardware-1kHz", daemon=True)
             self._thread.start()
+
+    def digest(self) -> str:
+        """sha256 of the joint-state stream (q, dq, tau_J of every stepped state, in order)."""
+        return self._digest.hexdigest()
 
     # -- parameters ------------------------------------------------------------------
     def _apply_parameters(self, changed: dict[str, Any]) -> None:
@@ -265,14 +289,20 @@ class HardwareNode(Node):
             return
         if self.wait_for_wrench and not self._pending_wrench:
             return
+        if self.finished:
+            return
         self._pending_command = False
         self._pending_wrench = False
         t0 = time.perf_counter()
         state = self.plant.step(fresh=self._pending_fresh)
         self._publish_state(state)
         self.step_times.append(time.perf_counter() - t0)
+        if self.max_sim_ns and state.time_ns >= self.max_sim_ns:
+            self.finished = True
 
     def _resend_if_stalled(self) -> None:
+        if self.finished:
+            return
         with self._lock:
             if time.monotonic() - self._last_publish_wall >= self.resend_timeout:
                 self._publish_state(self.plant.state)
@@ -297,6 +327,9 @@ class HardwareNode(Node):
                 state = self.plant.step(fresh=fresh)
                 self._publish_state(state)
                 self.step_times.append(time.perf_counter() - t0)
+            if self.max_sim_ns and state.time_ns >= self.max_sim_ns:
+                self.finished = True
+                return
 
     # -- outputs -------------------------------------------------------------------
     def _refresh_listeners(self) -> None:
@@ -316,6 +349,9 @@ class HardwareNode(Node):
     def _publish_state(self, s: RobotState) -> None:
         t = s.time_ns
         self._last_publish_wall = time.monotonic()
+        if t != self._digested_ns:
+            self._digested_ns = t
+            self._digest.update(s.q.tobytes() + s.dq.tobytes() + s.tau_J.tobytes())
         if self._cycle % 200 == 0:
             self._refresh_listeners()
         on = self._listened
@@ -373,7 +409,28 @@ class HardwareNode(Node):
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=1.0)
+        if self.stats_file:
+            write_step_stats(self.stats_file, self.step_times, extra={
+                "sim_time": self.plant.time_ns * 1e-9,
+                "control_command_success_rate": self.plant.state.control_command_success_rate,
+            })
         super().destroy_node()
+
+
+def write_step_stats(path: str, step_times: list[float], extra: dict[str, Any] | None = None) -> None:
+    """Median/p99/max of per-step compute times [s] as JSON (used by ``pandahrc bench loop``)."""
+    import json
+
+    arr = np.asarray(step_times, dtype=float)
+    stats = {
+        "count": int(arr.size),
+        "median": float(np.median(arr)) if arr.size else None,
+        "p99": float(np.percentile(arr, 99)) if arr.size else None,
+        "max": float(arr.max()) if arr.size else None,
+        **(extra or {}),
+    }
+    with open(path, "w") as f:
+        json.dump(stats, f)
 
 
 def main(args: list[str] | None = None) -> None:

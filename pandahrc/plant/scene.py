@@ -13,6 +13,13 @@ mapping, never from code:
         - {name: head, type: sphere, size: [0.1], pos: [0.3, 0.4, 0.6], collide: false}
       payload: {mass: 0.5, com: [0, 0, 0.05]}     # plant only: model error for controllers
       hold_joints: {7: 1.5708}                     # 1-based joint index -> angle [rad]
+      tool:                                        # geometry rigidly held by the hand (a peg)
+        {name: peg, type: cylinder, size: [0.008, 0.04], pos: [0, 0, 0.1034]}   # in panda_hand frame
+
+The tool is massless geometry (its inertia belongs in ``payload`` if it matters); it
+collides with the environment like a robot link, and contacts on it are reported as the
+``panda_hand`` body (``RobotState.gt_contact_bodies``). Tool ``pos``/``quat`` are in the
+``panda_hand`` frame (the TCP is at z = 0.1034 m).
 
 Collision filtering: robot geoms have ``contype=2, conaffinity=1`` and environment geoms
 ``contype=1, conaffinity=2``, so the robot touches the environment but neither itself nor
@@ -101,6 +108,7 @@ class SceneConfig:
     payload_mass: float = 0.0
     payload_com: tuple[float, float, float] = (0.0, 0.0, 0.05)
     hold_joints: tuple[tuple[int, float], ...] = ()  # (0-based index, angle)
+    tool: SceneObject | None = None  # geometry attached to panda_hand (pos/quat in the hand frame)
 
     @classmethod
     def from_mapping(cls, spec: Mapping[str, Any] | None) -> SceneConfig:
@@ -120,7 +128,11 @@ class SceneConfig:
             if not 1 <= idx <= 7:
                 raise SceneError(f"hold_joints: joint index {idx} not in 1..7")
             holds.append((idx - 1, float(angle)))
+        tool = SceneObject.from_mapping(spec["tool"]) if spec.get("tool") else None
+        if tool is not None and tool.name in names:
+            raise SceneError(f"tool name {tool.name!r} clashes with a scene object")
         return cls(
+            tool=tool,
             floor=bool(spec.get("floor", True)),
             objects=objects,
             payload_mass=mass,
@@ -168,8 +180,22 @@ def build_scene(
         geom.condim = 3
 
     hand = spec.body("panda_hand")
-    tcp_site = hand.add_site(name=EE_FRAME, pos=[0.0, 0.0, 0.1034])
-    del tcp_site
+    hand.add_site(name=EE_FRAME, pos=[0.0, 0.0, 0.1034])
+    if cfg.tool is not None:
+        t = cfg.tool
+        hand.add_geom(
+            name=t.name,
+            type=_GEOM_TYPES[t.type],
+            size=list(t.size) + [0.0] * (3 - len(t.size)),
+            pos=list(t.pos),
+            quat=list(t.quat),
+            rgba=list(t.rgba),
+            contype=2,
+            conaffinity=1,
+            condim=3,
+            friction=[t.friction, 0.005, 0.0001],
+            mass=0.0,
+        )
 
     if cfg.payload_mass > 0:
         flange = spec.body("panda_link8")

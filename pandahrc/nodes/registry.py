@@ -1,0 +1,28 @@
+"""Node types by name (what ``pandahrc run NAME`` and launch files refer to), imported lazily."""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: name -> "module:Class"; the console script of each is ``<module>:main``.
+NODE_TYPES: dict[str, str] = {
+    "hardware_node": "pandahrc.nodes.hardware_node:HardwareNode",
+    "cartesian_impedance_controller": "pandahrc.nodes.cartesian_impedance_controller:CartesianImpedanceControllerNode",
+}
+
+
+def node_class(name: str) -> Any:
+    try:
+        target = NODE_TYPES[name]
+    except KeyError:
+        raise KeyError(f"unknown node {name!r}; known: {', '.join(sorted(NODE_TYPES))}") from None
+    module, cls = target.split(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def node_main(name: str) -> Any:
+    module = NODE_TYPES[name].split(":")[0] if name in NODE_TYPES else None
+    if module is None:
+        raise KeyError(f"unknown node {name!r}; known: {', '.join(sorted(NODE_TYPES))}")
+    return importlib.import_module(module).main

@@ -1,0 +1,239 @@
+"""``kind: chain`` — the ROS-composed scenario: hardware node + controllers + scripted inputs.
+
+All nodes run composed in this process on one EventsExecutor (the default 1 kHz layout):
+
+- ``hardware_node`` with ``clock_mode`` = the run's mode, the scenario's ``scene`` and
+  ``hardware`` parameters, ``max_sim_time`` = ``duration``;
+- the nodes listed under ``nodes:`` (``{type, name, parameters, remap}``);
+- a :class:`ScriptedWrench` node when the scenario has a ``script:`` of timed wrenches; it
+  answers every state, and the hardware waits for it (``wait_for_applied_wrench``), so the
+  run stays deterministic in lockstep;
+- a :class:`~pandahrc.scenarios.probe.Probe` recording the topics the metrics need, and the
+  MCAP recorder when ``--record`` is given.
+
+The hardware starts stepping only once every subscriber has matched its publishers.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import rclpy
+import yaml
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.task import Future
+from sensor_msgs.msg import JointState
+
+from pandahrc.nodes.composition import make_executor
+from pandahrc.nodes.hardware_node import STATE_QOS, HardwareNode
+from pandahrc.nodes.registry import node_class
+from pandahrc.ros import topics
+from pandahrc.ros.conventions import fill_wrench, stamp_to_ns
+from pandahrc.ros.environment import configure_dds_environment
+from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
+from pandahrc.scenarios.probe import Probe
+
+
+@dataclass(frozen=True)
+class WrenchEvent:
+    """A wrench on ``body`` from ``start`` to ``end`` [s], ramped in/out over ``ramp`` [s]."""
+
+    start: float
+    end: float
+    body: str
+    force: tuple[float, float, float]
+    torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    ramp: float = 0.0
+
+    @classmethod
+    def from_mapping(cls, spec: dict[str, Any]) -> WrenchEvent:
+        start = float(spec["t"])
+        end = start + float(spec["duration"])
+        if end <= start:
+            raise ValueError(f"script event at t={start}: duration must be > 0")
+        return cls(
+            start=start,
+            end=end,
+            body=str(spec.get("body", "panda_hand")),
+            force=tuple(float(v) for v in spec.get("force", (0, 0, 0))),  # type: ignore[arg-type]
+            torque=tuple(float(v) for v in spec.get("torque", (0, 0, 0))),  # type: ignore[arg-type]
+            ramp=float(spec.get("ramp", 0.0)),
+        )
+
+    def scale(self, t: float) -> float:
+        if t < self.start or t >= self.end:
+            return 0.0
+        if self.ramp <= 0:
+            return 1.0
+        return float(min(1.0, (t - self.start) / self.ramp, (self.end - t) / self.ramp))
+
+
+class ScriptedWrench(Node):
+    """Answers every joint state with the scripted wrench at that state's time (lockstep-ready)."""
+
+    def __init__(self, events: list[WrenchEvent], **kwargs: Any) -> None:
+        super().__init__("scripted_wrench", **kwargs)
+        bodies = {e.body for e in events}
+        if len(bodies) > 1:
+            raise ValueError(f"a script pushes one body (one wrench message per state); got {sorted(bodies)}")
+        self.events = events
+        self.pub = self.create_publisher(WrenchStamped, topics.APPLIED_WRENCH, STATE_QOS)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, STATE_QOS)
+        self._msg = WrenchStamped()
+        self._msg.header.frame_id = bodies.pop() if bodies else "panda_hand"
+
+    def _on_state(self, msg: JointState) -> None:
+        t_ns = stamp_to_ns(msg.header.stamp)
+        t = t_ns * 1e-9
+        w = np.zeros(6)
+        for e in self.events:
+            s = e.scale(t)
+            if s:
+                w[:3] += s * np.asarray(e.force)
+                w[3:] += s * np.asarray(e.torque)
+        self.pub.publish(fill_wrench(self._msg, t_ns, w))
+
+
+def _parameters(values: dict[str, Any] | None) -> list[Parameter]:
+    out = []
+    for name, value in (values or {}).items():
+        if isinstance(value, (list, tuple)):
+            value = [float(v) for v in value] if any(isinstance(v, float) for v in value) else list(value)
+        out.append(Parameter(name, value=value))
+    return out
+
+
+def _cli_args(name: str | None, remap: dict[str, str] | None) -> list[str]:
+    args = ["--ros-args"]
+    if name:
+        args += ["-r", f"__node:={name}"]
+    for a, b in (remap or {}).items():
+        args += ["-r", f"{a}:={b}"]
+    return args
+
+
+PROBE_TOPICS: dict[str, type] = {
+    topics.JOINT_STATES: JointState,
+    topics.CURRENT_POSE: PoseStamped,
+    topics.EXTERNAL_WRENCH: WrenchStamped,
+    topics.GT_APPLIED_WRENCH: WrenchStamped,
+    topics.GT_CONTACT_WRENCH: WrenchStamped,
+}
+
+
+def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
+    """Build the composed chain from ``ctx.spec``, run it for ``duration`` s, compute metrics."""
+    configure_dds_environment()
+    spec = ctx.spec
+    duration = float(spec.get("duration", 5.0))
+    events = [WrenchEvent.from_mapping(e) for e in spec.get("script", []) or []]
+    own_context = not rclpy.ok()
+    if own_context:
+        rclpy.init(args=[])
+    nodes: list[Node] = []
+    executor = make_executor()
+    try:
+        hw_params = dict(spec.get("hardware") or {})
+        hw_params.update(
+            clock_mode=ctx.mode,
+            seed=int(ctx.seed),
+            scene=yaml.safe_dump({"scene": spec.get("scene") or {}}),
+            autostart=False,
+            max_sim_time=duration,
+            wait_for_applied_wrench=bool(events) and ctx.mode == "lockstep",
+        )
+        hw = HardwareNode(parameter_overrides=_parameters(hw_params), cli_args=["--ros-args"],
+                          use_global_arguments=False)
+        nodes.append(hw)
+        for entry in spec.get("nodes", []) or []:
+            cls = node_class(str(entry["type"]))
+            nodes.append(
+                cls(
+                    parameter_overrides=_parameters(entry.get("parameters")),
+                    cli_args=_cli_args(entry.get("name"), entry.get("remap")),
+                    use_global_arguments=False,
+                )
+            )
+        if events:
+            nodes.append(ScriptedWrench(events, use_global_arguments=False))
+        probe = Probe(PROBE_TOPICS, use_global_arguments=False)
+        nodes.append(probe)
+        recorder = None
+        if ctx.record:
+            from pandahrc.bags.recorder import Recorder  # optional: the bag package
+
+            recorder = Recorder("scenario_recorder", ctx.record, topics=None, use_sim_time=False)
+            nodes.append(recorder)
+        for n in nodes:
+            executor.add_node(n)
+
+        # wait (wall time) until the state has its subscribers and the commands their publisher
+        expected_state_subs = 1 + sum(1 for _ in spec.get("nodes", []) or []) + (1 if events else 0)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+            ready = hw.pub_joint_states.get_subscription_count() >= expected_state_subs
+            ready = ready and (not events or hw.count_publishers(topics.APPLIED_WRENCH) >= 1)
+            if ready and recorder is not None:
+                ready = recorder.ready() if hasattr(recorder, "ready") else True
+            if ready:
+                break
+        time.sleep(0.05)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.005)
+
+        done: Future = Future()
+        wall0 = time.perf_counter()
+
+        def _check() -> None:
+            if hw.finished and not done.done():
+                done.set_result(True)
+
+        probe.create_timer(0.02, _check)
+        hw.start()
+        executor.spin_until_future_complete(done, timeout_sec=max(60.0, 30 * duration))
+        wall = time.perf_counter() - wall0
+        for _ in range(50):  # drain in-flight messages into the probe/recorder
+            executor.spin_once(timeout_sec=0.002)
+        if not hw.finished:
+            raise RuntimeError(
+                f"scenario stalled at sim time {hw.plant.time_ns * 1e-9:.3f} s of {duration} s"
+            )
+        record_stats = recorder.close() if recorder is not None else None
+        metrics_fn = spec.get("metrics")
+        metrics: dict[str, Any] = {}
+        if metrics_fn:
+            module, fn = str(metrics_fn).split(":")
+            metrics = getattr(importlib.import_module(module), fn)(spec, probe, hw)
+        extra: dict[str, Any] = {
+            "wall_time_chain": wall,
+            "hardware_step_time_median": float(np.median(hw.step_times)) if hw.step_times else None,
+            "rejected_commands": hw.rejected,
+        }
+        if record_stats is not None:
+            extra["recording"] = record_stats if isinstance(record_stats, dict) else getattr(
+                record_stats, "__dict__", str(record_stats)
+            )
+        return ScenarioOutcome(
+            metrics=metrics,
+            sim_duration=hw.plant.time_ns * 1e-9,
+            digest=hw.digest(),
+            control_command_success_rate=float(hw.plant.state.control_command_success_rate),
+            extra=extra,
+        )
+    finally:
+        for n in nodes:
+            try:
+                executor.remove_node(n)
+            except Exception:  # noqa: BLE001 - already removed on failure paths
+                pass
+            n.destroy_node()
+        executor.shutdown()
+        if own_context:
+            rclpy.try_shutdown()

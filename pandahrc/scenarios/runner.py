@@ -1,0 +1,73 @@
+"""Run a scenario and write its JSON summary.
+
+Summary keys: ``scenario``, ``mode``, ``seed``, ``sim_duration`` [s], ``wall_time`` [s],
+``real_time_factor`` (sim / wall), ``control_command_success_rate``, ``digest`` (sha256 of the
+joint-state stream; equal for equal seeds in lockstep), ``metrics`` (per scenario), plus any
+extra keys the scenario adds.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
+from pandahrc.scenarios.loader import ScenarioError, apply_overrides, load_scenario
+
+
+def resolve_kind(kind: str) -> Any:
+    if kind == "chain":
+        from pandahrc.scenarios.chain import run_chain
+
+        return run_chain
+    if ":" not in kind:
+        raise ScenarioError(f"scenario kind {kind!r} must be 'chain' or 'package.module:function'")
+    module, fn = kind.split(":", 1)
+    try:
+        return getattr(importlib.import_module(module), fn)
+    except (ImportError, AttributeError) as exc:
+        raise ScenarioError(f"scenario kind {kind!r} cannot be loaded: {exc}") from None
+
+
+def run_scenario(
+    name: str,
+    mode: str = "lockstep",
+    seed: int = 0,
+    overrides: list[str] | None = None,
+    record: str | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    if mode not in ("lockstep", "realtime"):
+        raise ScenarioError(f"mode must be lockstep or realtime, got {mode!r}")
+    spec = apply_overrides(load_scenario(name), overrides or [])
+    ctx = ScenarioContext(name=str(spec.get("name", name)), spec=spec, mode=mode, seed=seed,
+                          record=record, progress=progress)
+    fn = resolve_kind(str(spec.get("kind", "chain")))
+    t0 = time.perf_counter()
+    outcome: ScenarioOutcome = fn(ctx)
+    wall = time.perf_counter() - t0
+    summary: dict[str, Any] = {
+        "scenario": ctx.name,
+        "mode": mode,
+        "seed": seed,
+        "overrides": list(overrides or []),
+        "sim_duration": outcome.sim_duration,
+        "wall_time": wall,
+        "real_time_factor": outcome.sim_duration / wall if wall > 0 else None,
+        "control_command_success_rate": outcome.control_command_success_rate,
+        "digest": outcome.digest,
+        "metrics": outcome.metrics,
+    }
+    summary.update(outcome.extra)
+    return summary
+
+
+def write_summary(summary: dict[str, Any], path: str | Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    tmp.replace(path)
