@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
@@ -88,7 +88,7 @@ class Capsule:
         return replace(self, a=self.a + shift, b=self.b + shift)
 
 
-Obstacle = Union[Sphere, Capsule]
+Obstacle = Sphere | Capsule
 
 
 def obstacle_from_mapping(spec: Mapping[str, Any]) -> Obstacle:

@@ -30,36 +30,62 @@ from pandahrc.nodes.hardware_node import STATE_QOS, write_step_stats
 from pandahrc.ros import topics
 from pandahrc.ros.conventions import (
     MessageRejected,
+    fill_joint_state,
     joint_vector,
     new_joint_state,
-    fill_joint_state,
     pose_vectors,
     stamp_to_ns,
 )
 from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_array, finite_in
 
 PARAMETERS = (
-    ParameterSpec("translational_stiffness", 200.0, "K_t [N/m] (franka range 0-400; here 0-5000)",
-                  finite_in(0.0, 5000.0), float_range=(0.0, 5000.0)),
-    ParameterSpec("rotational_stiffness", 10.0, "K_r [Nm/rad]", finite_in(0.0, 300.0), float_range=(0.0, 300.0)),
-    ParameterSpec("stiffness", [], "full diagonal K (6) [N/m x3, Nm/rad x3]; overrides the two above",
-                  finite_array((0, 6), 0.0, 5000.0)),
-    ParameterSpec("damping", [], "diagonal D (6) [Ns/m x3, Nms/rad x3]; empty = 2 sqrt(K)",
-                  finite_array((0, 6), 0.0, 1000.0)),
-    ParameterSpec("nullspace_stiffness", 0.5, "k_n [Nm/rad]", finite_in(0.0, 100.0), float_range=(0.0, 100.0)),
-    ParameterSpec("q_nullspace", [], "null-space posture (7) [rad]; empty = q at start", finite_array((0, 7))),
+    ParameterSpec(
+        "translational_stiffness",
+        200.0,
+        "K_t [N/m] (franka range 0-400; here 0-5000)",
+        finite_in(0.0, 5000.0),
+        float_range=(0.0, 5000.0),
+    ),
+    ParameterSpec(
+        "rotational_stiffness", 10.0, "K_r [Nm/rad]", finite_in(0.0, 300.0), float_range=(0.0, 300.0)
+    ),
+    ParameterSpec(
+        "stiffness",
+        [],
+        "full diagonal K (6) [N/m x3, Nm/rad x3]; overrides the two above",
+        finite_array((0, 6), 0.0, 5000.0),
+    ),
+    ParameterSpec(
+        "damping",
+        [],
+        "diagonal D (6) [Ns/m x3, Nms/rad x3]; empty = 2 sqrt(K)",
+        finite_array((0, 6), 0.0, 1000.0),
+    ),
+    ParameterSpec(
+        "nullspace_stiffness", 0.5, "k_n [Nm/rad]", finite_in(0.0, 100.0), float_range=(0.0, 100.0)
+    ),
+    ParameterSpec(
+        "q_nullspace", [], "null-space posture (7) [rad]; empty = q at start", finite_array((0, 7))
+    ),
     ParameterSpec("delta_tau_max", 1.0, "torque change limit per 1 ms cycle [Nm]", finite_in(0.0, 10.0)),
-    ParameterSpec("stats_file", "", "on shutdown, write per-step compute-time statistics (JSON) here",
-                  read_only=True),
-    ParameterSpec("equilibrium_filter", 0.005, "per-cycle smoothing of equilibrium jumps (1 = none)",
-                  finite_in(1e-4, 1.0)),
+    ParameterSpec(
+        "stats_file", "", "on shutdown, write per-step compute-time statistics (JSON) here", read_only=True
+    ),
+    ParameterSpec(
+        "equilibrium_filter",
+        0.005,
+        "per-cycle smoothing of equilibrium jumps (1 = none)",
+        finite_in(1e-4, 1.0),
+    ),
 )
 
 
 def _gains_from(values: dict[str, Any]) -> ImpedanceGains:
     K = np.asarray(values["stiffness"], dtype=float)
     if K.size == 0:
-        K = np.array([values["translational_stiffness"]] * 3 + [values["rotational_stiffness"]] * 3, dtype=float)
+        K = np.array(
+            [values["translational_stiffness"]] * 3 + [values["rotational_stiffness"]] * 3, dtype=float
+        )
     D = np.asarray(values["damping"], dtype=float)
     return ImpedanceGains(
         stiffness=K,
@@ -96,7 +122,9 @@ class CartesianImpedanceControllerNode(Node):
         self._cmd = new_joint_state()
         self._status = Float64MultiArray()
         self._status.layout.dim = [
-            MultiArrayDimension(label="e_x,e_y,e_z,e_rx,e_ry,e_rz,F_x,F_y,F_z,M_x,M_y,M_z", size=12, stride=12)
+            MultiArrayDimension(
+                label="e_x,e_y,e_z,e_rx,e_ry,e_rz,F_x,F_y,F_z,M_x,M_y,M_z", size=12, stride=12
+            )
         ]
 
     # -- parameters ----------------------------------------------------------------------
@@ -128,7 +156,7 @@ class CartesianImpedanceControllerNode(Node):
         except MessageRejected as exc:
             self.get_logger().warning(f"reference trajectory refused: {exc}")
             return
-        if any(b < a for a, b in zip(times, times[1:])):
+        if any(b < a for a, b in zip(times, times[1:], strict=False)):
             self.get_logger().warning("reference trajectory refused: stamps must not decrease")
             return
         self._ref_times, self._ref_poses = times, poses
@@ -174,7 +202,6 @@ class CartesianImpedanceControllerNode(Node):
         self._status.data = np.concatenate([out.error, out.force]).tolist()
         self.pub_status.publish(self._status)
         self.step_times.append(time.perf_counter() - t0)
-
 
     def destroy_node(self) -> None:
         if self._values.get("stats_file"):

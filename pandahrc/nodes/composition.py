@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -28,8 +29,49 @@ def make_executor() -> Any:
     return EventsExecutor()
 
 
+def spin_paced(
+    executor: Any,
+    tick_nodes: Sequence[Any],
+    until: Callable[[], bool] | None = None,
+    period: float = 1e-3,
+    stop: Callable[[], bool] | None = None,
+    busy_poll: bool = True,
+) -> None:
+    """Call every ``tick_nodes[i].realtime_tick()`` each ``period`` s of wall time, and run the
+    executor's callbacks in between, all in this thread (one GIL holder, no ping-pong).
+
+    ``busy_poll`` (default) polls the executor without sleeping, like a real-time loop: on this
+    VM an idle vCPU between 1 ms ticks doubles every step's cost (cold caches, halted vCPU),
+    which costs far more than the core it keeps busy.
+
+    A cycle that starts late is not repeated: after a stall of more than 50 ms the schedule
+    is re-synchronised instead of bursting (the missed cycles show up as a lower
+    ``control_command_success_rate``, as on the real robot).
+    """
+    next_t = time.perf_counter()
+    check_every = 0
+    while rclpy.ok():
+        now = time.perf_counter()
+        if now >= next_t:
+            for node in tick_nodes:
+                node.realtime_tick()
+            next_t += period
+            if now - next_t > 0.05:
+                next_t = now + period
+            check_every += 1
+            if check_every % 10 == 0 and ((until is not None and until()) or (stop is not None and stop())):
+                return
+        elif busy_poll:
+            executor.spin_once(timeout_sec=0.0)
+        else:
+            executor.spin_once(timeout_sec=next_t - now)
+
+
 def spin_until_shutdown(nodes: Sequence[Node], until: Callable[[], bool] | None = None) -> None:
-    """Spin ``nodes`` on one EventsExecutor until Ctrl-C/SIGTERM or ``until()`` is true."""
+    """Spin ``nodes`` on one EventsExecutor until Ctrl-C/SIGTERM or ``until()`` is true.
+
+    Nodes with ``paced = True`` (the hardware node in real-time mode) are ticked at 1 kHz.
+    """
     executor = make_executor()
     for node in nodes:
         executor.add_node(node)
@@ -39,7 +81,10 @@ def spin_until_shutdown(nodes: Sequence[Node], until: Callable[[], bool] | None 
         stop["flag"] = True
 
     previous = signal.signal(signal.SIGTERM, _sigterm)
+    paced = [n for n in nodes if getattr(n, "paced", False)]
     try:
+        if paced:
+            spin_paced(executor, paced, until, stop=lambda: stop["flag"])
         while rclpy.ok() and not stop["flag"] and not (until is not None and until()):
             executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -11,8 +11,9 @@ Clock modes (parameter ``clock_mode``, read-only):
   comes within ``resend_timeout`` s of wall time the same state is published again (lost
   messages during discovery cannot deadlock the loop). Same seed and inputs give the same
   joint-state stream bit for bit.
-- ``realtime``: a wall-clock 1 kHz loop in its own thread with zero-order hold of the last
-  command; cycles without a fresh command lower ``control_command_success_rate`` and 20 in
+- ``realtime``: a wall-clock 1 kHz loop (:meth:`HardwareNode.realtime_tick`, paced by
+  :func:`pandahrc.nodes.composition.spin_paced` in the executor's thread) with zero-order hold
+  of the last command; cycles without a fresh command lower ``control_command_success_rate`` and 20 in
   a row trigger ``communication_constraints_violation``.
 
 Bad input: NaN/inf or wrong-length commands are refused with a logged reason (throttled),
@@ -27,7 +28,6 @@ import time
 from typing import Any
 
 import numpy as np
-import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -74,36 +74,77 @@ def _scene_from_parameter(text: str) -> dict[str, Any]:
 
 
 PARAMETERS = (
-    ParameterSpec("clock_mode", "lockstep", "lockstep (simulated time) or realtime (wall clock 1 kHz)",
-                  one_of("lockstep", "realtime"), read_only=True),
+    ParameterSpec(
+        "clock_mode",
+        "lockstep",
+        "lockstep (simulated time) or realtime (wall clock 1 kHz)",
+        one_of("lockstep", "realtime"),
+        read_only=True,
+    ),
     ParameterSpec("seed", 0, "seed of every random draw of the plant (noise, stiction)", read_only=True),
-    ParameterSpec("q0", Q_READY.tolist(), "initial joint angles [rad]",
-                  finite_array(7), read_only=True),
+    ParameterSpec("q0", Q_READY.tolist(), "initial joint angles [rad]", finite_array(7), read_only=True),
     ParameterSpec("scene", "", "scene YAML text or path (objects, payload, hold_joints)", read_only=True),
-    ParameterSpec("torque_noise_std", 0.02, "torque sensor noise std [Nm]", finite_in(0.0, 1.0), read_only=True),
-    ParameterSpec("friction_model_scale", 0.9, "internal friction compensation / true friction",
-                  finite_in(0.0, 2.0), read_only=True),
-    ParameterSpec("observer_gain", 150.0, "momentum observer gain K_O [1/s]", finite_in(1.0, 2000.0),
-                  read_only=True),
-    ParameterSpec("observer_cutoff_hz", 100.0, "tau_ext_hat_filtered low-pass cutoff [Hz] (>=1000: off)",
-                  finite_in(0.1, 1000.0), read_only=True),
-    ParameterSpec("torque_thresholds_upper", [35.0, 35.0, 32.0, 30.0, 29.0, 27.0, 24.0],
-                  "external joint torque above which joint_reflex triggers [Nm]", finite_array(7, 0.0, 1000.0)),
-    ParameterSpec("force_thresholds_upper", [40.0, 40.0, 40.0, 35.0, 35.0, 35.0],
-                  "external EE wrench above which cartesian_reflex triggers [N, Nm]", finite_array(6, 0.0, 1000.0)),
-    ParameterSpec("wait_for_applied_wrench", False,
-                  "lockstep: also wait for an applied wrench answering each state", read_only=True),
+    ParameterSpec(
+        "torque_noise_std", 0.02, "torque sensor noise std [Nm]", finite_in(0.0, 1.0), read_only=True
+    ),
+    ParameterSpec(
+        "friction_model_scale",
+        0.9,
+        "internal friction compensation / true friction",
+        finite_in(0.0, 2.0),
+        read_only=True,
+    ),
+    ParameterSpec(
+        "observer_gain", 150.0, "momentum observer gain K_O [1/s]", finite_in(1.0, 2000.0), read_only=True
+    ),
+    ParameterSpec(
+        "observer_cutoff_hz",
+        100.0,
+        "tau_ext_hat_filtered low-pass cutoff [Hz] (>=1000: off)",
+        finite_in(0.1, 1000.0),
+        read_only=True,
+    ),
+    ParameterSpec(
+        "torque_thresholds_upper",
+        [35.0, 35.0, 32.0, 30.0, 29.0, 27.0, 24.0],
+        "external joint torque above which joint_reflex triggers [Nm]",
+        finite_array(7, 0.0, 1000.0),
+    ),
+    ParameterSpec(
+        "force_thresholds_upper",
+        [40.0, 40.0, 40.0, 35.0, 35.0, 35.0],
+        "external EE wrench above which cartesian_reflex triggers [N, Nm]",
+        finite_array(6, 0.0, 1000.0),
+    ),
+    ParameterSpec(
+        "wait_for_applied_wrench",
+        False,
+        "lockstep: also wait for an applied wrench answering each state",
+        read_only=True,
+    ),
     ParameterSpec("publish_ground_truth", True, "publish /ground_truth/* (evaluation only)"),
-    ParameterSpec("resend_timeout", 0.05, "lockstep: republish the state after this wall time [s]",
-                  finite_in(0.001, 10.0)),
-    ParameterSpec("autostart", True, "publish the first state at start-up (false: wait for start())",
-                  read_only=True),
-    ParameterSpec("max_sim_time", 0.0, "stop stepping once simulated time reaches this [s] (0: never)",
-                  finite_in(0.0, 1e7), read_only=True),
-    ParameterSpec("stats_file", "", "on shutdown, write per-step compute-time statistics (JSON) here",
-                  read_only=True),
-    ParameterSpec("status_rate", 100.0, "status topic rate [Hz] (plus on every mode change)",
-                  finite_in(0.1, 1000.0)),
+    ParameterSpec(
+        "resend_timeout",
+        0.05,
+        "lockstep: republish the state after this wall time [s]",
+        finite_in(0.001, 10.0),
+    ),
+    ParameterSpec(
+        "autostart", True, "publish the first state at start-up (false: wait for start())", read_only=True
+    ),
+    ParameterSpec(
+        "max_sim_time",
+        0.0,
+        "stop stepping once simulated time reaches this [s] (0: never)",
+        finite_in(0.0, 1e7),
+        read_only=True,
+    ),
+    ParameterSpec(
+        "stats_file", "", "on shutdown, write per-step compute-time statistics (JSON) here", read_only=True
+    ),
+    ParameterSpec(
+        "status_rate", 100.0, "status topic rate [Hz] (plus on every mode change)", finite_in(0.1, 1000.0)
+    ),
 )
 
 
@@ -136,6 +177,10 @@ class HardwareNode(Node):
         self.max_sim_ns = int(round(float(p["max_sim_time"]) * 1e9))
         self.stats_file = str(p["stats_file"])
         self.finished = False
+        self.cycles = 0  # stepped cycles
+        self.fresh_cycles = 0  # stepped cycles that had a fresh command
+        self.wall_start: float | None = None  # perf_counter at the first step
+        self.wall_end: float | None = None  # perf_counter when max_sim_time was reached
         self._digest = hashlib.sha256()
         self._digested_ns = -1
         self.rejected = 0
@@ -181,8 +226,6 @@ class HardwareNode(Node):
         self._last_mode = self.plant.mode
         self._cycle = 0
         self._last_publish_wall = time.monotonic()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
         self.step_times: list[float] = []  # per-step compute time [s] (bench)
         self._refresh_listeners()
         self._started = False
@@ -198,9 +241,27 @@ class HardwareNode(Node):
         self._publish_state(self.plant.state)
         if self.clock_mode == "lockstep":
             self.create_timer(self.resend_timeout, self._resend_if_stalled)
-        else:
-            self._thread = threading.Thread(target=self._realtime_loop, name="hardware-1kHz", daemon=True)
-            self._thread.start()
+
+    @property
+    def paced(self) -> bool:
+        """True in real-time mode: the executor loop must call :meth:`realtime_tick` at 1 kHz."""
+        return self.clock_mode == "realtime"
+
+    def run_stats(self) -> dict[str, Any]:
+        """Sim time, stepping wall time, real-time factor and the fraction of fresh-command cycles."""
+        wall = None
+        if self.wall_start is not None:
+            wall = (self.wall_end or time.perf_counter()) - self.wall_start
+        sim = self.plant.time_ns * 1e-9
+        return {
+            "sim_time": sim,
+            "wall_time_stepping": wall,
+            "real_time_factor": sim / wall if wall else None,
+            "cycles": self.cycles,
+            "success_rate_overall": self.fresh_cycles / self.cycles if self.cycles else None,
+            "control_command_success_rate": self.plant.state.control_command_success_rate,
+            "reflex_errors": sorted(self.plant.last_motion_errors),
+        }
 
     def digest(self) -> str:
         """sha256 of the joint-state stream (q, dq, tau_J of every stepped state, in order)."""
@@ -294,11 +355,16 @@ class HardwareNode(Node):
         self._pending_command = False
         self._pending_wrench = False
         t0 = time.perf_counter()
+        if self.wall_start is None:
+            self.wall_start = t0
+        self.cycles += 1
+        self.fresh_cycles += bool(self._pending_fresh)
         state = self.plant.step(fresh=self._pending_fresh)
         self._publish_state(state)
         self.step_times.append(time.perf_counter() - t0)
         if self.max_sim_ns and state.time_ns >= self.max_sim_ns:
             self.finished = True
+            self.wall_end = time.perf_counter()
 
     def _resend_if_stalled(self) -> None:
         if self.finished:
@@ -307,29 +373,26 @@ class HardwareNode(Node):
             if time.monotonic() - self._last_publish_wall >= self.resend_timeout:
                 self._publish_state(self.plant.state)
 
-    def _realtime_loop(self) -> None:
-        period = 1e-3
-        next_t = time.perf_counter() + period
-        while not self._stop.is_set():
-            now = time.perf_counter()
-            if now < next_t:
-                remaining = next_t - now
-                if remaining > 2e-4:
-                    time.sleep(remaining - 1.5e-4)
-                while time.perf_counter() < next_t:
-                    pass
-            next_t += period
-            if time.perf_counter() - next_t > 0.05:  # fell far behind: resync, do not burst
-                next_t = time.perf_counter() + period
-            with self._lock:
-                fresh, self._fresh = self._fresh, False
-                t0 = time.perf_counter()
-                state = self.plant.step(fresh=fresh)
-                self._publish_state(state)
-                self.step_times.append(time.perf_counter() - t0)
-            if self.max_sim_ns and state.time_ns >= self.max_sim_ns:
-                self.finished = True
-                return
+    def realtime_tick(self) -> None:
+        """One wall-clock 1 kHz cycle (real-time mode): ZOH of the last command, step, publish.
+
+        Called by :func:`pandahrc.nodes.composition.spin_paced` from the executor's own thread,
+        so controller callbacks and the physics never contend for the GIL.
+        """
+        if self.finished or not self._started:
+            return
+        fresh, self._fresh = self._fresh, False
+        t0 = time.perf_counter()
+        if self.wall_start is None:
+            self.wall_start = t0
+        self.cycles += 1
+        self.fresh_cycles += bool(fresh)
+        state = self.plant.step(fresh=fresh)
+        self._publish_state(state)
+        self.step_times.append(time.perf_counter() - t0)
+        if self.max_sim_ns and state.time_ns >= self.max_sim_ns:
+            self.finished = True
+            self.wall_end = time.perf_counter()
 
     # -- outputs -------------------------------------------------------------------
     def _refresh_listeners(self) -> None:
@@ -341,8 +404,15 @@ class HardwareNode(Node):
         self._listened = {
             pub: pub.get_subscription_count() > 0
             for pub in (
-                self.pub_clock, self.pub_tau_ext, self.pub_wrench, self.pub_pose, self.pub_desired,
-                self.pub_gt_tau, self.pub_gt_applied, self.pub_gt_contact, self.pub_gt_friction,
+                self.pub_clock,
+                self.pub_tau_ext,
+                self.pub_wrench,
+                self.pub_pose,
+                self.pub_desired,
+                self.pub_gt_tau,
+                self.pub_gt_applied,
+                self.pub_gt_contact,
+                self.pub_gt_friction,
             )
         }
 
@@ -406,14 +476,8 @@ class HardwareNode(Node):
         self.pub_status.publish(msg)
 
     def destroy_node(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=1.0)
         if self.stats_file:
-            write_step_stats(self.stats_file, self.step_times, extra={
-                "sim_time": self.plant.time_ns * 1e-9,
-                "control_command_success_rate": self.plant.state.control_command_success_rate,
-            })
+            write_step_stats(self.stats_file, self.step_times, extra=self.run_stats())
         super().destroy_node()
 
 

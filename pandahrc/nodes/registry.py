@@ -8,7 +8,9 @@ from typing import Any
 #: name -> "module:Class"; the console script of each is ``<module>:main``.
 NODE_TYPES: dict[str, str] = {
     "hardware_node": "pandahrc.nodes.hardware_node:HardwareNode",
-    "cartesian_impedance_controller": "pandahrc.nodes.cartesian_impedance_controller:CartesianImpedanceControllerNode",
+    "cartesian_impedance_controller": (
+        "pandahrc.nodes.cartesian_impedance_controller:CartesianImpedanceControllerNode"
+    ),
 }
 
 

@@ -72,7 +72,7 @@ class JointFriction:
 
 
 class FrictionCompensation:
-    """The robot's internal friction model ``tau_f = F_c' tanh(dq/v_t) + b' dq`` (added to the motor torque)."""
+    """Internal friction model ``tau_f = F_c' tanh(dq/v_t) + b' dq`` (added to the motor torque)."""
 
     def __init__(self, params: FrictionParameters) -> None:
         self.params = params

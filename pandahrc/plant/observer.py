@@ -53,6 +53,9 @@ class MomentumObserver:
         return self.filtered
 
 
+_EYE6 = np.eye(6)
+
+
 def wrench_from_joint_torque(J: np.ndarray, tau: np.ndarray, damping: float = 0.01) -> np.ndarray:
     """``F = (J J^T + lambda^2 I)^-1 J tau``: least-squares wrench with ``J^T F = tau`` (Paper II Eq. 9)."""
-    return np.linalg.solve(J @ J.T + damping**2 * np.eye(6), J @ tau)
+    return np.linalg.solve(J @ J.T + (damping * damping) * _EYE6, J @ tau)

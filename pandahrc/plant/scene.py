@@ -236,9 +236,7 @@ def build_scene(
         )
 
     for idx, angle in cfg.hold_joints:
-        eq = spec.add_equality(
-            type=mujoco.mjtEq.mjEQ_JOINT, name1=desc.joint_names[idx], name2=""
-        )
+        eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=desc.joint_names[idx], name2="")
         eq.data[0] = angle
         eq.name = f"hold_{desc.joint_names[idx]}"
 
@@ -246,11 +244,11 @@ def build_scene(
     dof_ids = np.array([model.joint(j).dofadr[0] for j in desc.joint_names])
     qpos_ids = np.array([model.joint(j).qposadr[0] for j in desc.joint_names])
     robot_bodies = frozenset(
-        i for i in range(model.nbody) if model.body(i).name.startswith("panda") or model.body(i).name == "payload"
+        i
+        for i in range(model.nbody)
+        if model.body(i).name.startswith("panda") or model.body(i).name == "payload"
     )
-    mocap_ids = {
-        o.name: int(model.body(o.name).mocapid[0]) for o in cfg.objects if o.movable
-    }
+    mocap_ids = {o.name: int(model.body(o.name).mocapid[0]) for o in cfg.objects if o.movable}
     return BuiltScene(
         model=model,
         config=cfg,

@@ -91,7 +91,9 @@ class PlantConfig:
     realtime: bool = False
 
     @classmethod
-    def from_mapping(cls, spec: Mapping[str, Any] | None, scene: Mapping[str, Any] | None = None) -> PlantConfig:
+    def from_mapping(
+        cls, spec: Mapping[str, Any] | None, scene: Mapping[str, Any] | None = None
+    ) -> PlantConfig:
         """Build from a scenario's ``plant`` block (unknown keys are an error)."""
         spec = dict(spec or {})
         cfg = cls(scene=SceneConfig.from_mapping(scene))
@@ -101,7 +103,9 @@ class PlantConfig:
             cfg.friction = FrictionParameters(
                 coulomb=np.asarray(friction_spec.get("coulomb", base.coulomb), dtype=float),
                 viscous=np.asarray(friction_spec.get("viscous", base.viscous), dtype=float),
-                stiction_sigma=np.asarray(friction_spec.get("stiction_sigma", base.stiction_sigma), dtype=float),
+                stiction_sigma=np.asarray(
+                    friction_spec.get("stiction_sigma", base.stiction_sigma), dtype=float
+                ),
                 stiction_velocity=float(friction_spec.get("stiction_velocity", base.stiction_velocity)),
                 tanh_velocity=float(friction_spec.get("tanh_velocity", base.tanh_velocity)),
             )
@@ -158,7 +162,11 @@ class SimulatedPanda:
         self._held = np.zeros(7, dtype=bool)
         for idx, _ in cfg.scene.hold_joints:
             self._held[idx] = True
+        self._held_any = bool(self._held.any())
+        self._dof_index = np.full(self.mj_model.nv, 0, dtype=int)
+        self._dof_index[self._dof] = np.arange(7)
         self.rejected_commands = 0
+        self._dtau_step = self.limits.dtau_max * DT
         self.reset(cfg.q0)
 
     # -- lifecycle ---------------------------------------------------------------
@@ -222,7 +230,10 @@ class SimulatedPanda:
         return cmd
 
     def apply_wrench(self, body: str, force: Any, torque: Any = (0.0, 0.0, 0.0)) -> None:
-        """Apply (until replaced) a wrench on ``body``: force on the robot in base frame, torque about the body origin."""
+        """Apply (until replaced) a wrench on ``body``.
+
+        Force on the robot in the base frame; torque about the body frame origin, base frame.
+        """
         if body not in self._body_names or self.mj_model.body(body).id not in self._robot_bodies:
             raise CommandRejected(f"unknown robot body {body!r}")
         f = np.asarray(force, dtype=float).reshape(-1)
@@ -295,11 +306,13 @@ class SimulatedPanda:
         else:
             tau_d = self._brake(dyn, q, dq)
 
-        tau_d = np.clip(tau_d, -self.limits.tau_max, self.limits.tau_max)
+        tau_max = self.limits.tau_max
+        tau_d = np.minimum(np.maximum(tau_d, -tau_max), tau_max)
         if cfg.rate_limit:
-            step = self.limits.dtau_max * DT
-            tau_d = self._tau_d + np.clip(tau_d - self._tau_d, -step, step)
-        tau_d[self._held] = 0.0
+            step = self._dtau_step
+            tau_d = self._tau_d + np.minimum(np.maximum(tau_d - self._tau_d, -step), step)
+        if self._held_any:
+            tau_d[self._held] = 0.0
         self._tau_d = tau_d
         tau_c = tau_d + dyn.g + self.compensation.torque(dq)
 
@@ -360,13 +373,14 @@ class SimulatedPanda:
         if self.mode == RobotMode.REFLEX:
             return
         errors: set[str] = set()
-        if np.any(q < self.limits.q_min) or np.any(q > self.limits.q_max):
+        lim = self.limits
+        if (q < lim.q_min).any() or (q > lim.q_max).any():
             errors.add(JOINT_POSITION_LIMITS_VIOLATION)
-        if np.any(np.abs(dq) > self.limits.dq_max):
+        if (np.abs(dq) > lim.dq_max).any():
             errors.add(JOINT_VELOCITY_VIOLATION)
-        if np.any(np.abs(tau_ext) > self.config.torque_thresholds_upper):
+        if (np.abs(tau_ext) > self.config.torque_thresholds_upper).any():
             errors.add(JOINT_REFLEX)
-        if np.any(np.abs(wrench) > self.config.force_thresholds_upper):
+        if (np.abs(wrench) > self.config.force_thresholds_upper).any():
             errors.add(CARTESIAN_REFLEX)
         if errors and self.mode in (RobotMode.MOVE, RobotMode.IDLE):
             self._trigger_reflex(errors, q)
@@ -385,8 +399,9 @@ class SimulatedPanda:
             if is_contact.any():
                 contact = J[is_contact].T @ f[is_contact]
             is_dry = types == _DRY_FRICTION
-            dry = J[is_dry].T @ f[is_dry]
-            if self._held.any():
+            # a dof-friction row's Jacobian is the unit vector of its dof (efc_id)
+            dry[self._dof_index[d.efc_id[:nefc][is_dry]]] = f[is_dry]
+            if self._held_any:
                 eq = types == _EQUALITY
                 hold = J[eq].T @ f[eq]
         return contact, dry, hold

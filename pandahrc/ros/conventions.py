@@ -40,7 +40,7 @@ def ns_to_stamp(ns: int, out: Time | None = None) -> Time:
 
 
 def joint_vector(msg: JointState, field: str, expected: int = 7) -> np.ndarray:
-    """A finite 7-vector from ``position``/``velocity``/``effort`` of a JointState, or :class:`MessageRejected`.
+    """A finite 7-vector from ``position``/``velocity``/``effort``, else :class:`MessageRejected`.
 
     If ``name`` is filled it must list the Panda joints; values are reordered accordingly.
     """
@@ -99,7 +99,9 @@ def wrench_vector(msg: WrenchStamped) -> np.ndarray:
     return w
 
 
-def fill_pose(msg: PoseStamped, stamp_ns: int, position: np.ndarray, quaternion_xyzw: np.ndarray) -> PoseStamped:
+def fill_pose(
+    msg: PoseStamped, stamp_ns: int, position: np.ndarray, quaternion_xyzw: np.ndarray
+) -> PoseStamped:
     ns_to_stamp(stamp_ns, msg.header.stamp)
     p, o = msg.pose.position, msg.pose.orientation
     p.x, p.y, p.z = (float(v) for v in position)

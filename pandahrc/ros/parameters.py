@@ -86,7 +86,9 @@ def declare_parameters(
                 FloatingPointRange(from_value=spec.float_range[0], to_value=spec.float_range[1], step=0.0)
             ]
         if spec.int_range is not None:
-            desc.integer_range = [IntegerRange(from_value=spec.int_range[0], to_value=spec.int_range[1], step=0)]
+            desc.integer_range = [
+                IntegerRange(from_value=spec.int_range[0], to_value=spec.int_range[1], step=0)
+            ]
         default = spec.default
         if isinstance(default, (list, tuple)) and len(default) == 0:
             # empty arrays need an explicit type
@@ -98,7 +100,9 @@ def declare_parameters(
             reason = spec.check(value)
             if reason:
                 raise ValueError(f"parameter {spec.name!r} {reason}")
-        values[spec.name] = list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else value
+        values[spec.name] = (
+            list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else value
+        )
 
     def on_set(params: list[Parameter]) -> SetParametersResult:
         changed: dict[str, Any] = {}

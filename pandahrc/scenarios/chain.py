@@ -16,6 +16,7 @@ The hardware starts stepping only once every subscriber has matched its publishe
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import time
 from dataclasses import dataclass
@@ -27,10 +28,9 @@ import yaml
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
-from pandahrc.nodes.composition import make_executor
+from pandahrc.nodes.composition import make_executor, spin_paced
 from pandahrc.nodes.hardware_node import STATE_QOS, HardwareNode
 from pandahrc.nodes.registry import node_class
 from pandahrc.ros import topics
@@ -148,8 +148,9 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
             max_sim_time=duration,
             wait_for_applied_wrench=bool(events) and ctx.mode == "lockstep",
         )
-        hw = HardwareNode(parameter_overrides=_parameters(hw_params), cli_args=["--ros-args"],
-                          use_global_arguments=False)
+        hw = HardwareNode(
+            parameter_overrides=_parameters(hw_params), cli_args=["--ros-args"], use_global_arguments=False
+        )
         nodes.append(hw)
         for entry in spec.get("nodes", []) or []:
             cls = node_class(str(entry["type"]))
@@ -188,16 +189,13 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
         for _ in range(20):
             executor.spin_once(timeout_sec=0.005)
 
-        done: Future = Future()
         wall0 = time.perf_counter()
-
-        def _check() -> None:
-            if hw.finished and not done.done():
-                done.set_result(True)
-
-        probe.create_timer(0.02, _check)
         hw.start()
-        executor.spin_until_future_complete(done, timeout_sec=max(60.0, 30 * duration))
+        limit = wall0 + max(60.0, 30 * duration)
+        if hw.paced:
+            spin_paced(executor, [hw], until=lambda: hw.finished or time.perf_counter() > limit)
+        while not hw.finished and time.perf_counter() < limit:
+            executor.spin_once(timeout_sec=0.05)
         wall = time.perf_counter() - wall0
         for _ in range(50):  # drain in-flight messages into the probe/recorder
             executor.spin_once(timeout_sec=0.002)
@@ -217,8 +215,10 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
             "rejected_commands": hw.rejected,
         }
         if record_stats is not None:
-            extra["recording"] = record_stats if isinstance(record_stats, dict) else getattr(
-                record_stats, "__dict__", str(record_stats)
+            extra["recording"] = (
+                record_stats
+                if isinstance(record_stats, dict)
+                else getattr(record_stats, "__dict__", str(record_stats))
             )
         return ScenarioOutcome(
             metrics=metrics,
@@ -229,10 +229,8 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
         )
     finally:
         for n in nodes:
-            try:
+            with contextlib.suppress(Exception):  # already removed on failure paths
                 executor.remove_node(n)
-            except Exception:  # noqa: BLE001 - already removed on failure paths
-                pass
             n.destroy_node()
         executor.shutdown()
         if own_context:

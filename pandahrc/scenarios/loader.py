@@ -48,7 +48,9 @@ def list_scenarios() -> dict[str, str]:
     for path in sorted(scenario_dir().glob("*.yaml")):
         with open(path) as f:
             data = yaml.safe_load(f) or {}
-        out[path.stem] = str(data.get("description", "")).strip().splitlines()[0] if data.get("description") else ""
+        out[path.stem] = (
+            str(data.get("description", "")).strip().splitlines()[0] if data.get("description") else ""
+        )
     return out
 
 

@@ -42,8 +42,9 @@ def impedance_push(spec: dict[str, Any], probe: Probe, hw: Any) -> dict[str, Any
     i_final = min(int(np.searchsorted(t_p, end + settle)), len(t_p) - 1)
     t_w, w_est = probe.series[topics.EXTERNAL_WRENCH].arrays()
     t_g, w_true = probe.series[topics.GT_APPLIED_WRENCH].arrays()
-    common, ie, ig = np.intersect1d(np.round(t_w * 1e9).astype(np.int64), np.round(t_g * 1e9).astype(np.int64),
-                                    return_indices=True)
+    common, ie, ig = np.intersect1d(
+        np.round(t_w * 1e9).astype(np.int64), np.round(t_g * 1e9).astype(np.int64), return_indices=True
+    )
     tc = common * 1e-9
     window = (tc >= start + skip) & (tc < end)
     f_est = libfranka_sign(w_est[ie][:, :3])

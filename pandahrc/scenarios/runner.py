@@ -43,8 +43,9 @@ def run_scenario(
     if mode not in ("lockstep", "realtime"):
         raise ScenarioError(f"mode must be lockstep or realtime, got {mode!r}")
     spec = apply_overrides(load_scenario(name), overrides or [])
-    ctx = ScenarioContext(name=str(spec.get("name", name)), spec=spec, mode=mode, seed=seed,
-                          record=record, progress=progress)
+    ctx = ScenarioContext(
+        name=str(spec.get("name", name)), spec=spec, mode=mode, seed=seed, record=record, progress=progress
+    )
     fn = resolve_kind(str(spec.get("kind", "chain")))
     t0 = time.perf_counter()
     outcome: ScenarioOutcome = fn(ctx)

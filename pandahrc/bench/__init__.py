@@ -1,0 +1,1 @@
+"""Benchmarks (``pandahrc bench ...``): print figures and write JSON. Not timed tests."""

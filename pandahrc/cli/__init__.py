@@ -1,0 +1,1 @@
+"""The ``pandahrc`` command line: thin equivalents of the ros2 verbs missing on PyPI."""

@@ -1,0 +1,53 @@
+"""``pandahrc``: entry point; each verb lives in its own module with ``register(subparsers)``."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from pandahrc.cli.errors import CliError, fail
+
+#: modules that add verbs; optional ones are skipped when their package is absent
+VERB_MODULES = (
+    "pandahrc.cli.run",
+    "pandahrc.cli.param",
+    "pandahrc.cli.topic",
+    "pandahrc.cli.scenario",
+    "pandahrc.cli.bench",
+    "pandahrc.cli.bag",
+    "pandahrc.cli.report",
+    "pandahrc.cli.irlc",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pandahrc", description=__doc__)
+    sub = parser.add_subparsers(dest="verb", required=True)
+    for name in VERB_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:
+                continue
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from pandahrc.ros.environment import configure_dds_environment
+
+    configure_dds_environment()
+    parser = build_parser()
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        return int(args.func(args) or 0)
+    except CliError as exc:
+        return fail(str(exc), exc.code)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,105 @@
+"""``pandahrc param list|get|set NODE ...`` through the standard parameter services."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import rclpy
+import yaml
+from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+
+from pandahrc.cli.errors import CliError
+from pandahrc.cli.ros_context import cli_node
+
+
+def _wait(node: Any, future: Any, timeout: float) -> Any:
+    end = time.monotonic() + timeout
+    while not future.done():
+        if time.monotonic() > end:
+            raise CliError("no answer from the parameter service (timeout)")
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return future.result()
+
+
+def _client(node: Any, target: str, timeout: float) -> AsyncParameterClient:
+    client = AsyncParameterClient(node, target.lstrip("/") if not target.startswith("/") else target)
+    if not client.wait_for_services(timeout_sec=timeout):
+        raise CliError(f"node {target!r} not found (its parameter services did not appear in {timeout} s)")
+    return client
+
+
+def _value(pv: Any) -> Any:
+    return parameter_value_to_python(pv)
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    with cli_node() as node:
+        client = _client(node, args.node, args.timeout)
+        result = _wait(node, client.list_parameters([], 0), args.timeout)
+        for name in sorted(result.result.names):
+            print(name)
+    return 0
+
+
+def cmd_get(args: argparse.Namespace) -> int:
+    with cli_node() as node:
+        client = _client(node, args.node, args.timeout)
+        result = _wait(node, client.get_parameters([args.name]), args.timeout)
+        values = result.values
+        if not values or values[0].type == 0:
+            raise CliError(f"parameter {args.name!r} not set on {args.node}")
+        value = _value(values[0])
+        value = list(value) if hasattr(value, "tolist") or isinstance(value, tuple) else value
+        print(yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip())
+    return 0
+
+
+def _coerce(value: Any, declared_type: int) -> Any:
+    """``1`` for a double parameter means ``1.0`` (and likewise inside arrays)."""
+    if (
+        declared_type == ParameterType.PARAMETER_DOUBLE
+        and isinstance(value, int)
+        and not isinstance(value, bool)
+    ):
+        return float(value)
+    if declared_type == ParameterType.PARAMETER_DOUBLE_ARRAY and isinstance(value, list):
+        return [float(v) for v in value]
+    return value
+
+
+def cmd_set(args: argparse.Namespace) -> int:
+    try:
+        value = yaml.safe_load(args.value)
+    except yaml.YAMLError:
+        value = args.value
+    with cli_node() as node:
+        client = _client(node, args.node, args.timeout)
+        types = _wait(node, client.get_parameter_types([args.name]), args.timeout).types
+        if types:
+            value = _coerce(value, types[0])
+        result = _wait(node, client.set_parameters([Parameter(args.name, value=value)]), args.timeout)
+        r = result.results[0]
+        if not r.successful:
+            raise CliError(f"setting {args.name} refused: {r.reason}", code=1)
+        print("Set parameter successful")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser("param", help="list/get/set parameters of a running node")
+    sub = p.add_subparsers(dest="param_cmd", required=True)
+    for name, fn, extra in (
+        ("list", cmd_list, ()),
+        ("get", cmd_get, ("name",)),
+        ("set", cmd_set, ("name", "value")),
+    ):
+        sp = sub.add_parser(name)
+        sp.add_argument("node", help="node name, e.g. /cartesian_impedance_controller")
+        for e in extra:
+            sp.add_argument(e)
+        sp.add_argument("--timeout", type=float, default=5.0)
+        sp.set_defaults(func=fn)

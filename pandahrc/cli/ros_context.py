@@ -1,0 +1,38 @@
+"""A short-lived rclpy context and helper node for CLI verbs that talk to a running graph."""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import os
+from collections.abc import Iterator
+from typing import Any
+
+import rclpy
+from rclpy.node import Node
+
+from pandahrc.cli.errors import CliError
+from pandahrc.ros.environment import configure_dds_environment
+
+
+@contextlib.contextmanager
+def cli_node(name: str = "pandahrc_cli") -> Iterator[Node]:
+    configure_dds_environment()
+    rclpy.init(args=[])
+    node = rclpy.create_node(f"{name}_{os.getpid()}")
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def message_class(type_name: str) -> Any:
+    """``'pkg/msg/Type'`` or ``'pkg/Type'`` -> the generated class."""
+    parts = type_name.split("/")
+    if len(parts) not in (2, 3):
+        raise CliError(f"not a message type: {type_name!r}")
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.msg"), parts[-1])
+    except (ImportError, AttributeError):
+        raise CliError(f"unknown message type {type_name!r} (is its package installed?)") from None

@@ -1,0 +1,88 @@
+"""``pandahrc scenario list`` and ``pandahrc scenario run NAME ...``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from pandahrc.cli.errors import CliError
+from pandahrc.scenarios.loader import ScenarioError, list_scenarios
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    for name, desc in list_scenarios().items():
+        print(f"{name:34s} {desc}")
+    return 0
+
+
+def print_summary(summary: dict[str, Any]) -> None:
+    keys = (
+        "scenario",
+        "mode",
+        "seed",
+        "sim_duration",
+        "wall_time",
+        "real_time_factor",
+        "control_command_success_rate",
+        "digest",
+    )
+    for k in keys:
+        v = summary.get(k)
+        print(f"{k:30s} {v:.4g}" if isinstance(v, float) else f"{k:30s} {v}")
+    print("metrics:")
+    for k, v in (summary.get("metrics") or {}).items():
+        text = f"{v:.6g}" if isinstance(v, float) else json.dumps(v, default=float)
+        print(f"  {k:28s} {text}")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from pandahrc.scenarios.runner import run_scenario, write_summary
+
+    try:
+        summary = run_scenario(
+            args.name,
+            mode=args.mode,
+            seed=args.seed,
+            overrides=args.set,
+            record=args.record,
+            progress=not args.quiet,
+        )
+    except ScenarioError as exc:
+        raise CliError(str(exc)) from None
+    if args.report:
+        if not args.record:
+            raise CliError("--report needs --record PATH (the report is made from the bag)")
+        from pandahrc.report import make_report  # type: ignore[attr-defined]
+
+        make_report(args.record, args.report)
+        summary["report"] = args.report
+    if args.json:
+        write_summary(summary, args.json)
+    print_summary(summary)
+    if args.json:
+        print(f"summary written to {args.json}")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser("scenario", help="list and run scenarios")
+    sub = p.add_subparsers(dest="scenario_cmd", required=True)
+    sp = sub.add_parser("list")
+    sp.set_defaults(func=cmd_list)
+    sp = sub.add_parser("run")
+    sp.add_argument("name")
+    sp.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    sp.add_argument("--seed", type=int, default=0)
+    sp.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value (dotted path; value as YAML); repeatable",
+    )
+    sp.add_argument("--json", metavar="FILE", help="write the summary JSON here")
+    sp.add_argument("--record", metavar="PATH", help="record every topic to an MCAP bag (directory)")
+    sp.add_argument("--report", metavar="DIR", help="with --record: write report figures here")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    sp.set_defaults(func=cmd_run)

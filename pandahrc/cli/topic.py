@@ -1,0 +1,104 @@
+"""``pandahrc topic list|echo|hz``."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from pandahrc.cli.errors import CliError
+from pandahrc.cli.ros_context import cli_node, message_class
+
+
+def _discover(node: Any, wait: float) -> dict[str, list[str]]:
+    end = time.monotonic() + wait
+    found: dict[str, list[str]] = {}
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        found = dict(node.get_topic_names_and_types())
+    return found
+
+
+def _qos_for(node: Any, topic: str) -> QoSProfile:
+    infos = node.get_publishers_info_by_topic(topic)
+    best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+    return QoSProfile(
+        depth=100, reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE
+    )
+
+
+def _topic_type(node: Any, topic: str, wait: float) -> str:
+    end = time.monotonic() + wait
+    while time.monotonic() < end:
+        for name, types in node.get_topic_names_and_types():
+            if name == topic and types:
+                return types[0]
+        rclpy.spin_once(node, timeout_sec=0.05)
+    raise CliError(f"topic {topic!r} not found in the graph")
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    with cli_node() as node:
+        for name, types in sorted(_discover(node, args.wait).items()):
+            print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    return 0
+
+
+def cmd_echo(args: argparse.Namespace) -> int:
+    with cli_node() as node:
+        cls = message_class(_topic_type(node, args.topic, args.wait))
+        count = {"n": 0}
+
+        def cb(msg: Any) -> None:
+            count["n"] += 1
+            print(msg)
+            print("---")
+
+        node.create_subscription(cls, args.topic, cb, _qos_for(node, args.topic))
+        end = time.monotonic() + args.timeout if args.timeout else None
+        while rclpy.ok() and (args.count == 0 or count["n"] < args.count):
+            if end is not None and time.monotonic() > end:
+                break
+            rclpy.spin_once(node, timeout_sec=0.05)
+    return 0
+
+
+def cmd_hz(args: argparse.Namespace) -> int:
+    with cli_node() as node:
+        cls = message_class(_topic_type(node, args.topic, args.wait))
+        stamps: list[float] = []
+        node.create_subscription(
+            cls, args.topic, lambda _m: stamps.append(time.monotonic()), _qos_for(node, args.topic)
+        )
+        end = time.monotonic() + args.window
+        while rclpy.ok() and time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.01)
+        if len(stamps) < 2:
+            raise CliError(f"fewer than 2 messages on {args.topic} in {args.window} s", code=1)
+        span = stamps[-1] - stamps[0]
+        rate = (len(stamps) - 1) / span if span > 0 else float("inf")
+        print(f"average rate: {rate:.1f} Hz over {len(stamps)} messages ({span:.2f} s, wall clock)")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser("topic", help="list/echo/hz topics of the running graph")
+    sub = p.add_subparsers(dest="topic_cmd", required=True)
+    sp = sub.add_parser("list")
+    sp.add_argument("-t", "--show-types", action="store_true")
+    sp.add_argument("--wait", type=float, default=1.0, help="discovery time [s]")
+    sp.set_defaults(func=cmd_list)
+    sp = sub.add_parser("echo")
+    sp.add_argument("topic")
+    sp.add_argument("--count", type=int, default=0, help="stop after N messages (0: never)")
+    sp.add_argument("--timeout", type=float, default=0.0, help="stop after S seconds (0: never)")
+    sp.add_argument("--wait", type=float, default=3.0)
+    sp.set_defaults(func=cmd_echo)
+    sp = sub.add_parser("hz")
+    sp.add_argument("topic")
+    sp.add_argument("--window", type=float, default=3.0)
+    sp.add_argument("--wait", type=float, default=3.0)
+    sp.set_defaults(func=cmd_hz)

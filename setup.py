@@ -1,0 +1,39 @@
+"""ament_python package ``pandahrc`` (colcon on a real Jazzy install, or pip in a venv)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "pandahrc"
+
+NODES = {
+    "hardware_node": "pandahrc.nodes.hardware_node:main",
+    "cartesian_impedance_controller": "pandahrc.nodes.cartesian_impedance_controller:main",
+}
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
+        ("share/" + package_name + "/config/operators", glob("config/operators/*.yaml")),
+        ("share/" + package_name + "/config/tasks", glob("config/tasks/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="pandahrc developers",
+    maintainer_email="dev@pandahrc.invalid",
+    description="franka_ros-style pHRC controller nodes on a MuJoCo-simulated Franka Panda",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+    entry_points={
+        "console_scripts": [
+            "pandahrc = pandahrc.cli.main:main",
+            *(f"{name} = {target}" for name, target in NODES.items()),
+        ],
+    },
+)

@@ -1,0 +1,36 @@
+"""Shared test set-up: DDS stays on loopback, in a domain of this run's own."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import pytest
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
+
+
+@pytest.fixture
+def ros() -> Iterator[Any]:
+    """An initialised rclpy context for one test."""
+    import rclpy
+
+    rclpy.init(args=[])
+    try:
+        yield rclpy
+    finally:
+        rclpy.try_shutdown()
+
+
+def spin_until(executor: Any, condition: Callable[[], bool], timeout: float = 10.0) -> bool:
+    """Spin ``executor`` until ``condition()`` or ``timeout`` seconds of wall time."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if condition():
+            return True
+        executor.spin_once(timeout_sec=0.01)
+    return condition()

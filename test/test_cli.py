@@ -1,0 +1,104 @@
+"""The pandahrc CLI against running nodes: param set/get/list, topic list/hz, one-process layouts."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from pandahrc.nodes.cartesian_impedance_controller import CartesianImpedanceControllerNode
+from pandahrc.nodes.composition import make_executor
+from pandahrc.nodes.hardware_node import HardwareNode
+
+CLI = [sys.executable, "-m", "pandahrc.cli.main"]
+
+
+def _cli(*args, timeout=60):
+    return subprocess.run(
+        [*CLI, *args], capture_output=True, text=True, timeout=timeout, env=os.environ.copy()
+    )
+
+
+@pytest.fixture
+def running_chain(ros):
+    hw = HardwareNode(use_global_arguments=False)
+    ctrl = CartesianImpedanceControllerNode(use_global_arguments=False)
+    ex = make_executor()
+    ex.add_node(hw)
+    ex.add_node(ctrl)
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            ex.spin_once(timeout_sec=0.01)
+
+    t = threading.Thread(target=spin, daemon=True)
+    t.start()
+    yield hw, ctrl
+    stop.set()
+    t.join(timeout=5)
+    for n in (hw, ctrl):
+        ex.remove_node(n)
+        n.destroy_node()
+
+
+def test_param_set_get_list_via_cli(running_chain):
+    hw, ctrl = running_chain
+    r = _cli("param", "set", "/cartesian_impedance_controller", "translational_stiffness", "321.0")
+    assert r.returncode == 0, r.stderr
+    assert ctrl.law.gains.stiffness[0] == 321.0
+    r = _cli("param", "get", "/cartesian_impedance_controller", "translational_stiffness")
+    assert r.returncode == 0 and r.stdout.strip() == "321.0", (r.stdout, r.stderr)
+    r = _cli("param", "set", "/cartesian_impedance_controller", "translational_stiffness", "-1")
+    assert r.returncode == 1 and "refused" in r.stderr and "range" in r.stderr
+    assert r.stderr.count("\n") == 1  # one line, no traceback
+    r = _cli("param", "list", "/cartesian_impedance_controller")
+    assert "nullspace_stiffness" in r.stdout.split()
+
+
+def test_topic_list_and_hz(running_chain):
+    r = _cli("topic", "list", "-t", "--wait", "3")
+    assert "/joint_states [sensor_msgs/msg/JointState]" in r.stdout
+    r = _cli("topic", "hz", "/joint_states", "--window", "2")
+    assert r.returncode == 0 and "average rate" in r.stdout
+
+
+def test_unknown_node_and_scenario_give_one_line_errors():
+    r = _cli("run", "no_such_node")
+    assert r.returncode == 2 and "unknown node" in r.stderr and "Traceback" not in r.stderr
+    r = _cli("scenario", "run", "no_such_scenario")
+    assert r.returncode == 2 and "no scenario" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_one_process_per_node_layout_exchanges_messages(tmp_path):
+    """hardware_node and the controller as two processes (ros2 run style) talk over DDS."""
+    stats = tmp_path / "hw.json"
+    ctrl = subprocess.Popen([*CLI, "run", "cartesian_impedance_controller"])
+    time.sleep(1.5)
+    hw = subprocess.Popen(
+        [*CLI, "run", "hardware_node", "--ros-args", "-p", "max_sim_time:=0.5", "-p", f"stats_file:={stats}"]
+    )
+    try:
+        r = _cli(
+            "topic", "echo", "/hardware/torque_command", "--count", "1", "--wait", "10", "--timeout", "20"
+        )
+        assert "effort" in r.stdout, r.stderr
+        sim_time, deadline = 0.0, time.monotonic() + 60
+        while sim_time < 0.5 and time.monotonic() < deadline:
+            r = _cli("topic", "echo", "/hardware/status", "--count", "1", "--wait", "5", "--timeout", "10")
+            found = re.findall(r"key='time', value='([0-9.]+)'", r.stdout)
+            sim_time = float(found[0]) if found else sim_time
+    finally:
+        for p in (hw, ctrl):
+            p.send_signal(signal.SIGINT)
+        for p in (hw, ctrl):
+            p.wait(timeout=20)
+    import json
+
+    data = json.loads(stats.read_text())
+    assert data["sim_time"] >= 0.5  # lockstep across processes reached the end
+    assert data["success_rate_overall"] == 1.0
