@@ -102,3 +102,30 @@ def test_one_process_per_node_layout_exchanges_messages(tmp_path):
     data = json.loads(stats.read_text())
     assert data["sim_time"] >= 0.5  # lockstep across processes reached the end
     assert data["success_rate_overall"] == 1.0
+
+
+def test_params_file_and_launch_file_load(tmp_path):
+    """--params-file YAML in config/ is accepted by the node (one process per node launch)."""
+    stats = tmp_path / "hw.json"
+    launch = tmp_path / "launch.yaml"
+    launch.write_text(
+        "nodes:\n"
+        "  - type: cartesian_impedance_controller\n"
+        "    params_file: config/cartesian_impedance_controller.yaml\n"
+        "  - type: hardware_node\n"
+        "    params_file: config/hardware_node.yaml\n"
+        f"    parameters: {{max_sim_time: 0.3, stats_file: '{stats}'}}\n"
+    )
+    proc = subprocess.Popen([*CLI, "launch", str(launch), "--processes"])
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            r = _cli("param", "get", "/hardware", "observer_gain", "--timeout", "2")
+            if r.returncode == 0:
+                break
+        assert r.stdout.strip() == "150.0"
+        r = _cli("param", "get", "/cartesian_impedance_controller", "equilibrium_filter")
+        assert r.stdout.strip() == "0.005"
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)

@@ -113,6 +113,8 @@ class CartesianImpedanceControllerNode(Node):
         self._ref_times: list[int] = []
         self._ref_poses: list[tuple[np.ndarray, np.ndarray]] = []
         self.step_times: list[float] = []
+        self._cycle = 0
+        self._status_listened = False
 
         self.pub = self.create_publisher(JointState, topics.TORQUE_COMMAND, STATE_QOS)
         self.pub_status = self.create_publisher(Float64MultiArray, "~/status", STATE_QOS)
@@ -199,8 +201,12 @@ class CartesianImpedanceControllerNode(Node):
         )
         self._cmd.header.stamp = msg.header.stamp
         self.pub.publish(fill_joint_state(self._cmd, stamp, effort=out.tau))
-        self._status.data = np.concatenate([out.error, out.force]).tolist()
-        self.pub_status.publish(self._status)
+        self._cycle += 1
+        if self._cycle % 200 == 1:  # serialise ~/status only when someone listens
+            self._status_listened = self.pub_status.get_subscription_count() > 0
+        if self._status_listened:
+            self._status.data = np.concatenate([out.error, out.force]).tolist()
+            self.pub_status.publish(self._status)
         self.step_times.append(time.perf_counter() - t0)
 
     def destroy_node(self) -> None:

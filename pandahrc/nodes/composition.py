@@ -80,7 +80,10 @@ def spin_until_shutdown(nodes: Sequence[Node], until: Callable[[], bool] | None 
     def _sigterm(signum: int, frame: Any) -> None:
         stop["flag"] = True
 
+    # Ctrl-C and SIGTERM set a flag checked between callbacks: no KeyboardInterrupt is ever
+    # raised inside a callback, and every node's destroy_node runs (files close cleanly).
     previous = signal.signal(signal.SIGTERM, _sigterm)
+    previous_int = signal.signal(signal.SIGINT, _sigterm)
     paced = [n for n in nodes if getattr(n, "paced", False)]
     try:
         if paced:
@@ -91,6 +94,7 @@ def spin_until_shutdown(nodes: Sequence[Node], until: Callable[[], bool] | None 
         pass
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
         for node in nodes:
             executor.remove_node(node)
             node.destroy_node()
