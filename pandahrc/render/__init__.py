@@ -1,0 +1,5 @@
+"""Off-screen rendering of simulated runs (MuJoCo renderer, no display needed)."""
+
+from pandahrc.render.video import RenderUnavailable, render_video
+
+__all__ = ["RenderUnavailable", "render_video"]
