@@ -74,5 +74,7 @@ def render_video(
     renderer.close()
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    frames[0].save(out, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0, optimize=True)
+    frames[0].save(
+        out, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0, optimize=True
+    )
     return out
