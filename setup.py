@@ -9,6 +9,7 @@ package_name = "pandahrc"
 NODES = {
     "hardware_node": "pandahrc.nodes.hardware_node:main",
     "cartesian_impedance_controller": "pandahrc.nodes.cartesian_impedance_controller:main",
+    "cbf_safety_filter": "pandahrc.nodes.cbf_safety_filter:main",
 }
 
 setup(

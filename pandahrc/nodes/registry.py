@@ -11,6 +11,7 @@ NODE_TYPES: dict[str, str] = {
     "cartesian_impedance_controller": (
         "pandahrc.nodes.cartesian_impedance_controller:CartesianImpedanceControllerNode"
     ),
+    "cbf_safety_filter": "pandahrc.nodes.cbf_safety_filter:CbfSafetyFilterNode",
 }
 
 

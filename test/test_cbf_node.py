@@ -1,0 +1,164 @@
+"""The cbf_safety_filter node on real (loopback) DDS, composed with the hardware node and the
+impedance controller: bit-identical pass-through, a moving obstacle topic honoured, refusals."""
+
+from __future__ import annotations
+
+import math
+import os
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+# DDS domain: the session-wide one from conftest.py (one per test run)
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from conftest import spin_until  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
+
+from pandahrc.nodes.cartesian_impedance_controller import CartesianImpedanceControllerNode  # noqa: E402
+from pandahrc.nodes.cbf_safety_filter import STATE_LABELS, CbfSafetyFilterNode  # noqa: E402
+from pandahrc.nodes.composition import make_executor  # noqa: E402
+from pandahrc.nodes.hardware_node import STATE_QOS, HardwareNode  # noqa: E402
+from pandahrc.ros import topics  # noqa: E402
+from pandahrc.ros.conventions import stamp_to_ns  # noqa: E402
+from pandahrc.safety.barrier import barrier_value  # noqa: E402
+
+NOMINAL = "/cbf_safety_filter/nominal_torque"
+
+
+@pytest.fixture
+def chain(ros):
+    made = []
+
+    def build(filter_params):
+        hw = HardwareNode(use_global_arguments=False)
+        ctrl = CartesianImpedanceControllerNode(
+            use_global_arguments=False,
+            cli_args=["--ros-args", "-r", f"{topics.TORQUE_COMMAND}:={NOMINAL}"],
+            parameter_overrides=[Parameter("translational_stiffness", value=250.0)],
+        )
+        flt = CbfSafetyFilterNode(use_global_arguments=False, parameter_overrides=filter_params)
+        tester = ros.create_node("cbf_tester")
+        rec = {"nominal": {}, "filtered": {}, "state": []}
+        tester.create_subscription(
+            JointState,
+            NOMINAL,
+            lambda m: rec["nominal"].__setitem__(stamp_to_ns(m.header.stamp), list(m.effort)),
+            STATE_QOS,
+        )
+        tester.create_subscription(
+            JointState,
+            topics.TORQUE_COMMAND,
+            lambda m: rec["filtered"].__setitem__(stamp_to_ns(m.header.stamp), list(m.effort)),
+            STATE_QOS,
+        )
+        tester.create_subscription(
+            Float64MultiArray,
+            "/cbf_safety_filter/state",
+            lambda m: rec["state"].append(list(m.data)),
+            STATE_QOS,
+        )
+        ex = make_executor()
+        for n in (hw, ctrl, flt, tester):
+            ex.add_node(n)
+        made.append((ex, (hw, ctrl, flt, tester)))
+        return hw, flt, tester, ex, rec
+
+    yield build
+    for ex, nodes in made:
+        for n in nodes:
+            ex.remove_node(n)
+            n.destroy_node()
+
+
+def _set(node, ex, params):
+    client = node.create_client(SetParameters, "/cbf_safety_filter/set_parameters")
+    assert client.wait_for_service(timeout_sec=5.0)
+    fut = client.call_async(SetParameters.Request(parameters=[p.to_parameter_msg() for p in params]))
+    assert spin_until(ex, fut.done, 5.0)
+    return fut.result().results[0]
+
+
+def test_disabled_and_far_obstacle_pass_through_bit_identical(chain):
+    hw, flt, tester, ex, rec = chain(
+        [Parameter("enabled", value=False), Parameter("sphere_obstacles", value=[2.0, 2.0, 2.0, 0.1])]
+    )
+    assert spin_until(ex, lambda: hw.plant.time_ns >= 200_000_000, 30.0)
+    common = sorted(set(rec["nominal"]) & set(rec["filtered"]))
+    assert len(common) > 150
+    assert all(rec["nominal"][k] == rec["filtered"][k] for k in common)  # exact equality of floats
+    assert hw.plant.state.control_command_success_rate == 1.0  # the chain runs lockstep through the filter
+    # enabled with a far obstacle: still bit-identical, and the filter evaluates h
+    assert _set(tester, ex, [Parameter("enabled", value=True)]).successful
+    t_on = hw.plant.time_ns
+    rec["state"].clear()
+    assert spin_until(ex, lambda: hw.plant.time_ns >= t_on + 200_000_000, 30.0)
+    later = [k for k in sorted(set(rec["nominal"]) & set(rec["filtered"])) if k > t_on + 10_000_000]
+    assert len(later) > 150
+    assert all(rec["nominal"][k] == rec["filtered"][k] for k in later)
+    h_min = rec["state"][-1][STATE_LABELS.index("h_min")]
+    assert math.isfinite(h_min) and h_min > 5.0
+
+
+def test_moving_obstacle_topic_is_honoured_and_bad_parameters_refused(chain):
+    hw, flt, tester, ex, rec = chain(
+        [
+            Parameter("mode", value="cartesian"),
+            Parameter("sphere_obstacles", value=[2.0, 2.0, 2.0, 0.0]),
+            Parameter("obstacle_names", value=["egg"]),
+        ]
+    )
+    pub = tester.create_publisher(MarkerArray, "/cbf_safety_filter/obstacles", 10)
+    assert spin_until(ex, lambda: hw.plant.time_ns >= 100_000_000 and pub.get_subscription_count() > 0, 30.0)
+    ee = hw.plant.state.ee_position.copy()
+
+    def move(center):
+        m = Marker()
+        m.ns, m.type, m.action = "egg", Marker.SPHERE, Marker.ADD
+        m.header.stamp = tester.get_clock().now().to_msg()
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(c) for c in center)
+        m.pose.orientation.w = 1.0
+        m.scale.x = m.scale.y = m.scale.z = 0.0
+        pub.publish(MarkerArray(markers=[m]))
+
+    # 1) 0.2 m below the hand: h follows the new pose (Eq. 31 at rest: sqrt(2 a_br (d - D_s)))
+    target = ee - np.array([0.0, 0.0, 0.2])
+    move(target)
+    expected = barrier_value(ee - target, np.zeros(3), 0.05, 10.0)
+    assert spin_until(ex, lambda: rec["state"] and abs(rec["state"][-1][0] - expected) < 0.05, 10.0), rec[
+        "state"
+    ][-1][0]
+    # 2) inside D_s (3 cm below the TCP): the constraint acts, the command differs from the nominal
+    move(ee - np.array([0.0, 0.0, 0.03]))
+    t_move = hw.plant.time_ns
+    assert spin_until(
+        ex, lambda: rec["state"] and rec["state"][-1][STATE_LABELS.index("active")] == 1.0, 10.0
+    )
+    assert spin_until(ex, lambda: hw.plant.time_ns >= t_move + 100_000_000, 20.0)
+    changed = [
+        k
+        for k in set(rec["nominal"]) & set(rec["filtered"])
+        if k > t_move and rec["nominal"][k] != rec["filtered"][k]
+    ]
+    assert len(changed) > 20
+    # the filter pushes the hand up, away from the obstacle below it
+    assert hw.plant.state.ee_position[2] > ee[2] + 1e-3
+
+    # 3) refusals with reasons; nothing changes
+    before = flt.cartesian.params
+    for bad, reason in (
+        (Parameter("braking_acceleration", value=-1.0), "a_br"),
+        (Parameter("exponent", value=2), "odd"),
+        (Parameter("safety_distance", value=0.0), "D_s"),
+        (Parameter("gamma", value=0.0), "gamma"),
+        (Parameter("tank_floor", value=-0.1), "floor"),
+        (Parameter("sphere_obstacles", value=[0.0, 0.0, 0.5]), "values"),
+        (Parameter("mode", value="sideways"), "one of"),
+    ):
+        result = _set(tester, ex, [bad])
+        assert not result.successful, bad.name
+        assert reason in result.reason, result.reason
+    assert flt.cartesian.params is before
