@@ -17,6 +17,7 @@ The hardware starts stepping only once every subscriber has matched its publishe
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import importlib
 import time
 from dataclasses import dataclass
@@ -169,7 +170,8 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
         if ctx.record:
             from pandahrc.bags.recorder import Recorder  # optional: the bag package
 
-            recorder = Recorder("scenario_recorder", ctx.record, topics=None, use_sim_time=False)
+            # log_time = simulated time (the hardware's /clock), as rosbag2 does under sim time
+            recorder = Recorder("scenario_recorder", ctx.record, topics=None, use_sim_time=True)
             nodes.append(recorder)
         for n in nodes:
             executor.add_node(n)
@@ -215,11 +217,7 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
             "rejected_commands": hw.rejected,
         }
         if record_stats is not None:
-            extra["recording"] = (
-                record_stats
-                if isinstance(record_stats, dict)
-                else getattr(record_stats, "__dict__", str(record_stats))
-            )
+            extra["recording"] = dataclasses.asdict(record_stats)
         return ScenarioOutcome(
             metrics=metrics,
             sim_duration=hw.plant.time_ns * 1e-9,

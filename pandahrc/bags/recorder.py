@@ -1,0 +1,356 @@
+"""Recorder: an rclpy node that records topics, as raw CDR bytes, into a rosbag2-compatible bag.
+
+Composed in another process (what the scenario runner's ``--record PATH`` does)::
+
+    from pandahrc.bags.recorder import Recorder
+    rec = Recorder("scenario_recorder", "runs/push1", topics=None, exclude=r"^/ground_truth/",
+                   use_sim_time=False)
+    executor.add_node(rec)          # any executor (EventsExecutor, SingleThreaded, ...)
+    ... spin until rec.ready() ...  # optional: every visible topic subscribed and matched
+    ... run the experiment ...
+    stats = rec.close()             # RecordStats: counts and drops per topic; file is finished
+    rec.destroy_node()              # also closes, if close() was not called
+
+Standalone (``pandahrc bag record``): :func:`record` spins a Recorder until ``--duration``,
+Ctrl-C or SIGTERM and always finishes the file.
+
+Behaviour:
+
+* ``topics=None`` records every topic (hidden ``_``-topics excepted), ``topics=[...]`` the listed
+  ones; ``exclude`` is a regular expression (``re.search``) removing topics from either.
+* New topics are discovered every ``discovery_period`` seconds (wall time). A topic is
+  subscribed once it has a publisher, with a QoS that matches all publishers (best-effort if any
+  publisher is, transient-local only if all are), and re-subscribed if a later publisher needs
+  a weaker QoS. ``offered_qos_profiles`` are those of the publishers.
+* The callback only appends ``(channel, log_time, publish_time, bytes)`` to the writer's queue
+  (:class:`~pandahrc.bags.writer.BagWriter`); a full queue drops and counts, never blocks.
+* ``log_time`` is the DDS receive time, or with ``use_sim_time=True`` the node's ROS time (the
+  latest ``/clock``); messages before the first ``/clock`` are skipped and counted.
+  ``publish_time`` is the sender's DDS source time stamp.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import re
+import signal
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription
+from rclpy.task import Future
+
+from pandahrc.bags.errors import BagError
+from pandahrc.bags.qos import profiles_to_yaml, subscription_qos
+from pandahrc.bags.types import message_class, normalize_type
+from pandahrc.bags.writer import BagWriter, WriteStats
+
+
+@dataclass
+class RecordStats:
+    """Result of :meth:`Recorder.close` (JSON-friendly: plain str/int/dict/list fields)."""
+
+    path: str
+    mcap_path: str
+    counts: dict[str, int] = field(default_factory=dict)  # messages written per topic
+    drops: dict[str, int] = field(default_factory=dict)  # dropped, queue full
+    start_ns: int = 0
+    end_ns: int = 0
+    skipped_before_clock: int = 0  # use_sim_time: messages logged at time 0, before the first /clock
+    unknown_types: dict[str, str] = field(default_factory=dict)  # topic -> type not installed
+    missing_topics: list[str] = field(default_factory=list)  # requested but never published
+
+    @property
+    def message_count(self) -> int:
+        return sum(self.counts.values())
+
+    @property
+    def dropped(self) -> int:
+        return sum(self.drops.values())
+
+    @property
+    def duration_s(self) -> float:
+        return max(0, self.end_ns - self.start_ns) * 1e-9
+
+    def summary_line(self) -> str:
+        """One human line, e.g. for the CLI."""
+        text = (f"recorded {self.message_count} messages on {len(self.counts)} topics "
+                f"({self.duration_s:.3f} s) to {self.path}")
+        if self.dropped:
+            text += f"; DROPPED {self.dropped} (writer queue full)"
+        if self.skipped_before_clock:
+            text += f"; {self.skipped_before_clock} logged at t=0 before the first /clock"
+        if self.unknown_types:
+            text += f"; not recorded (type not installed): {', '.join(sorted(self.unknown_types))}"
+        if self.missing_topics:
+            text += f"; never published: {', '.join(self.missing_topics)}"
+        return text
+
+
+def _is_hidden(topic: str) -> bool:
+    return any(part.startswith("_") for part in topic.split("/") if part)
+
+
+@dataclass
+class _Recorded:
+    type_name: str
+    channel_id: int
+    subscription: Subscription
+    qos: QoSProfile
+    publishers: int
+
+
+class Recorder(Node):
+    """Records topics into a bag (see the module docstring for the full contract)."""
+
+    def __init__(
+        self,
+        node_name: str = "pandahrc_recorder",
+        output_path: str | Path = "pandahrc_bag",
+        topics: Sequence[str] | None = None,
+        exclude: str | None = None,
+        use_sim_time: bool = False,
+        *,
+        discovery_period: float = 0.25,
+        queue_size: int = 200_000,
+        depth: int = 1000,
+        flush_period: float = 1.0,
+        **node_kwargs: Any,
+    ) -> None:
+        try:
+            self._exclude = re.compile(exclude) if exclude else None
+        except re.error as exc:
+            raise BagError(f"bad --exclude regular expression {exclude!r}: {exc}") from None
+        overrides = list(node_kwargs.pop("parameter_overrides", None) or [])
+        overrides.append(Parameter("use_sim_time", Parameter.Type.BOOL, bool(use_sim_time)))
+        super().__init__(node_name, parameter_overrides=overrides, **node_kwargs)
+        self._wanted = None if topics is None else [t if t.startswith("/") else "/" + t for t in topics]
+        self._use_sim_time = bool(use_sim_time)
+        self._depth = int(depth)
+        try:
+            self._writer = BagWriter(output_path, queue_size=queue_size, flush_period=flush_period)
+        except BaseException:
+            super().destroy_node()
+            raise
+        self._recorded: dict[str, _Recorded] = {}
+        self._unknown: dict[str, str] = {}
+        self._skipped = [0]
+        self._discovered_once = False
+        self._stats: RecordStats | None = None
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(discovery_period, self.discover, clock=self._steady)
+        self.discover()
+
+    # -- discovery -------------------------------------------------------------------------
+    @property
+    def output_path(self) -> Path:
+        return self._writer.path
+
+    def _wants(self, topic: str) -> bool:
+        if self._wanted is not None:
+            if topic not in self._wanted:
+                return False
+        elif _is_hidden(topic):
+            return False
+        return not (self._exclude and self._exclude.search(topic))
+
+    def discover(self) -> None:
+        """Subscribe to new matching topics; adapt QoS to new publishers. Called periodically."""
+        if self._stats is not None:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if not types or topic in self._unknown or not self._wants(topic):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            known = self._recorded.get(topic)
+            if known is None:
+                self._subscribe(topic, types, publishers)
+            elif len(publishers) != known.publishers:
+                self._adapt(topic, known, publishers)
+        self._discovered_once = True
+
+    def _subscribe(self, topic: str, types: list[str], publishers: list[Any]) -> None:
+        type_name = normalize_type(types[0])
+        if len(types) > 1:
+            self.get_logger().warning(f"{topic} has several types {types}; recording {type_name}")
+        try:
+            cls = message_class(type_name)
+        except BagError:
+            self._unknown[topic] = type_name
+            self.get_logger().warning(f"not recording {topic}: message type {type_name} is not installed")
+            return
+        offered = [p.qos_profile for p in publishers]
+        type_hash = str(publishers[0].topic_type_hash)
+        channel_id = self._writer.add_topic(topic, type_name, profiles_to_yaml(offered),
+                                            "" if type_hash == "INVALID" else type_hash)
+        qos = subscription_qos(offered, self._depth)
+        sub = self._create_raw_subscription(cls, topic, channel_id, qos)
+        self._recorded[topic] = _Recorded(type_name, channel_id, sub, qos, len(publishers))
+
+    def _adapt(self, topic: str, known: _Recorded, publishers: list[Any]) -> None:
+        offered = [p.qos_profile for p in publishers]
+        self._writer.update_topic_qos(topic, profiles_to_yaml(offered))
+        known.publishers = len(publishers)
+        needed = subscription_qos(offered, self._depth)
+        weaker_reliability = (known.qos.reliability == ReliabilityPolicy.RELIABLE
+                              and needed.reliability == ReliabilityPolicy.BEST_EFFORT)
+        weaker_durability = (known.qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                             and needed.durability == DurabilityPolicy.VOLATILE)
+        if weaker_reliability or weaker_durability:
+            self.destroy_subscription(known.subscription)
+            known.subscription = self._create_raw_subscription(
+                message_class(known.type_name), topic, known.channel_id, needed)
+            known.qos = needed
+
+    def _create_raw_subscription(
+        self, cls: Any, topic: str, channel_id: int, qos: QoSProfile
+    ) -> Subscription:
+        put = self._writer.put
+        skipped = self._skipped
+        now = self.get_clock().now if self._use_sim_time else None
+
+        def on_message(data: Any, info: Any = None) -> None:
+            if info is None:  # rclpy 7.1.6 EventsExecutor passes (data, info) as one tuple
+                data, info = data
+            if now is not None:
+                # as rosbag2: ROS time, which is 0 until the first /clock arrives (the lockstep
+                # hardware's initial state is at sim time 0, so nothing is misplaced)
+                log_time = now().nanoseconds
+                if log_time == 0:
+                    skipped[0] += 1
+            else:
+                log_time = info["received_timestamp"]
+            put(channel_id, log_time, info["source_timestamp"], data)
+
+        sub = self.create_subscription(cls, topic, on_message, qos, raw=True)
+        # the callback takes an optional 2nd argument, so rclpy would call it with the message
+        # only; ask for the message info explicitly (both executors honour this flag)
+        sub._callback_type = Subscription.CallbackType.WithMessageInfo  # noqa: SLF001
+        return sub
+
+    def ready(self) -> bool:
+        """True once every matching topic that has publishers is subscribed and matched.
+
+        With an explicit topic list, every listed topic must be subscribed and matched.
+        """
+        self.discover()
+        if not self._discovered_once:
+            return False
+        if self._wanted is not None:
+            wanted = [t for t in self._wanted if self._wants(t) and t not in self._unknown]
+            if any(t not in self._recorded for t in wanted):
+                return False
+        return all(r.subscription.get_publisher_count() > 0 for r in self._recorded.values())
+
+    @property
+    def recorded_topics(self) -> list[str]:
+        return sorted(self._recorded)
+
+    # -- closing -------------------------------------------------------------------------------
+    def close(self) -> RecordStats:
+        """Stop recording and finish the bag (summary, metadata); idempotent."""
+        if self._stats is not None:
+            return self._stats
+        for rec in self._recorded.values():
+            with contextlib.suppress(Exception):  # context already shut down: nothing to stop
+                self.destroy_subscription(rec.subscription)
+        with contextlib.suppress(Exception):
+            self.destroy_timer(self._timer)
+        written: WriteStats = self._writer.close()
+        stats = RecordStats(
+            path=written.path,
+            mcap_path=written.mcap_path,
+            counts=dict(written.counts),
+            drops=dict(written.drops),
+            start_ns=written.start_ns,
+            end_ns=written.end_ns,
+            skipped_before_clock=self._skipped[0],
+            unknown_types=dict(self._unknown),
+            missing_topics=[t for t in (self._wanted or [])
+                            if t not in self._recorded and t not in self._unknown],
+        )
+        self._stats = stats
+        if stats.dropped:
+            self.get_logger().warning(
+                f"recorder dropped {stats.dropped} messages (queue full): {stats.drops}")
+        return stats
+
+    def destroy_node(self) -> None:
+        try:
+            self.close()
+        finally:
+            super().destroy_node()
+
+
+def _make_executor() -> Any:
+    try:
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    except ImportError:  # older rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor()
+
+
+def record(
+    output_path: str | Path,
+    topics: Sequence[str] | None = None,
+    exclude: str | None = None,
+    duration: float | None = None,
+    use_sim_time: bool = False,
+    node_name: str = "pandahrc_bag_recorder",
+) -> RecordStats:
+    """Record until ``duration`` [s wall] elapsed, Ctrl-C or SIGTERM; the bag is always finished."""
+    own_context = not rclpy.ok()
+    if own_context:
+        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    done: Future = Future()
+
+    def _on_signal(signum: int, frame: Any) -> None:
+        if not done.done():
+            done.set_result(signum)
+
+    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    recorder: Recorder | None = None
+    stats: RecordStats | None = None
+    executor = None
+    try:
+        recorder = Recorder(node_name, output_path, topics=topics, exclude=exclude, use_sim_time=use_sim_time,
+                            use_global_arguments=False)
+        executor = _make_executor()  # the EventsExecutor stops spinning on SIGINT/SIGTERM itself
+        executor.add_node(recorder)
+        deadline = None if duration is None else time.monotonic() + float(duration)
+        while not done.done() and rclpy.ok():
+            remaining = None if deadline is None else deadline - time.monotonic()
+            if remaining is not None and remaining <= 0:
+                break
+            # always a finite timeout: EventsExecutor (rclpy 7.1.6) never returns without one
+            executor.spin_until_future_complete(done, timeout_sec=min(0.5, remaining or 0.5))
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        stats = recorder.close() if recorder is not None else None
+        if executor is not None and recorder is not None:
+            with contextlib.suppress(Exception):  # executor already shut down by a signal
+                executor.remove_node(recorder)
+            executor.shutdown()
+        if recorder is not None:
+            recorder.destroy_node()
+        if own_context:
+            rclpy.try_shutdown()
+    assert stats is not None
+    return stats

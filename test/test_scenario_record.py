@@ -1,0 +1,23 @@
+"""Recording a composed 1 kHz lockstep scenario loses no message and does not change the physics."""
+
+from pandahrc.bags.info import bag_info
+from pandahrc.ros import topics
+from pandahrc.scenarios.runner import run_scenario
+
+
+def test_record_every_topic_loses_nothing_and_keeps_the_digest(tmp_path):
+    bag = tmp_path / "push"
+    overrides = ["duration=0.6", "script.0.t=0.2", "script.0.duration=0.2"]
+    recorded = run_scenario("impedance_push", seed=1, overrides=overrides, record=str(bag))
+    plain = run_scenario("impedance_push", seed=1, overrides=overrides)
+    assert recorded["digest"] == plain["digest"]  # the recorder only listens
+    stats = recorded["recording"]
+    assert sum(stats["drops"].values()) == 0
+    counts = {t.name: t.count for t in bag_info(bag).topics}
+    # every stepped state (600) plus the initial one, on every 1 kHz topic of the chain
+    one_khz = (topics.JOINT_STATES, topics.CURRENT_POSE, topics.EXTERNAL_WRENCH, topics.CLOCK,
+               topics.EXTERNAL_JOINT_TORQUES, topics.DESIRED_JOINT_STATES, topics.GT_APPLIED_WRENCH,
+               topics.GT_CONTACT_WRENCH, topics.GT_EXTERNAL_JOINT_TORQUES, topics.GT_FRICTION_TORQUES,
+               topics.TORQUE_COMMAND, topics.APPLIED_WRENCH)
+    for topic in one_khz:
+        assert counts[topic] == 601, (topic, counts[topic])
