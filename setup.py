@@ -10,6 +10,7 @@ NODES = {
     "hardware_node": "pandahrc.nodes.hardware_node:main",
     "cartesian_impedance_controller": "pandahrc.nodes.cartesian_impedance_controller:main",
     "cbf_safety_filter": "pandahrc.nodes.cbf_safety_filter:main",
+    "mpvi_controller": "pandahrc.nodes.mpvi_controller:main",
 }
 
 setup(

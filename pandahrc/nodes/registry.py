@@ -12,6 +12,7 @@ NODE_TYPES: dict[str, str] = {
         "pandahrc.nodes.cartesian_impedance_controller:CartesianImpedanceControllerNode"
     ),
     "cbf_safety_filter": "pandahrc.nodes.cbf_safety_filter:CbfSafetyFilterNode",
+    "mpvi_controller": "pandahrc.nodes.mpvi_controller:MpviControllerNode",
 }
 
 

@@ -1,0 +1,294 @@
+"""``pandahrc bench mpvi-qp``: the MPVI QP (Paper VI Eq. 44) on proxsuite vs other PyPI QP solvers.
+
+One closed-loop run of the free-motion avoidance (Sec. 6.2-6.3 geometry, started closer to the
+obstacle so that the run is short) records every active QP ``(H, C, u)`` and the whole-step time
+breakdown of :class:`pandahrc.mpvi.MpviController` (model update, condensing, QP, other). Then,
+in the same process, every recorded problem is solved in sequence by:
+
+- ``proxsuite`` dense, created once, ``update`` + ``solve`` warm-started from the previous result
+  (what the controller does), and cold (``init`` + ``solve`` per problem);
+- ``osqp`` (sparse ADMM), set up once, ``update`` + ``solve`` warm-started;
+- ``quadprog`` (Goldfarb-Idnani dual active set, dense, no warm start);
+- ``daqp`` (dual active set, dense, no warm start).
+
+Reported: per solver the median / p99 solve wall time (Python call included, as the controller
+pays it), the ratio of its median to proxsuite-warm's, the largest distance of its solution to
+quadprog's (exact active-set solution; [N], the decision variable is a force) and the largest
+constraint violation (rows have unit norm: [m]). The machine is shared: the JSON records the
+load average; numbers move with it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from typing import Any
+
+import numpy as np
+
+from pandahrc.bench.machine import machine_info
+
+_INF = 1e20
+
+
+def _stats(values: list[float] | np.ndarray) -> dict[str, float | None]:
+    arr = np.asarray(values, dtype=float)
+    if arr.size == 0:
+        return {"median": None, "p99": None, "mean": None, "min": None}
+    return {
+        "median": float(np.median(arr)),
+        "p99": float(np.percentile(arr, 99)),
+        "mean": float(np.mean(arr)),
+        "min": float(np.min(arr)),
+    }
+
+
+def record(
+    sim_time: float, seed: int = 0, progress: bool = True
+) -> tuple[list[tuple[Any, ...]], dict[str, Any]]:
+    """Closed-loop MPVI run; returns the recorded problems and the step-time breakdown."""
+    from pandahrc.geometry import Sphere
+    from pandahrc.model.dynamics import RobotModel
+    from pandahrc.mpvi import MpviController, MpviInputs, MpviParameters, PathReference, QpStatus
+    from pandahrc.mpvi.controller import orientation_of
+    from pandahrc.mpvi.inverse_kinematics import ee_start_configuration
+    from pandahrc.plant.simulated_panda import PlantConfig, SimulatedPanda
+
+    rho0 = np.array([0.358, -0.2, 0.395])
+    delta = np.array([0.1, 0.5, 0.1])
+    start = rho0 + 0.3 * delta
+    reference = PathReference.linear_ramp(start, rho0 + delta, 7.0)
+    params = MpviParameters(obstacles=(Sphere("obstacle", [0.4, 0.0, 0.45], 0.0),), gamma=5.0)
+    model = RobotModel()
+    plant = SimulatedPanda(PlantConfig(q0=ee_start_configuration(model, start), seed=seed))
+    law = MpviController(params)
+    law.timings = {}
+    law._problem.recorded = []
+    s = plant.state
+    dyn = model.compute(s.q, s.dq)
+    orientation = orientation_of(dyn)
+    law.reset(MpviInputs(s.q, s.dq, dyn, 0.0, reference, orientation, np.zeros(3)))
+    n = int(round(sim_time * 1000))
+    status, dyn_times, cpu_times = np.zeros(n, dtype=int), np.zeros(n), np.zeros(n)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc="recording MPVI problems", unit="ms", leave=False)
+    for k in range(n):
+        t0 = time.perf_counter()
+        dyn = model.compute(s.q, s.dq)
+        dyn_times[k] = time.perf_counter() - t0
+        c0 = time.thread_time()
+        out = law.compute(MpviInputs(s.q, s.dq, dyn, k * 1e-3, reference, orientation, s.wrench_ext_hat[:3]))
+        cpu_times[k] = time.thread_time() - c0
+        status[k] = int(out.status)
+        plant.submit("torque", out.tau)
+        s = plant.step()
+        if bar is not None and k % 200 == 0:
+            bar.update(200)
+    if bar is not None:
+        bar.close()
+    timings = {key: np.asarray(v) for key, v in law.timings.items()}
+    active = status == int(QpStatus.SOLVED)
+    breakdown = {
+        "all_steps": {key: _stats(v) for key, v in timings.items()},
+        "active_steps": {key: _stats(v[active]) for key, v in timings.items()},
+        "dynamics": _stats(dyn_times),
+        # CPU time of the whole step (excludes the time the shared cores spent on other processes)
+        "step_cpu_time_all": _stats(cpu_times),
+        "step_cpu_time_active": _stats(cpu_times[active]),
+        "active_fraction": float(np.mean(active)),
+        "steps": int(n),
+        "condensed_rebuilds": int(law._problem.builds),
+        "fallbacks": int(law.fallbacks),
+    }
+    return list(law._problem.recorded), breakdown
+
+
+def _proxsuite(problems: list[tuple[Any, ...]], warm: bool) -> tuple[list[float], list[np.ndarray]]:
+    import proxsuite
+
+    H0, C0, _ = problems[0]
+    n, m = H0.shape[0], C0.shape[0]
+    lower = np.full(m, -_INF)
+    g = np.zeros(n)
+    times, xs = [], []
+    qp = None
+    for i, (H, C, u) in enumerate(problems):
+        t0 = time.perf_counter()
+        if qp is None or not warm:
+            qp = proxsuite.proxqp.dense.QP(n, 0, m)
+            qp.settings.eps_abs, qp.settings.eps_rel = 1e-6, 0.0
+            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.init(H, g, None, None, C, lower, u)
+        else:
+            same_H = np.array_equal(H, problems[i - 1][0])
+            if same_H:
+                qp.update(C=C, u=u, update_preconditioner=False)
+            else:
+                qp.update(H=H, C=C, u=u, update_preconditioner=False)
+        qp.solve()
+        times.append(time.perf_counter() - t0)
+        xs.append(qp.results.x.copy())
+    return times, xs
+
+
+def _osqp(problems: list[tuple[Any, ...]]) -> tuple[list[float], list[np.ndarray]]:
+    import osqp
+    import scipy.sparse as sp
+
+    H0, C0, u0 = problems[0]
+    n, m = H0.shape[0], C0.shape[0]
+    P = sp.csc_matrix(np.triu(H0) + 1e-30 * np.triu(np.ones((n, n))))
+    A = sp.csc_matrix(C0 + 1e-30)
+    solver = osqp.OSQP()
+    solver.setup(
+        P=P,
+        q=np.zeros(n),
+        A=A,
+        l=np.full(m, -np.inf),
+        u=u0,
+        eps_abs=1e-6,
+        eps_rel=0.0,
+        verbose=False,
+        warm_starting=True,
+        polishing=True,
+        max_iter=20000,
+    )
+    times, xs = [], []
+    for H, C, u in problems:
+        Px = sp.csc_matrix(np.triu(H) + 1e-30 * np.triu(np.ones((n, n)))).data
+        Ax = sp.csc_matrix(C + 1e-30).data
+        t0 = time.perf_counter()
+        solver.update(Px=Px, Ax=Ax, u=u)
+        res = solver.solve()
+        times.append(time.perf_counter() - t0)
+        xs.append(np.asarray(res.x, dtype=float))
+    return times, xs
+
+
+def _quadprog(problems: list[tuple[Any, ...]]) -> tuple[list[float], list[np.ndarray]]:
+    import quadprog
+
+    times, xs = [], []
+    for H, C, u in problems:
+        n = H.shape[0]
+        t0 = time.perf_counter()
+        x = quadprog.solve_qp(H, np.zeros(n), -C.T, -u)[0]  # C.T x >= b form
+        times.append(time.perf_counter() - t0)
+        xs.append(x)
+    return times, xs
+
+
+def _daqp(problems: list[tuple[Any, ...]]) -> tuple[list[float], list[np.ndarray]]:
+    import daqp
+
+    times, xs = [], []
+    for H, C, u in problems:
+        n, m = H.shape[0], C.shape[0]
+        lower = np.full(m, -1e30)
+        sense = np.zeros(m, dtype=np.int32)
+        t0 = time.perf_counter()
+        x, _, flag, _ = daqp.solve(H, np.zeros(n), C, u, lower, sense)
+        times.append(time.perf_counter() - t0)
+        xs.append(np.asarray(x, dtype=float) if flag >= 1 else np.full(n, np.nan))
+    return times, xs
+
+
+def compare(problems: list[tuple[Any, ...]]) -> dict[str, Any]:
+    ref_t, prox_x = _proxsuite(problems, warm=True)
+    _, ref_x = _quadprog(problems)  # exact active-set solutions: the accuracy reference
+    results: dict[str, Any] = {}
+    runners = {
+        "proxsuite_warm": lambda: (ref_t, prox_x),
+        "proxsuite_cold": lambda: _proxsuite(problems, warm=False),
+        "osqp_warm": lambda: _osqp(problems),
+        "quadprog": lambda: _quadprog(problems),
+        "daqp": lambda: _daqp(problems),
+    }
+    base = float(np.median(ref_t))
+    for name, run in runners.items():
+        try:
+            times, xs = run()
+        except Exception as exc:  # a solver that is missing or fails is reported, not fatal
+            results[name] = {"error": f"{type(exc).__name__}: {exc}"}
+            continue
+        dist = [float(np.max(np.abs(x - r))) for x, r in zip(xs, ref_x, strict=True)]
+        viol = [float(np.max(C @ x - u)) for x, (_, C, u) in zip(xs, problems, strict=True)]
+        stats = _stats(times)
+        results[name] = {
+            "solve_time": stats,
+            "ratio_to_proxsuite_warm": (stats["median"] / base) if stats["median"] and base > 0 else None,
+            "max_distance_to_quadprog": float(np.nanmax(dist)),
+            "median_distance_to_quadprog": float(np.nanmedian(dist)),
+            "max_constraint_violation": float(np.nanmax(viol)),
+            "failures": int(np.sum(~np.isfinite(dist))),
+        }
+    return results
+
+
+def handler(args: argparse.Namespace) -> int:
+    info = machine_info()
+    problems, breakdown = record(args.sim_time, args.seed, progress=not args.no_progress)
+    if not problems:
+        print("no active QP recorded")
+        return 1
+    n, m = problems[0][0].shape[0], problems[0][1].shape[0]
+    solvers = compare(problems)
+    load = os.getloadavg()[0]
+    out = {
+        "benchmark": "mpvi-qp",
+        "machine": info,
+        "load_average_1min_at_end": load,
+        "note": "2 shared cores; other processes load them while this runs (see load averages)",
+        "problems": len(problems),
+        "variables": n,
+        "constraints": m,
+        "step_breakdown": breakdown,
+        "solvers": solvers,
+    }
+    print(
+        f"MPVI QP: {len(problems)} recorded problems, {n} variables, {m} inequality rows "
+        f"(load {info['load_average_1min_at_start']:.1f} -> {load:.1f})"
+    )
+    for name, r in solvers.items():
+        if "error" in r:
+            print(f"  {name:16s} error: {r['error']}")
+            continue
+        st = r["solve_time"]
+        print(
+            f"  {name:16s} median {st['median'] * 1e6:8.1f} us  p99 {st['p99'] * 1e6:8.1f} us  "
+            f"x{r['ratio_to_proxsuite_warm']:.2f}  |x - x_quadprog| {r['max_distance_to_quadprog']:.1e}  "
+            f"viol {r['max_constraint_violation']:.1e}"
+        )
+    for scope in ("step_cpu_time_all", "step_cpu_time_active"):
+        v = breakdown[scope]
+        print(f"  {scope}: median {v['median'] * 1e6:.1f} us  p99 {v['p99'] * 1e6:.1f} us")
+    for scope in ("all_steps", "active_steps"):
+        parts = breakdown[scope]
+        print(
+            f"  step ({scope}): "
+            + ", ".join(
+                f"{k} {v['median'] * 1e6:.1f}/{v['p99'] * 1e6:.1f} us"
+                for k, v in parts.items()
+                if v["median"] is not None
+            )
+        )
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=2)
+    return 0
+
+
+def register(bench_subparsers: Any) -> None:
+    p = bench_subparsers.add_parser(
+        "mpvi-qp", help="MPVI QP: proxsuite vs osqp/quadprog/daqp; step breakdown"
+    )
+    p.add_argument("--json", metavar="FILE")
+    p.add_argument("--sim-time", type=float, default=4.0, help="simulated seconds of the recording run")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=handler)

@@ -1,0 +1,316 @@
+"""MPVI on the Panda: one 1 kHz cycle of Paper VI Eq. 44 with the first input applied, as a control law.
+
+Per cycle (:meth:`MpviController.compute`):
+
+1. state: ``rho``, ``rho_dot = J_t dq``; reference ``rho_d, rho_d_dot`` at ``t + j T_s``, j = 0..h;
+   error ``x_k = [rho_d - rho, rho_d_dot - rho_dot]`` (Eq. 8);
+2. human-force prediction ``U^r`` at ``t + j T_s``, j = 0..h-1 (Eqs. 45-46, 76-77);
+3. model update: ``W = J_t M^-1 J_t^T``, modal decomposition, ZOH (Eqs. 10-11, 41-42);
+4. condensing and barrier rows at every horizon step (Eqs. 49-55), QP (44) on proxsuite;
+5. first input applied: ``F = F_ref + [Delta u, 0]`` with ``F_ref = K (p_d - p) + D (v_d - v)`` the
+   reference impedance force (Eq. 7, gravity excluded as the robot adds it) and
+   ``Delta u = -V u_tilde_0`` (:mod:`pandahrc.mpvi.problem`); torque
+   ``tau = J^T F + null-space posture + C dq`` (the Cartesian impedance law, rate-limited).
+
+Fallback (documented, counted in ``fallbacks``): when proxsuite reports the QP infeasible (only
+possible with a finite ``max_correction``) or not converged, the command is the 1-step SCBF
+filter of Paper IV (:mod:`pandahrc.mpvi.one_step`), which is always feasible; an unsolved QP
+never passes its (meaningless) iterate.
+
+Reconfiguration (:meth:`reconfigure`): a new :class:`MpviProblem` (new proxsuite QP) is built
+first when the QP's dimensions change (horizon, step, obstacle count, box on/off), then all
+references are swapped at once; weights and ``gamma`` update in place.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+from pandahrc.control.base import ControlLaw
+from pandahrc.control.cartesian_impedance import ImpedanceGains
+from pandahrc.control.orientation import quat_from_matrix
+from pandahrc.model.dynamics import Dynamics
+from pandahrc.mpvi.barrier import safety_radius
+from pandahrc.mpvi.force_prediction import ForcePredictor
+from pandahrc.mpvi.impedance_model import modal_model, translational_mobility
+from pandahrc.mpvi.one_step import one_step_correction
+from pandahrc.mpvi.parameters import MpviParameters
+from pandahrc.mpvi.problem import MpviProblem, QpStatus
+from pandahrc.mpvi.reference import PathReference
+from pandahrc.mpvi.torque import ImpedanceTorque
+
+
+class MpviInputs(NamedTuple):
+    q: np.ndarray  # (7,) rad
+    dq: np.ndarray  # (7,) rad/s
+    dynamics: Dynamics  # model terms at (q, dq)
+    time: float  # t_k [s] (the reference's time base)
+    reference: PathReference  # rho_d(t) [m]
+    orientation_d: np.ndarray  # (4,) [x, y, z, w] orientation reference
+    force_ext: np.ndarray  # (3,) estimated external force ON the robot at the EE, base frame [N]
+
+
+class MpviOutputs(NamedTuple):
+    tau: np.ndarray  # (7,) J^T F + tau_nullspace + C dq, rate-limited, w/o gravity [Nm]
+    force: np.ndarray  # (6,) commanded F = F_ref + [correction, 0] [N; Nm]
+    force_reference: np.ndarray  # (6,) F_ref = K e_d + D (v_d - v), reference impedance (Eq. 7) [N; Nm]
+    correction: np.ndarray  # (3,) Delta u = F - F_ref (translation) [N]
+    h: float  # min over obstacles of Eq. 25, |rho - rho_obs| - R [m] (inf without obstacles)
+    predicted_force: np.ndarray  # (h_p, 3) U^r: F_hat(t + j T_s | t), j = 0..h_p-1 [N]
+    status: QpStatus  # how the command was obtained
+    iterations: int  # proxsuite iterations this cycle
+    solve_time: float  # proxsuite update + solve wall time [s]
+    step_time: float  # whole compute(): model update, condensing, QP, torque [s]
+    fallbacks: int  # cycles so far that used the fallback
+
+
+def impedance_gains(params: MpviParameters) -> ImpedanceGains:
+    kt, kr = params.translational_stiffness, params.rotational_stiffness
+    return ImpedanceGains(
+        stiffness=np.array([kt] * 3 + [kr] * 3),
+        damping=np.array([params.damping_t()] * 3 + [params.damping_r()] * 3),
+        nullspace_stiffness=params.nullspace_stiffness,
+        delta_tau_max=params.delta_tau_max,
+    )
+
+
+def build_problem(params: MpviParameters) -> MpviProblem:
+    return MpviProblem(
+        3,
+        params.horizon,
+        params.step,
+        len(params.obstacles),
+        q_position=params.q_position,
+        q_velocity=params.q_velocity,
+        r_input=params.r_input,
+        gamma=params.gamma,
+        max_correction=params.max_correction,
+        eps=params.solver_eps,
+        max_iter=params.solver_max_iter,
+        instant_constraint=params.instant_constraint,
+        instant_gain=params.instant_gain,
+        instant_margin=params.instant_margin,
+        model_tolerance=params.model_tolerance,
+    )
+
+
+class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
+    """Model predictive variable impedance (Paper VI) with the Cartesian impedance torque shell."""
+
+    def __init__(self, params: MpviParameters | None = None) -> None:
+        self.params = (params or MpviParameters()).check()
+        self._torque = ImpedanceTorque(impedance_gains(self.params))
+        self._predictor = self._new_predictor(self.params)
+        self._problem = build_problem(self.params)
+        self._set_obstacles(self.params)
+        self._lead = self.params.step * np.arange(self.params.horizon + 1)
+        self._plan: np.ndarray | None = None
+        self._last_reference: np.ndarray | None = None
+        self._last_solution: tuple | None = None
+        self.fallbacks = 0
+        self._orientation_d: np.ndarray | None = None
+        self.timings: dict[str, list[float]] | None = None  # set to {} to record the step breakdown [s]
+        self._modal_time = 0.0
+
+    @staticmethod
+    def _new_predictor(p: MpviParameters) -> ForcePredictor:
+        return ForcePredictor(p.predictor, p.slope_samples, p.slope_sample_period)
+
+    def _set_obstacles(self, p: MpviParameters) -> None:
+        self._centers = np.array([o.center for o in p.obstacles]).reshape(-1, 3)
+        self._radii = np.array([safety_radius(o, p.safety_distance) for o in p.obstacles])
+
+    # -- lifecycle ---------------------------------------------------------------------
+    def reset(self, inputs: MpviInputs) -> None:
+        """Zero torque history, posture = current q, empty force history, cold QP."""
+        self._torque.reset(inputs.q, inputs.orientation_d)
+        self._orientation_d = np.asarray(inputs.orientation_d, dtype=float).copy()
+        self._predictor.reset()
+        self._problem.reset()
+        self._plan = None
+
+    def reconfigure(self, params: MpviParameters) -> None:
+        """Switch to ``params`` (ValueError with the reasons if invalid; nothing changes then)."""
+        params.check()
+        old = self.params
+        problem = build_problem(params) if old.needs_rebuild(params) else None
+        predictor = (
+            self._new_predictor(params)
+            if (params.predictor, params.slope_samples, params.slope_sample_period)
+            != (old.predictor, old.slope_samples, old.slope_sample_period)
+            else None
+        )
+        gains = impedance_gains(params)
+        # swap (nothing below can fail)
+        if problem is not None:
+            self._problem = problem
+            self._plan = None
+            self._lead = params.step * np.arange(params.horizon + 1)
+        else:
+            self._problem.set_weights(params.q_position, params.q_velocity, params.r_input, params.gamma)
+        if predictor is not None:
+            self._predictor = predictor
+        self._torque.set_gains(gains)
+        self.params = params
+        self._set_obstacles(params)
+
+    def take_over(self, other: MpviController) -> None:
+        """Bumpless switch from ``other`` (torque history, posture, orientation, force history)."""
+        self._torque._tau_prev = other._torque._tau_prev.copy()
+        self._torque._q_ns = other._torque._q_ns.copy()
+        if other._orientation_d is not None:
+            self._orientation_d = other._orientation_d.copy()
+            self._torque.set_orientation(self._orientation_d)
+        if (self.params.predictor, self.params.slope_samples, self.params.slope_sample_period) == (
+            other.params.predictor,
+            other.params.slope_samples,
+            other.params.slope_sample_period,
+        ):
+            self._predictor = other._predictor
+
+    @property
+    def predictor(self) -> ForcePredictor:
+        return self._predictor
+
+    # -- the cycle ------------------------------------------------------------------------
+    def _correction(
+        self,
+        inputs: MpviInputs,
+        rho: np.ndarray,
+        v: np.ndarray,
+        ref_p: np.ndarray,
+        ref_v: np.ndarray,
+        Ur: np.ndarray,
+        W: np.ndarray,
+    ) -> tuple[np.ndarray, QpStatus, int, float]:
+        p = self.params
+        t0 = time.perf_counter()
+        model = modal_model(W, p.translational_stiffness, p.damping_t())
+        self._modal_time = time.perf_counter() - t0
+        if p.linearization == "current":
+            lin = np.broadcast_to(rho, (p.horizon, 3))
+        elif p.linearization == "plan":
+            lin = self._plan
+        else:
+            lin = None  # the reference behaviour X^r
+        sol = self._problem.solve(model, rho, v, ref_p, ref_v, Ur, self._centers, self._radii, lin)
+        if sol.status in (QpStatus.SOLVED, QpStatus.UNCONSTRAINED):
+            if p.linearization == "plan":
+                self._plan = self._problem.planned_positions(model, sol)
+            else:
+                self._plan = None
+            self._last_reference = sol.reference_positions
+            self._last_solution = (model, sol)
+            return sol.correction, sol.status, sol.iterations, sol.solve_time
+        self.fallbacks += 1
+        self._plan = None
+        self._last_reference = sol.reference_positions
+        self._last_solution = None
+        corr = self._one_step(rho, v, W, ref_p[0] - rho, ref_v[0] - v, inputs.force_ext)
+        return corr, sol.status, sol.iterations, sol.solve_time
+
+    def _one_step(
+        self,
+        rho: np.ndarray,
+        v: np.ndarray,
+        W: np.ndarray,
+        e_p: np.ndarray,
+        e_v: np.ndarray,
+        force_ext: np.ndarray,
+    ) -> np.ndarray:
+        p = self.params
+        nominal = p.translational_stiffness * e_p + p.damping_t() * e_v + force_ext
+        corr, _ = one_step_correction(
+            rho,
+            v,
+            W,
+            nominal,
+            self._centers,
+            self._radii,
+            p.gamma,
+            p.baseline_braking_acceleration,
+            p.baseline_exponent,
+        )
+        return corr
+
+    def compute(self, inputs: MpviInputs) -> MpviOutputs:
+        t0 = time.perf_counter()
+        dyn = inputs.dynamics
+        rho = dyn.position
+        J = dyn.J
+        v = J[:3] @ inputs.dq
+        ref_p, ref_v = inputs.reference.sample(inputs.time + self._lead)
+        self._predictor.update(inputs.time, inputs.force_ext)
+        Ur = self._predictor.predict(self._lead[:-1])
+        tW = time.perf_counter()
+        W = translational_mobility(dyn.M, J)
+        t1 = time.perf_counter()
+        self._modal_time = 0.0
+        corr, status, iters, solve_time = self._correction(inputs, rho, v, ref_p, ref_v, Ur, W)
+        t2 = time.perf_counter()
+        if self._orientation_d is None or not np.array_equal(self._orientation_d, inputs.orientation_d):
+            self._orientation_d = np.asarray(inputs.orientation_d, dtype=float).copy()
+            self._torque.set_orientation(self._orientation_d)
+        tau, force = self._torque.compute(
+            inputs.q, inputs.dq, J, rho, dyn.rotation, dyn.coriolis, ref_p[0], ref_v[0], corr
+        )
+        if self._radii.size:
+            diff = rho - self._centers
+            h = float(np.min(np.sqrt(np.einsum("ij,ij->i", diff, diff)) - self._radii))
+        else:
+            h = math.inf
+        force_ref = force.copy()
+        force_ref[:3] -= corr
+        t3 = time.perf_counter()
+        if self.timings is not None:
+            # model update: W, modal decomposition, condensed-matrix build (Eqs. 10-11, 41-42, 50);
+            # condensing: X^r, barrier rows, Hessian assembly (Eqs. 47, 51-55, 62); QP: proxsuite;
+            # other: reference sampling, force prediction, torque shell
+            build = self._problem.last_build_time if status != QpStatus.ONE_STEP else 0.0
+            model_update = (t1 - tW) + self._modal_time + build
+            condensing = (t2 - t1) - self._modal_time - build - solve_time
+            for key, value in (
+                ("model_update", model_update),
+                ("condensing", condensing),
+                ("qp", solve_time),
+                ("other", (tW - t0) + (t3 - t2)),
+                ("step", t3 - t0),
+            ):
+                self.timings.setdefault(key, []).append(value)
+        return MpviOutputs(
+            tau, force, force_ref, corr, h, Ur, status, iters, solve_time, t3 - t0, self.fallbacks
+        )
+
+    def planned_positions(self) -> np.ndarray | None:
+        """The last plan's ``rho(t + j T_s)``, j = 1..h (None after a fallback); off the 1 kHz path."""
+        if self._last_solution is None:
+            return None
+        model, sol = self._last_solution
+        return self._problem.planned_positions(model, sol)
+
+
+class OneStepController(MpviController):
+    """The 1-step formulation of Paper IV (Eq. 47) in the same shell: MPVI's baseline."""
+
+    def _correction(
+        self,
+        inputs: MpviInputs,
+        rho: np.ndarray,
+        v: np.ndarray,
+        ref_p: np.ndarray,
+        ref_v: np.ndarray,
+        Ur: np.ndarray,
+        W: np.ndarray,
+    ) -> tuple[np.ndarray, QpStatus, int, float]:
+        t0 = time.perf_counter()
+        corr = self._one_step(rho, v, W, ref_p[0] - rho, ref_v[0] - v, inputs.force_ext)
+        return corr, QpStatus.ONE_STEP, 0, time.perf_counter() - t0
+
+
+def orientation_of(dynamics: Dynamics) -> np.ndarray:
+    """Current EE orientation ``[x, y, z, w]`` (to hold it as the orientation reference)."""
+    return quat_from_matrix(dynamics.rotation)

@@ -1,0 +1,313 @@
+"""``mpvi_controller``: model predictive variable impedance (Paper VI) as a torque controller node.
+
+Subscribes ``/joint_states`` and answers every state with a torque command stamped like it
+(lockstep-ready): ``tau = J^T F + null-space posture + C dq`` with ``F`` the reference
+impedance force plus the MPVI correction (:class:`pandahrc.mpvi.MpviController`; with
+``mode = one_step`` the 1-step SCBF baseline of Paper IV in the same shell).
+
+Inputs:
+
+- ``/franka_robot_state_broadcaster/external_wrench_in_base_frame`` (WrenchStamped, libfranka sign:
+  flipped once with :func:`pandahrc.ros.conventions.libfranka_sign` to the force ON the robot);
+- ``~/equilibrium_pose`` (PoseStamped): a fixed reference; ``~/reference_trajectory``
+  (nav_msgs/Path): the time-indexed reference ``rho_d(t)``, linear between pose stamps (sim time),
+  orientation of the latest pose; a new message replaces the previous reference;
+- ``~/obstacles`` (Float64MultiArray ``[x, y, z, radius] * n``, base frame): replaces the
+  ``obstacles`` parameter's spheres (a tracked head moves); a different count rebuilds the QP.
+
+Outputs (per state): the torque command on ``/hardware/torque_command``; ``~/status``
+(Float64MultiArray, labels in ``layout.dim[0].label``, see :data:`STATUS_LABELS`);
+``~/predicted_external_force``
+(Float64MultiArray, ``h_p x 3``: ``F_hat(t + j T_s | t)``, j = 0..h_p-1 [N]).
+
+Parameters: :data:`PARAMETERS`, all reconfigurable at run time; a set is refused with the
+reasons of :meth:`pandahrc.mpvi.MpviParameters.validate` (horizon < 1, negative weights,
+``D_s <= 0``, unknown predictor...). A change of horizon (or of anything else that changes the QP's
+dimensions) builds the new QP in the parameter callback and swaps it in; the 1 kHz state
+callback never creates a solver.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Path
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from pandahrc.geometry import Sphere
+from pandahrc.model.dynamics import RobotModel
+from pandahrc.mpvi.controller import MpviController, MpviInputs, OneStepController, orientation_of
+from pandahrc.mpvi.parameters import LINEARIZATIONS, PREDICTORS, MpviParameters
+from pandahrc.mpvi.reference import PathReference
+from pandahrc.nodes.hardware_node import STATE_QOS
+from pandahrc.ros import topics
+from pandahrc.ros.conventions import (
+    MessageRejected,
+    fill_joint_state,
+    joint_vector,
+    libfranka_sign,
+    new_joint_state,
+    pose_vectors,
+    stamp_to_ns,
+    wrench_vector,
+)
+from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_array, finite_in, one_of
+
+STATUS_LABELS = (
+    "F_x,F_y,F_z,F_ref_x,F_ref_y,F_ref_z,dF_x,dF_y,dF_z,h,F_hat_end_x,F_hat_end_y,F_hat_end_z,"
+    "qp_status,solve_time,step_time,iterations,fallbacks"
+)
+"""``~/status``: commanded force F [N], reference impedance force F_ref [N], correction F - F_ref [N],
+h (Eq. 25) [m], predicted external force at the last horizon step [N], QP status
+(:class:`pandahrc.mpvi.QpStatus`), proxsuite solve time [s], whole step time [s], iterations, fallbacks."""
+
+
+def _number(v: Any) -> str | None:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        return f"must be a finite number, got {v!r}"
+    return None
+
+
+def _integer(v: Any) -> str | None:
+    return None if isinstance(v, int) and not isinstance(v, bool) else f"must be an integer, got {v!r}"
+
+
+def _obstacle_array(v: Any) -> str | None:
+    values = list(v)
+    if len(values) % 4:
+        return f"needs [x, y, z, radius] per obstacle (a multiple of 4 values), got {len(values)}"
+    return finite_array(len(values))(values) if values else None
+
+
+PARAMETERS = (
+    ParameterSpec(
+        "mode", "mpvi", "mpvi (Paper VI) or one_step (the Paper IV baseline)", one_of("mpvi", "one_step")
+    ),
+    ParameterSpec("horizon", 10, "h_p = h_c prediction steps (rebuilds the QP)", _integer),
+    ParameterSpec("step", 0.1, "T_s prediction step [s]", _number),
+    ParameterSpec("q_position", 1.0, "Q weight on the position error [1/m^2]", _number),
+    ParameterSpec("q_velocity", 1.0, "Q weight on the velocity error [s^2/m^2]", _number),
+    ParameterSpec("r_input", 0.1, "R weight on the input deviation [1/N^2]", _number),
+    ParameterSpec("gamma", 5.0, "gamma of Eq. 28 [1/s]", _number),
+    ParameterSpec("safety_distance", 0.05, "D_s from the obstacle surface [m]", _number),
+    ParameterSpec("obstacles", [], "spheres [x, y, z, radius] * n, base frame [m]", _obstacle_array),
+    ParameterSpec("predictor", "linear", f"human-force model {list(PREDICTORS)}", None),
+    ParameterSpec("slope_samples", 10, "N_r of Eq. 77", _integer),
+    ParameterSpec("slope_sample_period", 0.01, "spacing (block mean) of the N_r samples [s]", _number),
+    ParameterSpec("linearization", "reference", f"barrier linearization ray {list(LINEARIZATIONS)}", None),
+    ParameterSpec("max_correction", 0.0, "bound per modal force-correction component [N]; 0 = none", _number),
+    ParameterSpec("instant_constraint", True, "current-state barrier row (see pandahrc.mpvi.problem)"),
+    ParameterSpec("instant_gain", 100.0, "gamma_0 of the current-state row [1/s]", _number),
+    ParameterSpec("instant_margin", 0.001, "margin of the current-state row [m]", _number),
+    ParameterSpec(
+        "model_tolerance", 1e-3, "relative mobility change that rebuilds the condensed matrices", _number
+    ),
+    ParameterSpec("translational_stiffness", 150.0, "K_t [N/m]", _number),
+    ParameterSpec("rotational_stiffness", 10.0, "K_r [Nm/rad]", _number),
+    ParameterSpec("translational_damping", 0.0, "D_t [Ns/m]; 0 = 2 sqrt(K_t)", _number),
+    ParameterSpec("rotational_damping", 0.0, "D_r [Nms/rad]; 0 = 2 sqrt(K_r)", _number),
+    ParameterSpec("nullspace_stiffness", 0.5, "k_n [Nm/rad]", _number),
+    ParameterSpec("delta_tau_max", 1.0, "torque change limit per 1 ms cycle [Nm]", finite_in(1e-6, 10.0)),
+    ParameterSpec("baseline_braking_acceleration", 10.0, "a_br of Paper IV Eq. 31 [m/s^2]", _number),
+    ParameterSpec("baseline_exponent", 1, "Z of Paper IV kappa = gamma h^Z (odd)", _integer),
+)
+
+
+def _spheres(values: list[float]) -> tuple[Sphere, ...]:
+    arr = np.asarray(values, dtype=float).reshape(-1, 4)
+    return tuple(Sphere(f"obstacle{i}", row[:3], float(row[3])) for i, row in enumerate(arr))
+
+
+def parameters_from_values(values: dict[str, Any]) -> MpviParameters:
+    """The node's ROS parameters -> :class:`MpviParameters` (not yet validated)."""
+    dt, dr = float(values["translational_damping"]), float(values["rotational_damping"])
+    mc = float(values["max_correction"])
+    return MpviParameters(
+        horizon=values["horizon"],
+        step=float(values["step"]),
+        q_position=float(values["q_position"]),
+        q_velocity=float(values["q_velocity"]),
+        r_input=float(values["r_input"]),
+        gamma=float(values["gamma"]),
+        safety_distance=float(values["safety_distance"]),
+        obstacles=_spheres(values["obstacles"]),
+        predictor=str(values["predictor"]),
+        slope_samples=values["slope_samples"],
+        slope_sample_period=float(values["slope_sample_period"]),
+        linearization=str(values["linearization"]),
+        max_correction=math.inf if mc == 0.0 else mc,
+        instant_constraint=bool(values["instant_constraint"]),
+        instant_gain=float(values["instant_gain"]),
+        instant_margin=float(values["instant_margin"]),
+        model_tolerance=float(values["model_tolerance"]),
+        translational_stiffness=float(values["translational_stiffness"]),
+        translational_damping=None if dt == 0.0 else dt,
+        rotational_stiffness=float(values["rotational_stiffness"]),
+        rotational_damping=None if dr == 0.0 else dr,
+        nullspace_stiffness=float(values["nullspace_stiffness"]),
+        delta_tau_max=float(values["delta_tau_max"]),
+        baseline_braking_acceleration=float(values["baseline_braking_acceleration"]),
+        baseline_exponent=values["baseline_exponent"],
+    )
+
+
+class MpviControllerNode(Node):
+    def __init__(self, name: str = "mpvi_controller", **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        self._values = declare_parameters(self, PARAMETERS, self._apply)
+        params = parameters_from_values(self._values).check()  # ValueError at start-up: refused
+        self._mode = str(self._values["mode"])
+        self.law: MpviController = self._new_law(params)
+        self.model = RobotModel()
+        self._started = False
+        self._reference: PathReference | None = None
+        self._ref_orientations: np.ndarray | None = None
+        self._orientation = np.array([0.0, 0.0, 0.0, 1.0])
+        self._force = np.zeros(3)
+        self.step_times: list[float] = []
+        self.refused_messages = 0
+
+        self.pub = self.create_publisher(JointState, topics.TORQUE_COMMAND, STATE_QOS)
+        self.pub_status = self.create_publisher(Float64MultiArray, "~/status", STATE_QOS)
+        self.pub_prediction = self.create_publisher(
+            Float64MultiArray, "~/predicted_external_force", STATE_QOS
+        )
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, STATE_QOS)
+        self.create_subscription(WrenchStamped, topics.EXTERNAL_WRENCH, self._on_wrench, STATE_QOS)
+        self.create_subscription(PoseStamped, "~/equilibrium_pose", self._on_equilibrium, 20)
+        self.create_subscription(Path, "~/reference_trajectory", self._on_reference, 5)
+        self.create_subscription(Float64MultiArray, "~/obstacles", self._on_obstacles, 20)
+        self._cmd = new_joint_state()
+        self._status = Float64MultiArray()
+        self._status.layout.dim = [MultiArrayDimension(label=STATUS_LABELS, size=18, stride=18)]
+        self._prediction = Float64MultiArray()
+        self._set_prediction_layout(params.horizon)
+
+    def _new_law(self, params: MpviParameters) -> MpviController:
+        return OneStepController(params) if self._mode == "one_step" else MpviController(params)
+
+    def _set_prediction_layout(self, horizon: int) -> None:
+        self._prediction.layout.dim = [
+            MultiArrayDimension(label="horizon_step", size=horizon, stride=3 * horizon),
+            MultiArrayDimension(label="F_x,F_y,F_z", size=3, stride=3),
+        ]
+
+    # -- parameters (outside the 1 kHz path) ------------------------------------------------
+    def _apply(self, changed: dict[str, Any]) -> None:
+        values = {**self._values, **changed}
+        params = parameters_from_values(values)
+        reasons = params.validate()
+        if reasons:
+            raise ValueError("; ".join(reasons))
+        mode = str(values["mode"])
+        if mode != self._mode:
+            self._mode = mode
+            new_law = self._new_law(params)  # built first, swapped below
+            if self._started:
+                new_law.take_over(self.law)
+            self.law = new_law
+        else:
+            self.law.reconfigure(params)
+        self._values = values
+        self._set_prediction_layout(params.horizon)
+
+    # -- inputs -----------------------------------------------------------------------------
+    def _refuse(self, what: str, exc: Exception) -> None:
+        self.refused_messages += 1
+        self.get_logger().warning(f"{what} refused: {exc}", throttle_duration_sec=1.0)
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        try:
+            self._force = libfranka_sign(wrench_vector(msg)[:3])  # force ON the robot
+        except MessageRejected as exc:
+            self._refuse("external wrench", exc)
+
+    def _on_equilibrium(self, msg: PoseStamped) -> None:
+        try:
+            p, q = pose_vectors(msg)
+        except MessageRejected as exc:
+            self._refuse("equilibrium pose", exc)
+            return
+        self._reference = PathReference.fixed(p)
+        self._ref_orientations = None
+        self._orientation = q
+
+    def _on_reference(self, msg: Path) -> None:
+        try:
+            if not msg.poses:
+                raise MessageRejected("empty path")
+            times, positions, orientations = [], [], []
+            for ps in msg.poses:
+                times.append(stamp_to_ns(ps.header.stamp) * 1e-9)
+                p, q = pose_vectors(ps)
+                positions.append(p)
+                orientations.append(q)
+            reference = PathReference(np.array(times), np.array(positions))
+        except (MessageRejected, ValueError) as exc:
+            self._refuse("reference trajectory", exc)
+            return
+        self._reference = reference
+        self._ref_orientations = np.array(orientations)
+
+    def _on_obstacles(self, msg: Float64MultiArray) -> None:
+        values = list(msg.data)
+        reason = _obstacle_array(values)
+        if reason is not None:
+            self._refuse("obstacles", ValueError(reason))
+            return
+        params = self.law.params.with_changes(obstacles=_spheres(values))
+        try:
+            self.law.reconfigure(params)
+        except ValueError as exc:
+            self._refuse("obstacles", exc)
+
+    # -- the cycle ------------------------------------------------------------------------------
+    def _on_state(self, msg: JointState) -> None:
+        try:
+            q = joint_vector(msg, "position")
+            dq = joint_vector(msg, "velocity")
+        except MessageRejected as exc:
+            self._refuse("joint state", exc)
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
+        t = stamp * 1e-9
+        dyn = self.model.compute(q, dq)
+        if not self._started:
+            if self._reference is None:
+                self._reference = PathReference.fixed(dyn.position.copy())
+                self._orientation = orientation_of(dyn)
+            self.law.reset(MpviInputs(q, dq, dyn, t, self._reference, self._orientation, self._force))
+            self._started = True
+        if self._ref_orientations is not None and self._reference is not None:
+            i = int(np.searchsorted(self._reference.times, t, side="right")) - 1
+            self._orientation = self._ref_orientations[max(i, 0)]
+        out = self.law.compute(MpviInputs(q, dq, dyn, t, self._reference, self._orientation, self._force))
+        self._cmd.header.stamp = msg.header.stamp
+        self.pub.publish(fill_joint_state(self._cmd, stamp, effort=out.tau))
+        self._status.data = [
+            *out.force[:3].tolist(),
+            *out.force_reference[:3].tolist(),
+            *out.correction.tolist(),
+            out.h,
+            *out.predicted_force[-1].tolist(),
+            float(int(out.status)),
+            out.solve_time,
+            out.step_time,
+            float(out.iterations),
+            float(out.fallbacks),
+        ]
+        self.pub_status.publish(self._status)
+        self._prediction.data = out.predicted_force.reshape(-1).tolist()
+        self.pub_prediction.publish(self._prediction)
+        self.step_times.append(out.step_time)
+
+
+def main(args: list[str] | None = None) -> None:
+    from pandahrc.nodes.composition import run_single
+
+    run_single(MpviControllerNode, args)
