@@ -11,6 +11,7 @@ NODES = {
     "cartesian_impedance_controller": "pandahrc.nodes.cartesian_impedance_controller:main",
     "cbf_safety_filter": "pandahrc.nodes.cbf_safety_filter:main",
     "mpvi_controller": "pandahrc.nodes.mpvi_controller:main",
+    "stiction_nullspace_controller": "pandahrc.nodes.stiction_nullspace_controller:main",
 }
 
 setup(

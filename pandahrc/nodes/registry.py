@@ -13,6 +13,9 @@ NODE_TYPES: dict[str, str] = {
     ),
     "cbf_safety_filter": "pandahrc.nodes.cbf_safety_filter:CbfSafetyFilterNode",
     "mpvi_controller": "pandahrc.nodes.mpvi_controller:MpviControllerNode",
+    "stiction_nullspace_controller": (
+        "pandahrc.nodes.stiction_nullspace_controller:StictionNullspaceControllerNode"
+    ),
 }
 
 

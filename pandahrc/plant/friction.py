@@ -29,8 +29,8 @@ class FrictionParameters:
     coulomb: np.ndarray = field(default_factory=lambda: np.array([0.5, 0.5, 0.4, 0.4, 0.2, 0.2, 0.15]))  # Nm
     viscous: np.ndarray = field(default_factory=lambda: np.array([0.15, 0.15, 0.1, 0.1, 0.04, 0.04, 0.03]))
     stiction_sigma: np.ndarray = field(
-        default_factory=lambda: np.array([0.12, 0.12, 0.16, 0.12, 0.05, 0.05, 0.04])
-    )  # Nm, std of the half-normal breakaway excess
+        default_factory=lambda: np.array([0.12, 0.12, 0.22, 0.12, 0.05, 0.05, 0.04])
+    )  # Nm, scale of the half-normal breakaway excess; joint 3 tuned to Paper I Exp. 4 (0.13 Nm spread)
     stiction_velocity: float = 0.01  # v_s [rad/s]
     tanh_velocity: float = 0.01  # v_t [rad/s]
 

@@ -235,6 +235,13 @@ def build_scene(
             friction=[obj.friction, 0.005, 0.0001],
         )
 
+    # The base is mounted on the floor: link0 is welded to the world, and link1's lower
+    # collision sphere reaches below z = 0 at every configuration (it wraps the joint-1
+    # housing); neither may touch the floor or joint-1 motion would drag on it.
+    if cfg.floor:
+        for body in ("panda_link0", "panda_link1"):
+            spec.add_exclude(bodyname1="world", bodyname2=body)
+
     for idx, angle in cfg.hold_joints:
         eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=desc.joint_names[idx], name2="")
         eq.data[0] = angle
