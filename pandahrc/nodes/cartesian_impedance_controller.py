@@ -31,7 +31,7 @@ from pandahrc.ros import topics
 from pandahrc.ros.conventions import (
     MessageRejected,
     fill_joint_state,
-    joint_vector,
+    joint_state_or_refuse,
     new_joint_state,
     pose_vectors,
     stamp_to_ns,
@@ -172,12 +172,10 @@ class CartesianImpedanceControllerNode(Node):
     # -- the cycle -----------------------------------------------------------------
     def _on_state(self, msg: JointState) -> None:
         t0 = time.perf_counter()
-        try:
-            q = joint_vector(msg, "position")
-            dq = joint_vector(msg, "velocity")
-        except MessageRejected as exc:
-            self.get_logger().warning(f"joint state refused: {exc}", throttle_duration_sec=1.0)
+        read = joint_state_or_refuse(msg, self.get_logger())
+        if read is None:
             return
+        q, dq = read
         dyn = self.model.compute(q, dq)
         if not self._started:
             p0, q0 = dyn.position.copy(), quat_from_matrix(dyn.rotation)

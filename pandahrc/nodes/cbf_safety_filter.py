@@ -57,7 +57,14 @@ from pandahrc.geometry import Capsule, Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.nodes.hardware_node import STATE_QOS
 from pandahrc.ros import topics
-from pandahrc.ros.conventions import MessageRejected, joint_vector, libfranka_sign, pose_vectors, stamp_to_ns
+from pandahrc.ros.conventions import (
+    MessageRejected,
+    joint_state_or_refuse,
+    joint_vector,
+    libfranka_sign,
+    pose_vectors,
+    stamp_to_ns,
+)
 from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_array, finite_in, one_of
 from pandahrc.safety.capsules import RobotCapsules
 from pandahrc.safety.cartesian_filter import CartesianFilterInputs, CartesianSafetyFilter
@@ -348,12 +355,10 @@ class CbfSafetyFilterNode(Node):
         return next(o.radius for o in self.tracker.snapshot() if o.name == name)
 
     def _on_state(self, msg: JointState) -> None:
-        try:
-            q = joint_vector(msg, "position")
-            dq = joint_vector(msg, "velocity")
-        except MessageRejected as exc:
-            self.get_logger().warning(f"joint state refused: {exc}", throttle_duration_sec=1.0)
+        read = joint_state_or_refuse(msg, self.get_logger())
+        if read is None:
             return
+        q, dq = read
         self._states.append((stamp_to_ns(msg.header.stamp), q, dq))
         while self._pending:
             nominal = self._pending[0]

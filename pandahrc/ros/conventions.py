@@ -8,6 +8,8 @@ apply it when publishing and when reading those topics.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -57,6 +59,18 @@ def joint_vector(msg: JointState, field: str, expected: int = 7) -> np.ndarray:
             raise MessageRejected(f"JointState.name {names} does not list the Panda joints") from None
         values = values[order]
     return values
+
+
+def joint_state_or_refuse(msg: JointState, logger: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(q, dq)`` from a state message, or ``None`` after a throttled warning with the reason.
+
+    The one way nodes read ``/joint_states``: a malformed state is refused, never acted upon.
+    """
+    try:
+        return joint_vector(msg, "position"), joint_vector(msg, "velocity")
+    except MessageRejected as exc:
+        logger.warning(f"joint state refused: {exc}", throttle_duration_sec=1.0)
+        return None
 
 
 def fill_joint_state(
