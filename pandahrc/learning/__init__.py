@@ -1,0 +1,40 @@
+"""Iterative reference learning for Cartesian impedance control (thesis Paper III), no rclpy.
+
+- :mod:`~pandahrc.learning.irlc`: update law (Eq. 13) with R from Eq. 14, closed form (Eq. 17),
+  zeta (Eq. 16), performance index V (Eq. 21) and its change (Eq. 22);
+- :mod:`~pandahrc.learning.convergence`: Theorem 3.1's conditions (18)-(20) along a trajectory
+  and the model form of dV (Eq. 24), with :mod:`~pandahrc.learning.cartesian_dynamics` (Eqs. 3-4);
+- :mod:`~pandahrc.learning.linear_ilc`: the linear ILC baseline (Eqs. 35-38);
+- :mod:`~pandahrc.learning.tasks`: peg-in-hole / snap-fit tasks from ``config/tasks/*.yaml``;
+- :mod:`~pandahrc.learning.demonstration`: simulated kinesthetic demonstrations into bags;
+- :mod:`~pandahrc.learning.execution` and :mod:`~pandahrc.learning.campaign`: iterations on
+  :class:`~pandahrc.plant.simulated_panda.SimulatedPanda` (``pandahrc irlc run``).
+"""
+
+from pandahrc.learning.irlc import (
+    IrlcGains,
+    IterationSignals,
+    closed_form_reference,
+    irlc_update,
+    performance_index,
+    performance_index_change,
+    zeta_signal,
+)
+from pandahrc.learning.linear_ilc import IlcFilters, LinearIlc, SecondOrderModel, convergence_criterion
+from pandahrc.learning.pose_trajectory import PoseChart, PoseTrajectory
+
+__all__ = [
+    "IlcFilters",
+    "IrlcGains",
+    "IterationSignals",
+    "LinearIlc",
+    "PoseChart",
+    "PoseTrajectory",
+    "SecondOrderModel",
+    "closed_form_reference",
+    "convergence_criterion",
+    "irlc_update",
+    "performance_index",
+    "performance_index_change",
+    "zeta_signal",
+]
