@@ -7,7 +7,11 @@ objects, when given) kinematically. GIF needs only Pillow (a matplotlib dependen
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
+import sys
+import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -35,46 +39,74 @@ def render_video(
 ) -> Path:
     """Write ``out_path`` (GIF) from ``q`` (n, 7) sampled at ``times`` (n,) [s]; returns the path.
 
-    Raises :class:`RenderUnavailable` when no GL backend renders on this machine.
+    MuJoCo fixes its GL backend when rendering is first used in a process, so the frames are
+    rendered in a child process started with the working backend. Raises
+    :class:`RenderUnavailable` when no GL backend renders on this machine.
     """
     backend = working_backend()
     if backend is None:
         raise RenderUnavailable(INSTALL_HINT)
-    os.environ["MUJOCO_GL"] = backend
+    out = Path(out_path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="pandahrc_render_") as tmp:
+        job = Path(tmp) / "job.npz"
+        movable = {f"movable__{k}": np.asarray(v, dtype=float) for k, v in (movable_poses or {}).items()}
+        np.savez(job, times=np.asarray(times, dtype=float), q=np.asarray(q, dtype=float), **movable)
+        (Path(tmp) / "job.json").write_text(
+            json.dumps({"scene": dict(scene or {}), "fps": fps, "size": list(size), "camera": list(camera),
+                        "lookat": list(lookat), "progress": progress, "out": str(out)})
+        )
+        env = {**os.environ, "MUJOCO_GL": backend}
+        if backend == "osmesa":
+            env.setdefault("PYOPENGL_PLATFORM", "osmesa")
+        result = subprocess.run([sys.executable, "-m", "pandahrc.render.video", tmp], env=env,
+                                capture_output=not progress, text=True)
+        if result.returncode != 0:
+            detail = (result.stderr or "").strip().splitlines()[-1:] if not progress else []
+            raise RenderUnavailable(f"rendering failed ({backend}): {' '.join(detail)}")
+    return out
+
+
+def _render_job(folder: str) -> None:
+    """Child process: render the frames described in ``folder`` and write the GIF."""
     import mujoco
     from PIL import Image
 
     from pandahrc.plant.scene import build_scene
 
-    built = build_scene(scene)
+    spec = json.loads((Path(folder) / "job.json").read_text())
+    arrays = np.load(Path(folder) / "job.npz")
+    t, q = arrays["times"], arrays["q"]
+    built = build_scene(spec["scene"])
     model = built.model
     data = mujoco.MjData(model)
-    renderer = mujoco.Renderer(model, size[0], size[1])
+    renderer = mujoco.Renderer(model, int(spec["size"][0]), int(spec["size"][1]))
     cam = mujoco.MjvCamera()
-    cam.distance, cam.azimuth, cam.elevation = camera
-    cam.lookat[:] = lookat
-    t = np.asarray(times, dtype=float)
-    q = np.asarray(q, dtype=float)
+    cam.distance, cam.azimuth, cam.elevation = spec["camera"]
+    cam.lookat[:] = spec["lookat"]
+    fps = float(spec["fps"])
     frame_times = np.arange(t[0], t[-1] + 1e-9, 1.0 / fps)
-    frames = []
     iterator: Any = frame_times
-    if progress:
+    if spec["progress"]:
         from tqdm import tqdm
 
         iterator = tqdm(frame_times, desc="render", unit="frame", leave=False)
+    frames = []
     for tf in iterator:
         i = min(int(np.searchsorted(t, tf)), len(t) - 1)
         data.qpos[built.qpos_ids] = q[i]
-        for name, poses in (movable_poses or {}).items():
-            if name in built.mocap_ids:
-                data.mocap_pos[built.mocap_ids[name]] = poses[i, :3]
+        for key in arrays.files:
+            name = key.removeprefix("movable__")
+            if key.startswith("movable__") and name in built.mocap_ids:
+                data.mocap_pos[built.mocap_ids[name]] = arrays[key][i, :3]
         mujoco.mj_forward(model, data)
         renderer.update_scene(data, camera=cam)
         frames.append(Image.fromarray(renderer.render()))
     renderer.close()
-    out = Path(out_path)
-    out.parent.mkdir(parents=True, exist_ok=True)
     frames[0].save(
-        out, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0, optimize=True
+        spec["out"], save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0, optimize=True
     )
-    return out
+
+
+if __name__ == "__main__":
+    _render_job(sys.argv[1])
