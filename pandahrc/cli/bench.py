@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
+
+from pandahrc.cli.verbs import register_modules
 
 BENCH_MODULES = (
     "pandahrc.bench.loop",
@@ -15,12 +16,4 @@ BENCH_MODULES = (
 
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser("bench", help="benchmarks (print and write JSON)")
-    sub = p.add_subparsers(dest="bench_cmd", required=True)
-    for name in BENCH_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        module.register(sub)
+    register_modules(p.add_subparsers(dest="bench_cmd", required=True), BENCH_MODULES)

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 
 from pandahrc.cli.errors import CliError, fail
+from pandahrc.cli.verbs import register_modules
 
 #: modules that add verbs; optional ones are skipped when their package is absent
 VERB_MODULES = (
@@ -23,15 +23,7 @@ VERB_MODULES = (
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pandahrc", description=__doc__)
-    sub = parser.add_subparsers(dest="verb", required=True)
-    for name in VERB_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        module.register(sub)
+    register_modules(parser.add_subparsers(dest="verb", required=True), VERB_MODULES)
     return parser
 
 
