@@ -190,7 +190,7 @@ class SimulatedPanda:
         self._dq_d = np.zeros(7)
         self._vel_integral = np.zeros(7)
         self._hold_q = q.copy()
-        self._wrenches: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._wrenches: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # body id -> (force, torque)
         dyn = self.model.compute(q, np.zeros(7), coriolis_matrix=True)
         self.observer.reset(dyn, np.zeros(7))
         self._dyn = dyn
@@ -243,9 +243,9 @@ class SimulatedPanda:
         if np.linalg.norm(f) > 500.0 or np.linalg.norm(t) > 100.0:
             raise CommandRejected("applied wrench above 500 N / 100 Nm refused")
         if not f.any() and not t.any():
-            self._wrenches.pop(body, None)
+            self._wrenches.pop(self.mj_model.body(body).id, None)
         else:
-            self._wrenches[body] = (f, t)
+            self._wrenches[self.mj_model.body(body).id] = (f, t)
 
     def clear_wrenches(self) -> None:
         self._wrenches.clear()
@@ -322,8 +322,7 @@ class SimulatedPanda:
         d.qfrc_applied[:] = 0.0
         d.qfrc_applied[self._dof] = tau_c + smooth
         d.xfrc_applied[:] = 0.0
-        for body, (f, t) in self._wrenches.items():
-            bid = m.body(body).id
+        for bid, (f, t) in self._wrenches.items():
             torque_com = t + np.cross(d.xpos[bid] - d.xipos[bid], f)
             d.xfrc_applied[bid, :3] = f
             d.xfrc_applied[bid, 3:] = torque_com
@@ -412,8 +411,8 @@ class SimulatedPanda:
         if self._wrenches:
             jp = np.zeros((3, m.nv))
             jr = np.zeros((3, m.nv))
-            for body, (f, t) in self._wrenches.items():
-                mujoco.mj_jacBody(m, d, jp, jr, m.body(body).id)
+            for bid, (f, t) in self._wrenches.items():
+                mujoco.mj_jacBody(m, d, jp, jr, bid)
                 tau += jp[:, self._dof].T @ f + jr[:, self._dof].T @ t
         contacts = []
         for i in range(d.ncon):
@@ -444,8 +443,7 @@ class SimulatedPanda:
         tau_applied = np.zeros(7) if tau_applied is None else tau_applied
         applied = np.zeros(6)
         p_ee = dyn.position
-        for body, (f, t) in self._wrenches.items():
-            bid = self.mj_model.body(body).id
+        for bid, (f, t) in self._wrenches.items():
             applied[:3] += f
             applied[3:] += t + np.cross(d.xpos[bid] - p_ee, f)
         history = self._fresh_history
