@@ -10,6 +10,8 @@ NODES = {
     "hardware_node": "pandahrc.nodes.hardware_node:main",
     "cartesian_impedance_controller": "pandahrc.nodes.cartesian_impedance_controller:main",
     "cbf_safety_filter": "pandahrc.nodes.cbf_safety_filter:main",
+    "contact_classifier": "pandahrc.nodes.contact_classifier:main",
+    "human_operator": "pandahrc.nodes.human_operator:main",
     "mpvi_controller": "pandahrc.nodes.mpvi_controller:main",
     "stiction_nullspace_controller": "pandahrc.nodes.stiction_nullspace_controller:main",
 }

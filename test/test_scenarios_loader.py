@@ -32,3 +32,15 @@ def test_bad_overrides_are_refused(item, match):
 def test_unknown_scenario_names_the_known_ones():
     with pytest.raises(ScenarioError, match="impedance_push"):
         load_scenario("no_such_scenario")
+
+
+def test_summary_json_is_strict(tmp_path):
+    import json
+    import math
+
+    import numpy as np
+
+    from pandahrc.scenarios.runner import write_summary
+
+    write_summary({"a": math.inf, "b": [np.float64(1.5), math.nan], "c": np.arange(2)}, tmp_path / "s.json")
+    assert json.loads((tmp_path / "s.json").read_text()) == {"a": None, "b": [1.5, None], "c": [0, 1]}

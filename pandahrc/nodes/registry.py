@@ -12,6 +12,8 @@ NODE_TYPES: dict[str, str] = {
         "pandahrc.nodes.cartesian_impedance_controller:CartesianImpedanceControllerNode"
     ),
     "cbf_safety_filter": "pandahrc.nodes.cbf_safety_filter:CbfSafetyFilterNode",
+    "contact_classifier": "pandahrc.nodes.contact_classifier:ContactClassifierNode",
+    "human_operator": "pandahrc.nodes.human_operator:HumanOperatorNode",
     "mpvi_controller": "pandahrc.nodes.mpvi_controller:MpviControllerNode",
     "stiction_nullspace_controller": (
         "pandahrc.nodes.stiction_nullspace_controller:StictionNullspaceControllerNode"

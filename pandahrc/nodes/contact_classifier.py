@@ -1,0 +1,242 @@
+"""``contact_classifier``: Paper II contact detection and classification from embedded sensors.
+
+Subscribes only to what the robot's own sensors give:
+
+- ``/franka_robot_state_broadcaster/external_wrench_in_base_frame`` (geometry_msgs/WrenchStamped,
+  libfranka sign: robot on environment; the wrench ON the robot is ``libfranka_sign`` of it: the
+  force for detection, the moment about the TCP for the robust mode's tool test);
+- ``/joint_states`` (sensor_msgs/JointState: q, dq -> EE velocity ``(J(q) dq)[:3]``).
+
+Nothing under ``/ground_truth``. Each stamp for which both have arrived is one detector step
+(:class:`pandahrc.contact.ContactDetector`); with the hardware node at 1 kHz that is 1 kHz.
+
+Publishes (standard messages):
+
+- ``~/state`` (std_msgs/UInt8) every step: 0 FREE, 1 COLL (collision), 2 COOP (cooperation);
+- ``~/spectrum`` (std_msgs/Float64MultiArray, layout label ``F_w_x,F_w_y,F_w_z``) every step:
+  the band's L-inf DFT amplitude per axis [N] (Eq. 4);
+- ``~/event`` (diagnostic_msgs/DiagnosticStatus) on every transition/classification:
+  ``name`` = ``contact_classifier``, ``message`` = ``FROM->TO``, ``level`` WARN for a collision,
+  OK otherwise, and ``values`` (KeyValue, numbers as text, SI): ``from``, ``to``, ``label``
+  (collision | cooperation | none), ``directions`` (e.g. ``x,z``), ``detection_time`` and
+  ``contact_time`` [s, sim time from the stamps], ``delay`` [s], ``spectrum_x/y/z`` [N],
+  ``a1`` (Eq. 5 true on a triggered axis), ``quotient_norm`` (Eq. 6), ``gamma``,
+  ``cos_opposition`` and ``lever_arm`` [m] (robust mode tests), ``force_rate_x/y/z`` [N/s],
+  ``force_change_x/y/z`` [N],
+  ``velocity_x/y/z`` [m/s] (at the contact time), ``mode``.
+
+Service ``~/reset`` (std_srvs/Trigger): back to FREE with an empty window. Parameters (all live
+reconfigurable; a value set that :meth:`ContactParameters.validate` rejects is refused with its
+reasons, e.g. ``w_max`` above Nyquist or ``w_min`` below ``1/(N h)``): see :data:`PARAMETERS`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, UInt8
+from std_srvs.srv import Trigger
+
+from pandahrc.contact.classifier import ContactLabel
+from pandahrc.contact.detector import ContactDetector
+from pandahrc.contact.parameters import MODES, ContactParameters
+from pandahrc.contact.state_machine import AXES, ContactEvent
+from pandahrc.model.dynamics import RobotModel
+from pandahrc.nodes.hardware_node import STATE_QOS
+from pandahrc.ros import topics
+from pandahrc.ros.conventions import MessageRejected, joint_vector, libfranka_sign, stamp_to_ns, wrench_vector
+from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_in, one_of
+
+_D = ContactParameters()
+
+
+def _int_at_least(lo: int) -> Any:
+    def check(v: Any) -> str | None:
+        if isinstance(v, bool) or not isinstance(v, int):
+            return f"must be an integer, got {v!r}"
+        return None if v >= lo else f"must be >= {lo}, got {v}"
+
+    return check
+
+
+PARAMETERS = (
+    ParameterSpec("N", _D.N, "sliding-window length [samples] (Paper II: 500)", _int_at_least(2)),
+    ParameterSpec("w_min", _D.w_min, "lowest band frequency [Hz], >= 1/(N h)", finite_in(0.0, 1e6)),
+    ParameterSpec("w_max", _D.w_max, "highest band frequency [Hz], <= 1/(2h)", finite_in(0.0, 1e6)),
+    ParameterSpec("F_th", _D.F_th, "detection threshold on the band amplitude [N] (Eq. 4)",
+                  finite_in(1e-9, 1e4)),
+    ParameterSpec("gamma", _D.gamma, "Hadamard-quotient threshold (Eq. 6)", finite_in(1e-9, 1e6)),
+    ParameterSpec("mode", _D.mode, "classification: paper (Algorithm 2) or robust", one_of(*MODES)),
+    ParameterSpec("sample_period", _D.h, "h [s] (the robot's 1 ms)", finite_in(1e-5, 1.0)),
+    ParameterSpec("onset_lookback", _D.onset_lookback, "backward search span [s]", finite_in(1e-5, 10.0)),
+    ParameterSpec("onset_tolerance", _D.onset_tolerance, "backward search noise tolerance [N]",
+                  finite_in(0.0, 100.0)),
+    ParameterSpec("derivative_window", _D.derivative_window, "dF/dt forward difference [s]",
+                  finite_in(1e-5, 1.0)),
+    ParameterSpec("velocity_floor", _D.velocity_floor, "EE speed counted as at rest [m/s]",
+                  finite_in(0.0, 1.0)),
+    ParameterSpec("cos_collision", _D.cos_collision, "robust mode: collision iff -u_dF . u_v >= this",
+                  finite_in(-1.0, 1.0)),
+    ParameterSpec("release_hold", _D.release_hold, "robust mode: below F_th this long = stopped [s]",
+                  finite_in(0.0, 10.0)),
+    ParameterSpec("merge_window", _D.merge_window, "robust mode: onsets this close = same contact [s]",
+                  finite_in(0.0, 10.0)),
+    ParameterSpec("tool_radius", _D.tool_radius, "robust mode: obstacle contacts lie this close to the TCP",
+                  finite_in(1e-6, 2.0)),
+)
+
+
+def _params_from(values: dict[str, Any]) -> ContactParameters:
+    """Cross-checked parameters (``ValueError`` with every reason when invalid)."""
+    return ContactParameters(
+        N=int(values["N"]),
+        w_min=float(values["w_min"]),
+        w_max=float(values["w_max"]),
+        F_th=float(values["F_th"]),
+        gamma=float(values["gamma"]),
+        h=float(values["sample_period"]),
+        mode=str(values["mode"]),
+        onset_lookback=float(values["onset_lookback"]),
+        onset_tolerance=float(values["onset_tolerance"]),
+        derivative_window=float(values["derivative_window"]),
+        velocity_floor=float(values["velocity_floor"]),
+        cos_collision=float(values["cos_collision"]),
+        release_hold=float(values["release_hold"]),
+        merge_window=float(values["merge_window"]),
+        tool_radius=float(values["tool_radius"]),
+    ).checked()
+
+
+class ContactClassifierNode(Node):
+    def __init__(self, name: str = "contact_classifier", **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        self._values = declare_parameters(self, PARAMETERS, self._apply)
+        self.detector = ContactDetector(_params_from(self._values))
+        self.model = RobotModel()
+        self._wrench: dict[int, np.ndarray] = {}  # stamp -> wrench ON the robot [N, Nm]
+        self._velocity: dict[int, np.ndarray] = {}  # stamp -> EE linear velocity [m/s]
+        self._last_ns = -1
+        self.first_ns: int | None = None  # stamp of the first step
+        self.steps = 0
+        self.events: deque[ContactEvent] = deque(maxlen=100)
+        self.step_times: deque[float] = deque(maxlen=100_000)  # detector step wall time [s]
+
+        self.pub_state = self.create_publisher(UInt8, "~/state", STATE_QOS)
+        self.pub_spectrum = self.create_publisher(Float64MultiArray, "~/spectrum", STATE_QOS)
+        self.pub_event = self.create_publisher(DiagnosticStatus, "~/event", 50)
+        self.create_subscription(WrenchStamped, topics.EXTERNAL_WRENCH, self._on_wrench, STATE_QOS)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_state, STATE_QOS)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self._m_state = UInt8()
+        self._m_spectrum = Float64MultiArray()
+        self._m_spectrum.layout.dim = [MultiArrayDimension(label="F_w_x,F_w_y,F_w_z", size=3, stride=3)]
+
+    # -- parameters ----------------------------------------------------------------------
+    def _apply(self, changed: dict[str, Any]) -> None:
+        values = {**self._values, **changed}
+        params = _params_from(values)  # ValueError -> refused with the reasons
+        self.detector.set_parameters(params)
+        self._values = values
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.detector.reset()
+        self._wrench.clear()
+        self._velocity.clear()
+        response.success, response.message = True, "contact classifier reset to FREE"
+        return response
+
+    # -- inputs ----------------------------------------------------------------------------
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        try:
+            wrench = libfranka_sign(wrench_vector(msg))
+        except MessageRejected as exc:
+            self.get_logger().warning(f"wrench refused: {exc}", throttle_duration_sec=1.0)
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
+        self._wrench[stamp] = wrench
+        self._try_step(stamp)
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        try:
+            q = joint_vector(msg, "position")
+            dq = joint_vector(msg, "velocity")
+        except MessageRejected as exc:
+            self.get_logger().warning(f"joint state refused: {exc}", throttle_duration_sec=1.0)
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
+        if stamp in self._velocity or stamp <= self._last_ns:
+            return  # a republished state (lockstep resend): already used
+        self._velocity[stamp] = (self.model.jacobian(q) @ dq)[:3]
+        self._try_step(stamp)
+
+    def _try_step(self, stamp: int) -> None:
+        if stamp not in self._wrench or stamp not in self._velocity or stamp <= self._last_ns:
+            self._prune(stamp)
+            return
+        wrench, velocity = self._wrench.pop(stamp), self._velocity.pop(stamp)
+        t0 = time.perf_counter()
+        out = self.detector.step(stamp, wrench[:3], velocity, wrench[3:])
+        self.step_times.append(time.perf_counter() - t0)
+        self._last_ns = stamp
+        if self.first_ns is None:
+            self.first_ns = stamp
+        self.steps += 1
+        self._prune(stamp)
+        self._m_state.data = int(out.state)
+        self.pub_state.publish(self._m_state)
+        self._m_spectrum.data = out.spectrum.tolist()
+        self.pub_spectrum.publish(self._m_spectrum)
+        if out.event is not None:
+            self.events.append(out.event)
+            self.pub_event.publish(self._event_message(out.event))
+
+    def _prune(self, stamp: int) -> None:
+        for store in (self._wrench, self._velocity):
+            for old in [s for s in store if s < stamp - 50_000_000]:  # 50 ms without a partner
+                del store[old]
+
+    # -- outputs ---------------------------------------------------------------------------
+    def _event_message(self, e: ContactEvent) -> DiagnosticStatus:
+        msg = DiagnosticStatus()
+        msg.name = "contact_classifier"
+        msg.hardware_id = "panda"
+        msg.message = f"{e.previous.name}->{e.state.name}"
+        c = e.classification
+        label = "none" if c is None else ("collision" if c.label == ContactLabel.COLLISION else "cooperation")
+        msg.level = DiagnosticStatus.WARN if label == "collision" else DiagnosticStatus.OK
+        values: dict[str, str] = {
+            "from": e.previous.name,
+            "to": e.state.name,
+            "label": label,
+            "directions": ",".join(a for a, on in zip(AXES, e.directions, strict=True) if on),
+            "detection_time": f"{e.detection_time_ns * 1e-9:.6f}",
+            "contact_time": f"{e.contact_time_ns * 1e-9:.6f}",
+            "delay": f"{e.delay:.6f}",
+            "mode": self.detector.params.mode,
+            "gamma": f"{self.detector.params.gamma:g}",
+        }
+        for a, v in zip(AXES, e.spectrum, strict=True):
+            values[f"spectrum_{a}"] = f"{v:.6g}"
+        if c is not None and e.snapshot is not None:
+            values.update(a1=str(c.a1).lower(), quotient_norm=f"{c.quotient_norm:.6g}",
+                          cos_opposition=f"{c.cos_opposition:.6g}", lever_arm=f"{c.lever_arm:.6g}")
+            snap = e.snapshot
+            for name, vec in (("force_rate", snap.force_rate), ("force_change", snap.force_change),
+                              ("velocity", snap.velocity)):
+                for a, v in zip(AXES, vec, strict=True):
+                    values[f"{name}_{a}"] = f"{v:.6g}"
+        msg.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        return msg
+
+
+def main(args: list[str] | None = None) -> None:
+    from pandahrc.nodes.composition import run_single
+
+    run_single(ContactClassifierNode, args)
