@@ -14,10 +14,14 @@ def test_record_every_topic_loses_nothing_and_keeps_the_digest(tmp_path):
     stats = recorded["recording"]
     assert sum(stats["drops"].values()) == 0
     counts = {t.name: t.count for t in bag_info(bag).topics}
-    # every stepped state (600) plus the initial one, on every 1 kHz topic of the chain
+    # every published state (600 stepped + the initial one + any lockstep resend of an
+    # unanswered state), on every 1 kHz topic of the chain: the controller and the script
+    # answer each state they receive, resends included
+    published = recorded["states_published"]
+    assert published >= 601
     one_khz = (topics.JOINT_STATES, topics.CURRENT_POSE, topics.EXTERNAL_WRENCH, topics.CLOCK,
                topics.EXTERNAL_JOINT_TORQUES, topics.DESIRED_JOINT_STATES, topics.GT_APPLIED_WRENCH,
                topics.GT_CONTACT_WRENCH, topics.GT_EXTERNAL_JOINT_TORQUES, topics.GT_FRICTION_TORQUES,
                topics.TORQUE_COMMAND, topics.APPLIED_WRENCH)
     for topic in one_khz:
-        assert counts[topic] == 601, (topic, counts[topic])
+        assert counts[topic] == published, (topic, counts[topic], published)

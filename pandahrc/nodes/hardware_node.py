@@ -178,6 +178,7 @@ class HardwareNode(Node):
         self.stats_file = str(p["stats_file"])
         self.finished = False
         self.cycles = 0  # stepped cycles
+        self.states_published = 0  # state publications incl. lockstep resends of an unanswered state
         self.fresh_cycles = 0  # stepped cycles that had a fresh command
         self.wall_start: float | None = None  # perf_counter at the first step
         self.wall_end: float | None = None  # perf_counter when max_sim_time was reached
@@ -448,6 +449,7 @@ class HardwareNode(Node):
             if on[self.pub_gt_friction]:
                 self.pub_gt_friction.publish(fill_joint_state(self._m_gt_fric, t, effort=s.gt_friction))
         self._publish_status(s)
+        self.states_published += 1
         # joint states last: in lockstep this is what controllers answer
         self.pub_joint_states.publish(fill_joint_state(self._m_js, t, s.q, s.dq, s.tau_J))
         self._cycle += 1

@@ -215,6 +215,7 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
             "wall_time_chain": wall,
             "hardware_step_time_median": float(np.median(hw.step_times)) if hw.step_times else None,
             "rejected_commands": hw.rejected,
+            "states_published": hw.states_published,
         }
         if record_stats is not None:
             extra["recording"] = dataclasses.asdict(record_stats)
