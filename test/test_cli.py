@@ -61,8 +61,12 @@ def test_param_set_get_list_via_cli(running_chain):
 
 
 def test_topic_list_and_hz(running_chain):
-    r = _cli("topic", "list", "-t", "--wait", "3")
-    assert "/joint_states [sensor_msgs/msg/JointState]" in r.stdout
+    # cross-process discovery on loopback takes 0-3 s (more under load): retry a few times
+    for _ in range(4):
+        r = _cli("topic", "list", "-t", "--wait", "3")
+        if "/joint_states [sensor_msgs/msg/JointState]" in r.stdout:
+            break
+    assert "/joint_states [sensor_msgs/msg/JointState]" in r.stdout, r.stdout
     r = _cli("topic", "hz", "/joint_states", "--window", "2")
     assert r.returncode == 0 and "average rate" in r.stdout
 
@@ -79,12 +83,14 @@ def test_one_process_per_node_layout_exchanges_messages(tmp_path):
     stats = tmp_path / "hw.json"
     ctrl = subprocess.Popen([*CLI, "run", "cartesian_impedance_controller"])
     time.sleep(1.5)
+    # max_sim_time far past what the test waits for: the stream must still be running once the
+    # echo's subscription is discovered (0-3 s on loopback); both are stopped at >= 0.5 s
     hw = subprocess.Popen(
-        [*CLI, "run", "hardware_node", "--ros-args", "-p", "max_sim_time:=0.5", "-p", f"stats_file:={stats}"]
+        [*CLI, "run", "hardware_node", "--ros-args", "-p", "max_sim_time:=120.0", "-p", f"stats_file:={stats}"]
     )
     try:
         r = _cli(
-            "topic", "echo", "/hardware/torque_command", "--count", "1", "--wait", "10", "--timeout", "20"
+            "topic", "echo", "/hardware/torque_command", "--count", "1", "--wait", "15", "--timeout", "30"
         )
         assert "effort" in r.stdout, r.stderr
         sim_time, deadline = 0.0, time.monotonic() + 60
