@@ -86,7 +86,16 @@ def test_one_process_per_node_layout_exchanges_messages(tmp_path):
     # max_sim_time far past what the test waits for: the stream must still be running once the
     # echo's subscription is discovered (0-3 s on loopback); both are stopped at >= 0.5 s
     hw = subprocess.Popen(
-        [*CLI, "run", "hardware_node", "--ros-args", "-p", "max_sim_time:=120.0", "-p", f"stats_file:={stats}"]
+        [
+            *CLI,
+            "run",
+            "hardware_node",
+            "--ros-args",
+            "-p",
+            "max_sim_time:=120.0",
+            "-p",
+            f"stats_file:={stats}",
+        ]
     )
     try:
         r = _cli(
