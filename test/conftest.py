@@ -34,3 +34,12 @@ def spin_until(executor: Any, condition: Callable[[], bool], timeout: float = 10
             return True
         executor.spin_once(timeout_sec=0.01)
     return condition()
+
+
+def side_domain(offset: int) -> str:
+    """A DDS domain of this run's own for a test that needs one apart from the session's.
+
+    Derived from the session's ``ROS_DOMAIN_ID`` (itself unique per run), so parallel runs on
+    one machine never share a domain; valid Fast DDS domain ids are 0-232.
+    """
+    return str((int(os.environ["ROS_DOMAIN_ID"]) + 17 * offset) % 200 + 1)

@@ -13,8 +13,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import side_domain  # noqa: E402
 
-DOMAIN = "62"
+DOMAIN = side_domain(2)
 REPO = Path(__file__).resolve().parents[1]
 # the CLI as the lead wires it: a parser with our register() functions
 CLI = (

@@ -13,8 +13,9 @@ from typing import Any
 
 import pytest
 import yaml
+from conftest import side_domain  # noqa: E402
 
-DOMAIN = "61"
+DOMAIN = side_domain(1)
 RATE_HZ = 300.0
 N = 240  # messages per periodic topic (0.8 s at 300 Hz)
 EXCLUDE = r"^/(rosout|parameter_events)$"

@@ -14,8 +14,9 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import side_domain  # noqa: E402
 
-DOMAIN = "63"
+DOMAIN = side_domain(3)
 REPO = Path(__file__).resolve().parents[1]
 CLI = (
     "import argparse, sys; from pandahrc.cli import bag; "

@@ -9,7 +9,7 @@ subscribe to ground truth.
 import os
 
 import pytest
-from conftest import spin_until
+from conftest import side_domain, spin_until
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
@@ -27,7 +27,7 @@ from pandahrc.ros import topics
 def _domain():
     """This suite's DDS domain (70-72), restored afterwards."""
     old = os.environ.get("ROS_DOMAIN_ID")
-    os.environ["ROS_DOMAIN_ID"] = "71"
+    os.environ["ROS_DOMAIN_ID"] = side_domain(4)
     yield
     if old is None:
         os.environ.pop("ROS_DOMAIN_ID", None)

@@ -4,7 +4,7 @@ import os
 
 import numpy as np
 import pytest
-from conftest import spin_until
+from conftest import side_domain, spin_until
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from std_msgs.msg import UInt8
@@ -16,7 +16,7 @@ from pandahrc.trajectory.dual_mode import Mode
 
 Q0 = [0.0, -0.79, 0.0, -2.36, 0.0, 1.57, 0.79]
 GOAL = [0.0, -0.35, 0.0, -1.85, 0.0, 1.50, 0.79]
-DOMAIN = int(os.environ.get("PANDAHRC_STICTION_TEST_DOMAIN", "79"))
+DOMAIN = int(side_domain(5))
 
 
 @pytest.fixture
