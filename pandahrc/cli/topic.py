@@ -89,7 +89,7 @@ def register(subparsers: Any) -> None:
     sub = p.add_subparsers(dest="topic_cmd", required=True)
     sp = sub.add_parser("list")
     sp.add_argument("-t", "--show-types", action="store_true")
-    sp.add_argument("--wait", type=float, default=2.0, help="discovery time [s] (loopback discovery takes 0-3 s)")
+    sp.add_argument("--wait", type=float, default=2.0, help="discovery time [s] (loopback: 0-3 s)")
     sp.set_defaults(func=cmd_list)
     sp = sub.add_parser("echo")
     sp.add_argument("topic")
