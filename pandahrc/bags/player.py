@@ -9,8 +9,9 @@ Each topic gets a publisher of the recorded type with the QoS derived from the r
 Options mirror ``ros2 bag play``: ``rate``, ``clock_hz`` (publish ``/clock`` with the bag time at
 that rate; the recorded ``/clock`` is then not replayed), ``topics``, ``remap`` (``{from: to}``),
 ``loop``, ``start_offset`` [s from the bag start], and ``wait_for_subscribers`` [s]: before the
-first message, wait until every publisher is matched by a subscriber, at most that long
-(discovery takes a moment; without it the first messages go nowhere).
+first message, wait until every publisher is matched by a subscriber, at most that long, then
+0.3 s more so the subscribers' side has matched too (discovery takes a moment; without it the
+first messages go nowhere).
 
 Caveat (rclpy 7.1.6): an ``EventsExecutor`` spinning in a *background* thread deadlocked when
 the main thread published to one of its in-process subscriptions. Spinning it in the main thread
@@ -143,11 +144,17 @@ class Player(Node):
         """Ask a running :meth:`play` to return (thread-safe, also from a signal handler)."""
         self._stop.set()
 
+    #: after the publishers see their subscribers, the subscribers' readers may not have matched
+    #: the publishers yet (discovery is not symmetric in time): without this pause a reliable
+    #: first message can still be lost
+    MATCH_SETTLE = 0.3  # s
+
     def _wait_for_subscribers(self) -> None:
         deadline = time.monotonic() + self.wait_for_subscribers
         pubs = list(self._publishers_by_topic.values())
         while time.monotonic() < deadline and not self._stop.is_set():
             if all(p.get_subscription_count() > 0 for p in pubs):
+                self._stop.wait(self.MATCH_SETTLE)
                 return
             self._stop.wait(0.01)
 
