@@ -50,3 +50,18 @@ def test_orientation_error_small_rotation_and_sign_flip():
     np.testing.assert_allclose(e, [-np.sin(angle / 2), 0, 0], atol=1e-12)
     np.testing.assert_allclose(orientation_error(R, -qd), e, atol=1e-12)  # double cover
     np.testing.assert_allclose(matrix_from_quat(quat_from_matrix(matrix_from_quat(qd))), matrix_from_quat(qd))
+
+
+def test_nullspace_torque_equals_the_damped_projector():
+    model = RobotModel()
+    rng = np.random.default_rng(3)
+    q = Q_READY + rng.normal(0.0, 0.2, 7)
+    dq = rng.normal(0.0, 0.3, 7)
+    dyn = model.compute(q, dq)
+    law = CartesianImpedance(ImpedanceGains(nullspace_stiffness=5.0, delta_tau_max=1e9))
+    qd = quat_from_matrix(dyn.rotation)
+    law.reset(ImpedanceInputs(Q_READY, dq, dyn, dyn.position, qd))
+    out = law.compute(ImpedanceInputs(q, dq, dyn, dyn.position, qd))
+    projector = np.eye(7) - dyn.J.T @ damped_pinv(dyn.J.T, 0.2)
+    expected = projector @ (5.0 * (Q_READY - q) - 2 * np.sqrt(5.0) * dq)
+    np.testing.assert_allclose(out.tau_nullspace, expected, atol=1e-10)

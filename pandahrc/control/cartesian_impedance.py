@@ -25,6 +25,8 @@ from pandahrc.control.base import ControlLaw
 from pandahrc.control.orientation import orientation_error
 from pandahrc.model.dynamics import Dynamics
 
+_EYE6 = np.eye(6)
+
 
 def damped_pinv(A: np.ndarray, damping: float) -> np.ndarray:
     """Damped least-squares pseudo-inverse ``A^T (A A^T + lambda^2 I)^-1``."""
@@ -108,9 +110,12 @@ class CartesianImpedance(ControlLaw[ImpedanceInputs, ImpedanceOutputs]):
             force = force + inputs.force_ff
         tau_task = J.T @ force
         q_ns = self._q_ns if inputs.q_nullspace is None else inputs.q_nullspace
-        projector = np.eye(7) - J.T @ damped_pinv(J.T, self.pinv_damping)
         k_n = g.nullspace_stiffness
-        tau_ns = projector @ (k_n * (q_ns - inputs.q) - g.nullspace_damping_value() * inputs.dq)
+        posture = k_n * (q_ns - inputs.q) - g.nullspace_damping_value() * inputs.dq
+        # (I - J^T J^T#) v with J^T# = J (J^T J + l^2 I)^-1 = (J J^T + l^2 I)^-1 J (push-through
+        # identity): a 6x6 solve on one vector instead of forming the 7x7 projector
+        lam2 = self.pinv_damping * self.pinv_damping
+        tau_ns = posture - J.T @ np.linalg.solve(J @ J.T + lam2 * _EYE6, J @ posture)
         tau = tau_task + tau_ns + dyn.coriolis
         step = g.delta_tau_max
         tau = self._tau_prev + np.clip(tau - self._tau_prev, -step, step)
