@@ -15,9 +15,13 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
 
 
 @pytest.fixture
-def ros() -> Iterator[Any]:
-    """An initialised rclpy context for one test."""
+def ros(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
+    """An initialised rclpy context for one test (in the module's ``DOMAIN`` when it has one)."""
     import rclpy
+
+    domain = getattr(request.module, "DOMAIN", None)
+    if domain is not None:
+        monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
 
     rclpy.init(args=[])
     try:

@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import pytest
 from conftest import side_domain  # noqa: E402
 
 DOMAIN = side_domain(2)
@@ -42,19 +41,6 @@ def assert_one_line_error(proc: subprocess.CompletedProcess[str], code: int, *fr
     assert "Traceback" not in proc.stderr
     for fragment in fragments:
         assert fragment in lines[0], lines[0]
-
-
-@pytest.fixture
-def ros(monkeypatch: pytest.MonkeyPatch) -> Any:
-    monkeypatch.setenv("ROS_DOMAIN_ID", DOMAIN)
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    import rclpy
-
-    rclpy.init(args=[])
-    try:
-        yield rclpy
-    finally:
-        rclpy.try_shutdown()
 
 
 def _small_bag(path: Path, n: int = 200, type_name: str = "std_msgs/msg/String", pad: str = "") -> Path:

@@ -11,7 +11,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import pytest
 import yaml
 from conftest import side_domain  # noqa: E402
 
@@ -19,19 +18,6 @@ DOMAIN = side_domain(1)
 RATE_HZ = 300.0
 N = 240  # messages per periodic topic (0.8 s at 300 Hz)
 EXCLUDE = r"^/(rosout|parameter_events)$"
-
-
-@pytest.fixture
-def ros(monkeypatch: pytest.MonkeyPatch) -> Any:
-    monkeypatch.setenv("ROS_DOMAIN_ID", DOMAIN)
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    import rclpy
-
-    rclpy.init(args=[])
-    try:
-        yield rclpy
-    finally:
-        rclpy.try_shutdown()
 
 
 def _spin_until(executor: Any, condition: Any, timeout: float) -> bool:

@@ -28,19 +28,6 @@ GAPS_MS = (1.0, 2.0, 5.0, 0.5, 3.0, 1.5, 8.0, 1.0)
 COUNT = 400
 
 
-@pytest.fixture
-def ros(monkeypatch: pytest.MonkeyPatch) -> Any:
-    monkeypatch.setenv("ROS_DOMAIN_ID", DOMAIN)
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    import rclpy
-
-    rclpy.init(args=[])
-    try:
-        yield rclpy
-    finally:
-        rclpy.try_shutdown()
-
-
 def _bag(path: Path) -> list[int]:
     """Int64 messages (value = index) at irregular log times; returns the log times [ns]."""
     from rclpy.serialization import serialize_message

@@ -56,30 +56,12 @@ from pandahrc.bags.writer import BagWriter, WriteStats
 
 
 @dataclass
-class RecordStats:
-    """Result of :meth:`Recorder.close` (JSON-friendly: plain str/int/dict/list fields)."""
+class RecordStats(WriteStats):
+    """Result of :meth:`Recorder.close`: what was written, plus what the recorder saw (JSON-friendly)."""
 
-    path: str
-    mcap_path: str
-    counts: dict[str, int] = field(default_factory=dict)  # messages written per topic
-    drops: dict[str, int] = field(default_factory=dict)  # dropped, queue full
-    start_ns: int = 0
-    end_ns: int = 0
     skipped_before_clock: int = 0  # use_sim_time: messages logged at time 0, before the first /clock
     unknown_types: dict[str, str] = field(default_factory=dict)  # topic -> type not installed
     missing_topics: list[str] = field(default_factory=list)  # requested but never published
-
-    @property
-    def message_count(self) -> int:
-        return sum(self.counts.values())
-
-    @property
-    def dropped(self) -> int:
-        return sum(self.drops.values())
-
-    @property
-    def duration_s(self) -> float:
-        return max(0, self.end_ns - self.start_ns) * 1e-9
 
     def summary_line(self) -> str:
         """One human line, e.g. for the CLI."""

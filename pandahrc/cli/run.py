@@ -27,6 +27,7 @@ from typing import Any
 import yaml
 
 from pandahrc.cli.errors import CliError
+from pandahrc.nodes.composition import ros_args_for
 from pandahrc.nodes.registry import NODE_TYPES, node_class, node_main
 
 
@@ -54,22 +55,6 @@ def _load_launch(path: str) -> list[dict[str, Any]]:
                 f"{path}: unknown node type {entry.get('type')!r} (known: {', '.join(sorted(NODE_TYPES))})"
             )
     return nodes
-
-
-def ros_args_for(entry: dict[str, Any]) -> list[str]:
-    args = ["--ros-args"]
-    if entry.get("name"):
-        args += ["-r", f"__node:={entry['name']}"]
-    for a, b in (entry.get("remap") or {}).items():
-        args += ["-r", f"{a}:={b}"]
-    if entry.get("params_file"):
-        args += ["--params-file", str(entry["params_file"])]
-    for k, v in (entry.get("parameters") or {}).items():
-        args += [
-            "-p",
-            f"{k}:={yaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...').strip()}",
-        ]
-    return args
 
 
 def cmd_launch(args: argparse.Namespace) -> int:

@@ -11,10 +11,11 @@ from __future__ import annotations
 import signal
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import rclpy
+import yaml
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
@@ -116,3 +117,20 @@ def run_single(factory: NodeFactory, args: Sequence[str] | None = None) -> None:
         spin_until_shutdown([node])
     finally:
         rclpy.try_shutdown()
+
+
+def ros_args_for(entry: Mapping[str, Any]) -> list[str]:
+    """``--ros-args`` for one launch or scenario node entry (name, remap, params_file, parameters)."""
+    args = ["--ros-args"]
+    if entry.get("name"):
+        args += ["-r", f"__node:={entry['name']}"]
+    for a, b in (entry.get("remap") or {}).items():
+        args += ["-r", f"{a}:={b}"]
+    if entry.get("params_file"):
+        args += ["--params-file", str(entry["params_file"])]
+    for k, v in (entry.get("parameters") or {}).items():
+        args += [
+            "-p",
+            f"{k}:={yaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...').strip()}",
+        ]
+    return args

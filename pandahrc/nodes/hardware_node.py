@@ -471,7 +471,7 @@ class HardwareNode(Node):
             "current_errors": ",".join(sorted(self.plant.current_errors)),
             "last_motion_errors": ",".join(sorted(self.plant.last_motion_errors)),
             "rejected_commands": str(self.rejected),
-            "time": f"{ns_to_stamp(s.time_ns).sec}.{ns_to_stamp(s.time_ns).nanosec:09d}",
+            "time": f"{s.time_ns // 1_000_000_000}.{s.time_ns % 1_000_000_000:09d}",
             "clock_mode": self.clock_mode,
         }
         msg.values = [KeyValue(key=k, value=v) for k, v in values.items()]

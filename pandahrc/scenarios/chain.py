@@ -31,7 +31,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from pandahrc.nodes.composition import make_executor, spin_paced
+from pandahrc.nodes.composition import make_executor, ros_args_for, spin_paced
 from pandahrc.nodes.hardware_node import STATE_QOS, HardwareNode
 from pandahrc.nodes.registry import node_class
 from pandahrc.ros import topics
@@ -110,15 +110,6 @@ def _parameters(values: dict[str, Any] | None) -> list[Parameter]:
     return out
 
 
-def _cli_args(name: str | None, remap: dict[str, str] | None) -> list[str]:
-    args = ["--ros-args"]
-    if name:
-        args += ["-r", f"__node:={name}"]
-    for a, b in (remap or {}).items():
-        args += ["-r", f"{a}:={b}"]
-    return args
-
-
 PROBE_TOPICS: dict[str, type] = {
     topics.JOINT_STATES: JointState,
     topics.CURRENT_POSE: PoseStamped,
@@ -158,7 +149,7 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
             nodes.append(
                 cls(
                     parameter_overrides=_parameters(entry.get("parameters")),
-                    cli_args=_cli_args(entry.get("name"), entry.get("remap")),
+                    cli_args=ros_args_for({"name": entry.get("name"), "remap": entry.get("remap")}),
                     use_global_arguments=False,
                 )
             )
