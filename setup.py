@@ -14,6 +14,7 @@ NODES = {
     "human_operator": "pandahrc.nodes.human_operator:main",
     "mpvi_controller": "pandahrc.nodes.mpvi_controller:main",
     "stiction_nullspace_controller": "pandahrc.nodes.stiction_nullspace_controller:main",
+    "teach_supervisor": "pandahrc.nodes.teach_supervisor:main",
 }
 
 setup(

@@ -65,3 +65,19 @@ def test_nullspace_torque_equals_the_damped_projector():
     projector = np.eye(7) - dyn.J.T @ damped_pinv(dyn.J.T, 0.2)
     expected = projector @ (5.0 * (Q_READY - q) - 2 * np.sqrt(5.0) * dq)
     np.testing.assert_allclose(out.tau_nullspace, expected, atol=1e-10)
+
+
+def test_desired_nullspace_velocity_drives_the_posture_damper():
+    """tau_n = N (k_n (q_n - q) + d_n (dq_n - dq)): at q = q_n, dq = 0 it is N d_n dq_n exactly."""
+    model = RobotModel()
+    q = Q_READY.copy()
+    dyn = model.compute(q, np.zeros(7))
+    gains = ImpedanceGains(stiffness=np.zeros(6), nullspace_stiffness=9.0, delta_tau_max=1e9)
+    law = CartesianImpedance(gains)
+    pd, qd = dyn.position.copy(), quat_from_matrix(dyn.rotation)
+    law.reset(ImpedanceInputs(q, np.zeros(7), dyn, pd, qd))
+    v = np.array([0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0])
+    out = law.compute(ImpedanceInputs(q, np.zeros(7), dyn, pd, qd, q_nullspace=q, dq_nullspace=v))
+    projector = np.eye(7) - dyn.J.T @ damped_pinv(dyn.J.T, 0.2)
+    np.testing.assert_allclose(out.tau_nullspace, projector @ (6.0 * v), atol=1e-12)  # d_n = 2 sqrt(9)
+    assert np.linalg.norm(out.tau_nullspace) > 0.1

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any
 
 from pandahrc.cli.errors import CliError
@@ -39,6 +40,15 @@ def print_summary(summary: dict[str, Any]) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     from pandahrc.scenarios.runner import run_scenario, write_summary
 
+    if args.output:  # one folder: bag/, report/, summary.json (and what the scenario adds)
+        out = Path(args.output)
+        if args.record is None and not args.no_record:
+            args.record = str(out / "bag")
+        if args.record and Path(args.record).exists():
+            raise CliError(f"{args.record} exists: remove it or choose another --output folder")
+        args.report = args.report or (str(out / "report") if args.record else None)
+        args.json = args.json or str(out / "summary.json")
+        out.mkdir(parents=True, exist_ok=True)
     try:
         summary = run_scenario(
             args.name,
@@ -47,6 +57,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             overrides=args.set,
             record=args.record,
             progress=not args.quiet,
+            output_dir=args.output,
         )
     except ScenarioError as exc:
         raise CliError(str(exc)) from None
@@ -84,5 +95,11 @@ def register(subparsers: Any) -> None:
     sp.add_argument("--json", metavar="FILE", help="write the summary JSON here")
     sp.add_argument("--record", metavar="PATH", help="record every topic to an MCAP bag (directory)")
     sp.add_argument("--report", metavar="DIR", help="with --record: write report figures here")
+    sp.add_argument(
+        "--output",
+        metavar="DIR",
+        help="write everything into DIR: bag/ (MCAP), report/ (figures), summary.json",
+    )
+    sp.add_argument("--no-record", action="store_true", help="with --output: no bag (and no report)")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.set_defaults(func=cmd_run)

@@ -6,12 +6,14 @@ robot adds it):
     e     = [p - p_d ; e_rot(R, q_d)]                           pose error [m; rad]
     F     = -K e - D (J dq - v_d) + F_ff                        Cartesian force [N; Nm]
     tau_t = J^T F                                               task torque
-    tau_n = (I - J^T J^T#) (k_n (q_n - q) - d_n dq)             null-space posture (thesis Eq. 2.34)
+    tau_n = (I - J^T J^T#) (k_n (q_n - q) + d_n (dq_n - dq))    null-space posture (thesis Eq. 2.34)
     tau   = tau_t + tau_n + C dq                                Coriolis compensation
     tau  <- tau_prev + clip(tau - tau_prev, +-dtau_max h)       torque-rate saturation
 
 with ``D = 2 sqrt(K)`` (damping ratio 1 for unit mass) unless given, ``d_n = 2 sqrt(k_n)``, and
-``J^T#`` the damped pseudo-inverse of ``J^T`` (damping ``pinv_damping``).
+``J^T#`` the damped pseudo-inverse of ``J^T`` (damping ``pinv_damping``). ``dq_n`` is a desired
+null-space joint velocity (0 unless given): Paper I's stiction-avoiding motion (Eq. 18) carried
+over to the torque interface, with ``q_n`` its integral (see the impedance controller node).
 """
 
 from __future__ import annotations
@@ -63,6 +65,7 @@ class ImpedanceInputs(NamedTuple):
     twist_d: np.ndarray | None = None  # (6,) desired EE twist [m/s; rad/s]
     force_ff: np.ndarray | None = None  # (6,) feed-forward wrench [N; Nm]
     q_nullspace: np.ndarray | None = None  # (7,) posture target; None -> the one set at reset
+    dq_nullspace: np.ndarray | None = None  # (7,) desired null-space joint velocity [rad/s]; None -> 0
 
 
 class ImpedanceOutputs(NamedTuple):
@@ -111,7 +114,10 @@ class CartesianImpedance(ControlLaw[ImpedanceInputs, ImpedanceOutputs]):
         tau_task = J.T @ force
         q_ns = self._q_ns if inputs.q_nullspace is None else inputs.q_nullspace
         k_n = g.nullspace_stiffness
-        posture = k_n * (q_ns - inputs.q) - g.nullspace_damping_value() * inputs.dq
+        # posture spring-damper; with a desired null-space velocity (Paper I Eq. 18 fed to an
+        # impedance law) the damper acts on the velocity error dq_ns_d - dq
+        dq_err = -inputs.dq if inputs.dq_nullspace is None else inputs.dq_nullspace - inputs.dq
+        posture = k_n * (q_ns - inputs.q) + g.nullspace_damping_value() * dq_err
         # (I - J^T J^T#) v with J^T# = J (J^T J + l^2 I)^-1 = (J J^T + l^2 I)^-1 J (push-through
         # identity): a 6x6 solve on one vector instead of forming the 7x7 projector
         lam2 = self.pinv_damping * self.pinv_damping

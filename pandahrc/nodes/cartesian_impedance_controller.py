@@ -6,8 +6,9 @@ Subscribes ``/joint_states``; answers every state with a torque command stamped 
 Targets: ``~/equilibrium_pose`` (PoseStamped, smoothed per cycle with ``equilibrium_filter``
 as franka's 0.005 filter) and ``~/reference_trajectory`` (nav_msgs/Path: pose i holds from its
 stamp, sim time; a time-indexed reference for Papers III-VI; overrides the equilibrium while
-the current time is inside it). Parameters: see :data:`PARAMETERS`; invalid values are
-refused with a reason and nothing changes.
+the current time is inside it). ``nullspace_motion_amplitude`` > 0 adds Paper I's stiction-
+avoiding null-space oscillation (Eq. 18) to the posture task. Parameters: see
+:data:`PARAMETERS`; invalid values are refused with a reason and nothing changes.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from pandahrc.ros.conventions import (
     stamp_to_ns,
 )
 from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_array, finite_in
+from pandahrc.trajectory.nullspace import NullSpaceMotion, NullSpaceSettings
 
 PARAMETERS = (
     ParameterSpec(
@@ -72,6 +74,23 @@ PARAMETERS = (
         "stats_file", "", "on shutdown, write per-step compute-time statistics (JSON) here", read_only=True
     ),
     ParameterSpec(
+        "nullspace_pinv_damping",
+        0.2,
+        "lambda of the damped J^T pseudo-inverse in the null-space projector (franka: 0.2; "
+        "0 = exact, no posture torque leaks into the task)",
+        finite_in(0.0, 1.0),
+    ),
+    ParameterSpec(
+        "nullspace_motion_amplitude",
+        0.0,
+        "Paper I Eq. 18 alpha [rad/s]: null-space oscillation against joint stiction; 0 = off",
+        finite_in(0.0, 1.0),
+        float_range=(0.0, 1.0),
+    ),
+    ParameterSpec(
+        "nullspace_motion_period", 1.0, "Paper I Eq. 18 T [s] (Exp. 1: 1 s)", finite_in(0.05, 100.0)
+    ),
+    ParameterSpec(
         "equilibrium_filter",
         0.005,
         "per-cycle smoothing of equilibrium jumps (1 = none)",
@@ -100,7 +119,9 @@ class CartesianImpedanceControllerNode(Node):
         super().__init__(name, **kwargs)
         self._values = declare_parameters(self, PARAMETERS, self._apply)
         self.model = RobotModel()
-        self.law = CartesianImpedance(_gains_from(self._values))
+        self.law = CartesianImpedance(
+            _gains_from(self._values), pinv_damping=float(self._values["nullspace_pinv_damping"])
+        )
         self.filter = float(self._values["equilibrium_filter"])
         self._q_ns: np.ndarray | None = (
             np.asarray(self._values["q_nullspace"], dtype=float) if len(self._values["q_nullspace"]) else None
@@ -115,6 +136,10 @@ class CartesianImpedanceControllerNode(Node):
         self.step_times: list[float] = []
         self._cycle = 0
         self._status_listened = False
+        self._ns_motion: NullSpaceMotion | None = None
+        self._ns_offset = np.zeros(7)
+        self._last_stamp: int | None = None
+        self._q_start: np.ndarray | None = None
 
         self.pub = self.create_publisher(JointState, topics.TORQUE_COMMAND, STATE_QOS)
         self.pub_status = self.create_publisher(Float64MultiArray, "~/status", STATE_QOS)
@@ -137,10 +162,34 @@ class CartesianImpedanceControllerNode(Node):
             raise ValueError("damping needs 6 values")
         self._values = values
         self.law.gains = gains
+        self.law.pinv_damping = float(values["nullspace_pinv_damping"])
         self.filter = float(values["equilibrium_filter"])
         if "q_nullspace" in changed:
             q = np.asarray(values["q_nullspace"], dtype=float)
             self._q_ns = q if q.size else None
+        if "nullspace_motion_amplitude" in changed or "nullspace_motion_period" in changed:
+            self._ns_motion = None  # restarted (sine from 0) at the next state
+
+    def _nullspace_motion(
+        self, t: float, q: np.ndarray, J: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Paper I Eq. 18 on the torque interface: ``(q_n + int dq_NS dt, dq_NS)``.
+
+        ``dq_NS = n alpha sin(2 pi (t - t0) / T)`` with ``n`` the unit null-space vector of ``J``
+        (Eq. 17, :class:`~pandahrc.trajectory.nullspace.NullSpaceMotion`); the posture target
+        moves with its integral, so the posture spring-damper drives the joints through the null
+        space and keeps them out of the stiction band while the EE holds its pose.
+        """
+        if self._ns_motion is None:
+            alpha = float(self._values["nullspace_motion_amplitude"])
+            period = float(self._values["nullspace_motion_period"])
+            self._ns_motion = NullSpaceMotion(NullSpaceSettings(alpha=alpha, period=period))
+            self._ns_motion.reset(t, period)
+        dq_ns = self._ns_motion.compute(t, J).dq_ns
+        self._ns_offset = self._ns_offset + dq_ns * dt
+        base = self._q_ns if self._q_ns is not None else self._q_start
+        assert base is not None
+        return base + self._ns_offset, dq_ns
 
     # -- inputs ----------------------------------------------------------------------
     def _on_equilibrium(self, msg: PoseStamped) -> None:
@@ -183,8 +232,14 @@ class CartesianImpedanceControllerNode(Node):
             self._goal_p = self._goal_p if self._goal_p is not None else p0.copy()
             self._goal_q = self._goal_q if self._goal_q is not None else q0.copy()
             self.law.reset(ImpedanceInputs(q, dq, dyn, p0, q0))
+            self._q_start = q.copy()
             self._started = True
         stamp = stamp_to_ns(msg.header.stamp)
+        dt = 1e-3 if self._last_stamp is None else max(0.0, (stamp - self._last_stamp) * 1e-9)
+        self._last_stamp = stamp
+        q_target, dq_target = self._q_ns, None
+        if float(self._values["nullspace_motion_amplitude"]) > 0.0:
+            q_target, dq_target = self._nullspace_motion(stamp * 1e-9, q, dyn.J, dt)
         ref = self._reference_at(stamp)
         if ref is not None:
             self._target_p, self._target_q = ref[0].copy(), ref[1].copy()
@@ -195,7 +250,9 @@ class CartesianImpedanceControllerNode(Node):
             tq = a * qg + (1 - a) * self._target_q
             self._target_q = tq / np.linalg.norm(tq)
         out = self.law.compute(
-            ImpedanceInputs(q, dq, dyn, self._target_p, self._target_q, q_nullspace=self._q_ns)
+            ImpedanceInputs(
+                q, dq, dyn, self._target_p, self._target_q, q_nullspace=q_target, dq_nullspace=dq_target
+            )
         )
         self._cmd.header.stamp = msg.header.stamp
         self.pub.publish(fill_joint_state(self._cmd, stamp, effort=out.tau))

@@ -18,6 +18,7 @@ NODE_TYPES: dict[str, str] = {
     "stiction_nullspace_controller": (
         "pandahrc.nodes.stiction_nullspace_controller:StictionNullspaceControllerNode"
     ),
+    "teach_supervisor": "pandahrc.nodes.teach_supervisor:TeachSupervisorNode",
 }
 
 

@@ -20,6 +20,7 @@ import contextlib
 import dataclasses
 import importlib
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -119,8 +120,16 @@ PROBE_TOPICS: dict[str, type] = {
 }
 
 
-def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
-    """Build the composed chain from ``ctx.spec``, run it for ``duration`` s, compute metrics."""
+Collector = Callable[[dict[str, Node], Probe, HardwareNode], Any]
+
+
+def run_chain(ctx: ScenarioContext, collect: Collector | None = None) -> ScenarioOutcome:
+    """Build the composed chain from ``ctx.spec``, run it for ``duration`` s, compute metrics.
+
+    ``collect(nodes_by_name, probe, hardware)``, when given, is called after the run (before
+    the nodes are destroyed); what it returns is in ``outcome.extra["collected"]`` (a composed
+    scenario that post-processes its nodes' state, e.g. ``teach_session``).
+    """
     configure_dds_environment()
     spec = ctx.spec
     duration = float(spec.get("duration", 5.0))
@@ -138,7 +147,10 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
             scene=yaml.safe_dump({"scene": spec.get("scene") or {}}),
             autostart=False,
             max_sim_time=duration,
-            wait_for_applied_wrench=bool(events) and ctx.mode == "lockstep",
+            # a scripted wrench, or a node answering every state with one (``hardware:
+            # wait_for_applied_wrench: true``, e.g. human_operator), is waited for in lockstep
+            wait_for_applied_wrench=(bool(events) or bool(hw_params.get("wait_for_applied_wrench")))
+            and ctx.mode == "lockstep",
         )
         hw = HardwareNode(
             parameter_overrides=_parameters(hw_params), cli_args=["--ros-args"], use_global_arguments=False
@@ -173,7 +185,7 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
             ready = hw.pub_joint_states.get_subscription_count() >= expected_state_subs
-            ready = ready and (not events or hw.count_publishers(topics.APPLIED_WRENCH) >= 1)
+            ready = ready and (not hw.wait_for_wrench or hw.count_publishers(topics.APPLIED_WRENCH) >= 1)
             if ready and recorder is not None:
                 ready = recorder.ready() if hasattr(recorder, "ready") else True
             if ready:
@@ -187,8 +199,21 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
         limit = wall0 + max(60.0, 30 * duration)
         if hw.paced:
             spin_paced(executor, [hw], until=lambda: hw.finished or time.perf_counter() > limit)
+        bar = None
+        if ctx.progress and not hw.paced:
+            from tqdm import tqdm
+
+            bar = tqdm(total=round(duration, 3), desc=f"{ctx.name} sim", unit="s", leave=False,
+                       mininterval=0.5, bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total} s "
+                       "[{elapsed}<{remaining}]")
+        next_update = 0.0
         while not hw.finished and time.perf_counter() < limit:
             executor.spin_once(timeout_sec=0.05)
+            if bar is not None and time.perf_counter() >= next_update:
+                next_update = time.perf_counter() + 0.25
+                bar.update(round(hw.plant.time_ns * 1e-9, 3) - bar.n)
+        if bar is not None:
+            bar.close()
         wall = time.perf_counter() - wall0
         for _ in range(50):  # drain in-flight messages into the probe/recorder
             executor.spin_once(timeout_sec=0.002)
@@ -204,12 +229,15 @@ def run_chain(ctx: ScenarioContext) -> ScenarioOutcome:
             metrics = getattr(importlib.import_module(module), fn)(spec, probe, hw)
         extra: dict[str, Any] = {
             "wall_time_chain": wall,
+            "chain_real_time_factor": hw.plant.time_ns * 1e-9 / wall if wall > 0 else None,
             "hardware_step_time_median": float(np.median(hw.step_times)) if hw.step_times else None,
             "rejected_commands": hw.rejected,
             "states_published": hw.states_published,
         }
         if record_stats is not None:
             extra["recording"] = dataclasses.asdict(record_stats)
+        if collect is not None:
+            extra["collected"] = collect({n.get_name(): n for n in nodes}, probe, hw)
         return ScenarioOutcome(
             metrics=metrics,
             sim_duration=hw.plant.time_ns * 1e-9,

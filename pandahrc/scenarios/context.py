@@ -21,6 +21,7 @@ class ScenarioContext:
     seed: int = 0
     record: str | None = None  # MCAP output path, when asked
     progress: bool = True  # show a progress bar on long runs
+    output_dir: str | None = None  # one folder for every output of the run (``--output``), when asked
 
     def get(self, dotted: str, default: Any = None) -> Any:
         """``ctx.get("params.gamma", 5.0)``: a nested value of the spec."""

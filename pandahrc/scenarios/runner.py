@@ -40,12 +40,14 @@ def run_scenario(
     overrides: list[str] | None = None,
     record: str | None = None,
     progress: bool = True,
+    output_dir: str | None = None,
 ) -> dict[str, Any]:
     if mode not in ("lockstep", "realtime"):
         raise ScenarioError(f"mode must be lockstep or realtime, got {mode!r}")
     spec = apply_overrides(load_scenario(name), overrides or [])
     ctx = ScenarioContext(
-        name=str(spec.get("name", name)), spec=spec, mode=mode, seed=seed, record=record, progress=progress
+        name=str(spec.get("name", name)), spec=spec, mode=mode, seed=seed, record=record, progress=progress,
+        output_dir=output_dir,
     )
     fn = resolve_kind(str(spec.get("kind", "chain")))
     t0 = time.perf_counter()

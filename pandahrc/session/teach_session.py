@@ -1,0 +1,362 @@
+"""``teach_session``: a kinesthetic-teaching session that runs the whole suite (``make demo``).
+
+One composed lockstep run (:func:`pandahrc.scenarios.chain.run_chain`, every node in this
+process on one EventsExecutor, real DDS topics) of a workcell with the peg-in-hole box of the
+task (``task.name``, 7 DOF), a camera on the table and the operator's head:
+
+- ``cartesian_impedance_controller``: the task gains, Paper I's stiction-avoiding null-space
+  oscillation (Eq. 18) in the posture task; its torque goes to the safety filter;
+- ``cbf_safety_filter`` ``mode: both``: Paper IV's Cartesian filter (the EE stiffens in front of
+  the camera) then Paper V's null-space filter (the elbow moves away from the head);
+- ``contact_classifier`` (Paper II, embedded sensing only) and ``human_operator`` (the person);
+- ``teach_supervisor`` (:mod:`pandahrc.session.script`): the flawed task trajectory hits the box
+  rim (labelled collision, the robot holds); the person grabs the robot (labelled cooperation,
+  the controller eases guidance: teaching gains), drifts toward the camera and the head, then
+  aims and inserts the peg and lets go.
+
+The EE poses from the cooperation label to the release are the demonstration; IRLC (Paper III,
+:class:`pandahrc.learning.campaign.LearningCampaign`) then executes and updates it offline on
+the same plant and law cores (one execution per iteration, from the configuration where the
+person took over), until the peg is inserted. With an output folder (``--output DIR``) the run
+writes ``DIR/bag`` (every topic, MCAP), ``DIR/report/*.png``, ``DIR/summary.json`` and
+``DIR/teach_session.gif`` (MuJoCo off-screen; a missing GL backend is reported in the summary
+with the package to install, not as a traceback).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from pandahrc.learning.campaign import LearningCampaign
+from pandahrc.learning.pose_trajectory import PoseTrajectory
+from pandahrc.learning.tasks import Task, load_task
+from pandahrc.ros import topics
+from pandahrc.safety.capsules import RobotCapsules
+from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
+from pandahrc.scenarios.loader import config_dir
+from pandahrc.session.figure import draw_session_figure
+from pandahrc.session.log import SessionLog
+
+CLASSIFIER_STATES = {0: "FREE", 1: "COLL", 2: "COOP"}
+
+
+def _sphere(obj: dict[str, Any]) -> list[float]:
+    return [float(x) for x in obj["pos"]] + [float(obj["size"][0])]
+
+
+def session_scene(task: Task, spec: dict[str, Any]) -> dict[str, Any]:
+    """The task's scene (box, peg) plus the scenario's extra objects (camera, head)."""
+    scene = task.scene_spec()
+    scene["objects"] = list(scene.get("objects") or []) + list(spec.get("objects") or [])
+    return scene
+
+
+def chain_spec(spec: dict[str, Any], task: Task, scene: dict[str, Any]) -> dict[str, Any]:
+    """The composed chain of the session (hardware, controller, filter, classifier, person, script)."""
+    gains = task.impedance_gains()
+    K = [float(x) for x in gains.stiffness]
+    D = [float(x) for x in gains.damping_vector()]
+    obstacles = [o for o in spec.get("objects") or [] if o.get("obstacle")]
+    spheres = [x for o in obstacles for x in _sphere(o)]
+    names = [str(o["name"]) for o in obstacles]
+    imp = dict(spec.get("impedance") or {})
+    filt = dict(spec.get("safety_filter") or {})
+    q0 = [float(x) for x in (task.spec.get("plant") or {}).get("q0")]
+    hole = task.hole
+    return {
+        "duration": float(spec["duration"]),
+        "scene": scene,
+        "hardware": {"q0": q0, "wait_for_applied_wrench": True, **(spec.get("hardware") or {})},
+        "nodes": [
+            {
+                "type": "cartesian_impedance_controller",
+                "remap": {topics.TORQUE_COMMAND: "/cbf_safety_filter/nominal_torque"},
+                "parameters": {"stiffness": K, "damping": D, "q_nullspace": q0, **imp},
+            },
+            {
+                "type": "cbf_safety_filter",
+                "parameters": {
+                    "mode": "both",
+                    "dof": 7,
+                    "stiffness": K,
+                    "damping": D,
+                    "nullspace_stiffness": float(imp.get("nullspace_stiffness", 10.0)),
+                    "q_desired": q0,
+                    "sphere_obstacles": spheres,
+                    "obstacle_names": names,
+                    **filt,
+                },
+            },
+            {"type": "contact_classifier", "parameters": dict(spec.get("classifier") or {})},
+            {"type": "human_operator", "parameters": _operator_parameters(spec)},
+            {
+                "type": "teach_supervisor",
+                "parameters": {
+                    "script": yaml.safe_dump(spec["script"]),
+                    "hole_axis": [float(x) for x in hole.center],
+                    "tip_offset": float(hole.tip_offset),
+                    "task_stiffness": K,
+                    "task_damping": D,
+                    "teach_stiffness": [float(x) for x in spec["teach"]["stiffness"]],
+                    "teach_damping": [float(x) for x in spec["teach"]["damping"]],
+                },
+            },
+        ],
+    }
+
+
+def _operator_parameters(spec: dict[str, Any]) -> dict[str, Any]:
+    params = dict(spec.get("operator") or {})
+    if params.get("profiles_file") and not Path(params["profiles_file"]).is_absolute():
+        params["profiles_file"] = str(config_dir() / params["profiles_file"])
+    return params
+
+
+def _collect(nodes: dict[str, Any], probe: Any, hw: Any) -> dict[str, Any]:
+    sup = nodes["teach_supervisor"]
+    t_js, js = probe.series[topics.JOINT_STATES].arrays()
+    t_pose, pose = probe.series[topics.CURRENT_POSE].arrays()
+    cbf = nodes.get("cbf_safety_filter")
+    return {
+        "log": sup.log,
+        "script": sup.script.log,
+        "joint_t": t_js,
+        "q": js[:, :7] if js.size else np.zeros((0, 7)),
+        "pose_t": t_pose,
+        "pose": pose,
+        "cbf_fallbacks": int(cbf.fallback_count) if cbf is not None else None,
+        "cbf_step_time_median": (
+            float(np.median(cbf.step_times)) if cbf is not None and cbf.step_times else None
+        ),
+        "reflex": str(hw.plant.state.robot_mode.name) if hasattr(hw.plant.state, "robot_mode") else None,
+    }
+
+
+def _first_event(
+    events: list[dict[str, str]], label: str, after: float | None = None
+) -> dict[str, Any] | None:
+    for e in events:
+        if e.get("label") != label:
+            continue
+        t = float(e.get("detection_time", "nan"))
+        if after is not None and t < after:
+            continue
+        return {
+            "label": label,
+            "transition": e.get("message"),
+            "detection_time": t,
+            "contact_time": float(e.get("contact_time", "nan")),
+            "delay": float(e.get("delay", "nan")),
+            "directions": e.get("directions"),
+        }
+    return None
+
+
+def clearances(q: np.ndarray, obstacles: list[dict[str, Any]], every: int = 10) -> dict[str, float]:
+    """Min over time of (distance robot capsule surface - sphere surface) per obstacle [m]."""
+    caps = RobotCapsules()
+    out = {str(o["name"]): math.inf for o in obstacles}
+    zeros = np.zeros(7)
+    for k in range(0, len(q), every):
+        caps.update(q[k], zeros)
+        for o in obstacles:
+            c, r = np.asarray(o["pos"], dtype=float), float(o["size"][0])
+            for _, a, b, rad in caps.segments():
+                ab = b - a
+                s = float(np.clip(np.dot(c - a, ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+                d = float(np.linalg.norm(a + s * ab - c)) - rad - r
+                out[str(o["name"])] = min(out[str(o["name"])], d)
+    return out
+
+
+def _safety_summary(log: SessionLog, names: list[str]) -> dict[str, Any]:
+    rows, col, first_h = log.safety_matrix()
+    if rows.shape[0] == 0:
+        return {"steps": 0}
+    n_obs = len(names)
+    h_cart = rows[:, first_h : first_h + n_obs]
+    h_ns = rows[:, first_h + n_obs :]
+    return {
+        "steps": int(rows.shape[0]),
+        "h_min": float(np.nanmin(rows[:, col["h_min"]])),
+        "h_min_cartesian": {n: float(np.nanmin(h_cart[:, i])) for i, n in enumerate(names)},
+        "h_min_nullspace": float(np.nanmin(h_ns)) if np.isfinite(h_ns).any() else None,
+        "active_time": float(np.sum(rows[:, col["active"]] > 0.5) * 1e-3),
+        "tank_energy_min": float(np.nanmin(rows[:, col["tank_energy"]])),
+        "tank_energy_final": float(rows[-1, col["tank_energy"]]),
+        "fallbacks": int(rows[-1, col["fallback_count"]]),
+        "solve_time_median": float(np.nanmedian(rows[:, col["solve_time"]])),
+        "max_translational_stiffness": float(np.nanmax(rows[:, col["K_x"] : col["K_z"] + 1])),
+        "nullspace_stiffness_range": [
+            float(np.nanmin(rows[:, col["k_n"]])),
+            float(np.nanmax(rows[:, col["k_n"]])),
+        ],
+    }
+
+
+def _irlc(spec: dict[str, Any], task: Task, demo: PoseTrajectory, q_start: np.ndarray, seed: int,
+          progress: bool) -> tuple[dict[str, Any], list[Any]]:
+    """IRLC iterations on the demonstration, from the configuration where the person took over."""
+    irlc_spec = copy.deepcopy(task.spec)
+    irlc_spec.setdefault("plant", {})["q0"] = [float(x) for x in q_start]
+    scene = irlc_spec.setdefault("scene", {})
+    scene["objects"] = list(scene.get("objects") or []) + [
+        o for o in spec.get("objects") or [] if o.get("collide", True)
+    ]
+    irlc_task = Task(name=task.name, kind=task.kind, spec=irlc_spec, dof=7)
+    n = int((spec.get("irlc") or {}).get("iterations", 3))
+    stop = bool((spec.get("irlc") or {}).get("stop_when_completed", False))
+    campaign = LearningCampaign(irlc_task, demo, "irlc", seed=seed)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc="IRLC executions", unit="it", leave=False)
+
+    def on_iteration(report: Any, rec: Any, ref: Any) -> None:
+        if bar is not None:
+            bar.update(1)
+
+    t0 = time.perf_counter()
+    reports = campaign.run(n, stop_when_completed=stop, on_iteration=on_iteration)
+    if bar is not None:
+        bar.close()
+    completed_at = next((r.iteration for r in reports if r.completed), None)
+    return {
+        "executions": len(reports),
+        "completed": bool(reports) and bool(reports[-1].completed),
+        "first_completed_iteration": completed_at,
+        "completed_per_iteration": [bool(r.completed) for r in reports],
+        "dV": [r.dV for r in reports],
+        "V": [r.V for r in reports],
+        "tracking_error": [r.tracking_error for r in reports],
+        "final_depth": [r.final_depth for r in reports],
+        "hit": [r.hit for r in reports],
+        "detail": [r.detail for r in reports],
+        "wall_time": time.perf_counter() - t0,
+        "demo_duration": float(demo.duration) if hasattr(demo, "duration") else len(demo) * 1e-3,
+    }, reports
+
+
+def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
+    from pandahrc.scenarios.chain import run_chain
+
+    spec = ctx.spec
+    task = load_task(str(spec["task"]), dof=7)
+    scene = session_scene(task, spec)
+    cspec = chain_spec(spec, task, scene)
+    chain_ctx = ScenarioContext(ctx.name, cspec, ctx.mode, ctx.seed, ctx.record, ctx.progress, ctx.output_dir)
+    chain = run_chain(chain_ctx, collect=_collect)
+    got = chain.extra.pop("collected")
+    if ctx.output_dir:  # the raw session data, for re-making the summary/figure without re-running
+        import pickle
+
+        Path(ctx.output_dir).mkdir(parents=True, exist_ok=True)
+        with open(Path(ctx.output_dir) / "session_data.pkl", "wb") as f:
+            pickle.dump(got, f)
+    log, script = got["log"], got["script"]
+    obstacles = [o for o in spec.get("objects") or [] if o.get("obstacle")]
+    names = [str(o["name"]) for o in obstacles]
+    d_s = float((spec.get("safety_filter") or {}).get("safety_distance", 0.05))
+
+    collision = _first_event(log.events, "collision")
+    cooperation = _first_event(log.events, "cooperation", after=script.grab_decision_at)
+    clear = clearances(got["q"], obstacles)
+    safety = _safety_summary(log, names)
+    metrics: dict[str, Any] = {
+        "stage1_task": {
+            "collision_label": collision["label"] if collision else None,
+            "collision": collision,
+            "held_at": script.collision_at,
+        },
+        "stage2_guidance": {
+            "cooperation_label": cooperation["label"] if cooperation else None,
+            "cooperation": cooperation,
+            "grab_decision_at": script.grab_decision_at,
+            "release_at": script.release_at,
+            "aim_corrections": script.corrections,
+            "gain_changes": [{"t": t, "what": w, "accepted": ok} for t, w, ok in log.gain_changes],
+            "safety_filter": safety,
+            "clearance_min": clear,
+            "safety_distance": d_s,
+            "gave_up": script.gave_up,
+        },
+        "classifier_events": [
+            {k: e.get(k) for k in ("message", "label", "detection_time", "delay", "directions")}
+            for e in log.events
+        ],
+        "phases": [{"t": t, "phase": p} for t, p in log.phases],
+    }
+    sim_total = chain.sim_duration
+    irlc_reports: list[Any] = []
+    demo: PoseTrajectory | None = None
+    if len(log.demo_t) > 500 and log.demo_q0 is not None:
+        demo = PoseTrajectory.from_samples(
+            np.asarray(log.demo_t), np.asarray(log.demo_p), np.asarray(log.demo_quat)
+        )
+        irlc, irlc_reports = _irlc(spec, task, demo, log.demo_q0, ctx.seed, ctx.progress)
+        metrics["stage3_irlc"] = irlc
+        sim_total += sum(r.sim_time for r in irlc_reports)
+    else:
+        metrics["stage3_irlc"] = {"completed": False, "detail": "no usable demonstration was recorded"}
+    h_cart = safety.get("h_min_cartesian") or {}
+    checks = {
+        "collision_labelled_collision": collision is not None and script.collision_at is not None,
+        "guidance_labelled_cooperation": cooperation is not None,
+        "h_nonnegative_all_obstacles": bool(h_cart) and min(h_cart.values()) >= 0.0
+        and (safety.get("h_min_nullspace") is None or safety["h_min_nullspace"] >= 0.0),
+        "no_obstacle_touched": bool(clear) and min(clear.values()) > 0.0,
+        "peg_inserted_after_irlc": bool(metrics["stage3_irlc"].get("completed")),
+    }
+    metrics["checks"] = checks
+    metrics["all_stages_ok"] = all(checks.values())
+
+    extra = dict(chain.extra)
+    extra["session_sim_time"] = chain.sim_duration
+    extra["digest"] = chain.digest
+    if ctx.output_dir:
+        out = Path(ctx.output_dir)
+        report_dir = out / "report"
+        report_dir.mkdir(parents=True, exist_ok=True)
+        draw_session_figure(
+            got, log, obstacles, task.hole.center, irlc_reports, report_dir / "teach_session.png"
+        )
+        extra["figure"] = str(report_dir / "teach_session.png")
+        extra["video"] = _video(spec, scene, got, out / "teach_session.gif", ctx.progress)
+    return ScenarioOutcome(
+        metrics=metrics,
+        sim_duration=sim_total,
+        digest=chain.digest,
+        control_command_success_rate=chain.control_command_success_rate,
+        extra=extra,
+    )
+
+
+def _video(spec: dict[str, Any], scene: dict[str, Any], got: dict[str, Any], path: Path,
+           progress: bool) -> dict[str, Any]:
+    from pandahrc.render.video import RenderUnavailable, render_video
+
+    video = dict(spec.get("video") or {})
+    if not video.get("enabled", True):
+        return {"written": False, "reason": "disabled (video.enabled: false)"}
+    t, q = got["joint_t"], got["q"]
+    if len(t) < 2:
+        return {"written": False, "reason": "no joint states"}
+    t0 = time.perf_counter()
+    try:
+        render_video(
+            scene, t, q, path, fps=float(video.get("fps", 12.5)), size=tuple(video.get("size", (270, 360))),
+            camera=tuple(video.get("camera", (1.5, 150.0, -22.0))),
+            lookat=tuple(video.get("lookat", (0.4, 0.05, 0.3))), progress=progress,
+        )
+    except RenderUnavailable as exc:
+        return {"written": False, "reason": str(exc)}
+    return {"written": True, "path": str(path), "wall_time": time.perf_counter() - t0,
+            "size_bytes": path.stat().st_size}
