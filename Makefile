@@ -18,7 +18,8 @@ $(STAMP): requirements.txt constraints.txt setup.py
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/pandahrc scenario run impedance_push --json out/demo/impedance_push.json
+	rm -rf out/teach_session
+	$(BIN)/pandahrc scenario run teach_session --output out/teach_session
 
 test: $(STAMP)
 	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-$$(( 100 + $$$$ % 100 ))} $(BIN)/python -m pytest -q -p no:cacheprovider test

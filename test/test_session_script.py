@@ -54,11 +54,13 @@ def test_whole_session_sequence():
     assert [a.kind for a in acts] == ["engage"] and np.allclose(acts[0].position, [0.42, 0.15, 0.27])
     # at the aimed way point the tip is 2 mm off in x: one correction of exactly that error
     tcp = np.array([0.418, 0.15, 0.27])
-    acts = s.step(3.5, tcp, DOWN, QUAT, COOP)
+    assert s.step(3.45, tcp, DOWN, QUAT, COOP) == []  # hold not over yet
+    acts = s.step(3.5, tcp, DOWN, QUAT, COOP)  # at rest since 3.45
     assert [a.kind for a in acts] == ["engage"]
     assert np.allclose(acts[0].position, [0.422, 0.15, 0.27])
     assert s.log.corrections == [pytest.approx(0.002)]
     # now on the axis: the last way point is done, the person lets go
+    s.step(3.75, np.array([0.42, 0.15, 0.27]), DOWN, QUAT, COOP)
     acts = s.step(3.8, np.array([0.42, 0.15, 0.27]), DOWN, QUAT, COOP)
     assert [a.kind for a in acts] == ["release"] and s.phase == Phase.RELEASED
     acts = s.step(3.95, p, DOWN, QUAT, 0)
@@ -90,3 +92,21 @@ def test_settings_refuse_bad_input():
         Waypoint.from_mapping({"position": [0, 0, 0], "hold": 0})
     with pytest.raises(ValueError, match="finite"):
         Waypoint.from_mapping({"position": [0, float("nan"), 0], "hold": 1})
+
+
+def test_aim_waits_for_rest():
+    s = TeachScript(settings(guidance=(Waypoint(np.array([0.42, 0.15, 0.27]), hold=0.2, aim=True),)))
+    p = np.array([0.40, 0.15, 0.27])
+    s.step(1.0, p, DOWN, QUAT, COLL)
+    s.step(1.2, p, DOWN, QUAT, COOP)  # engage (grab decision at 1.2)
+    s.step(1.3, p, DOWN, QUAT, COOP)  # cooperation
+    moving = [p + np.array([0.001 * k, 0, 0]) for k in range(1, 30)]  # 1 m/s, 1 ms steps
+    for k, pk in enumerate(moving):
+        assert s.step(1.5 + 1e-3 * k, pk, DOWN, QUAT, COOP) == []  # past hold, but moving
+    still = moving[-1]
+    acts = []
+    for k in range(100):
+        acts = s.step(1.6 + 1e-3 * k, still, DOWN, QUAT, COOP)
+        if acts:
+            break
+    assert [a.kind for a in acts] == ["engage"] and s.log.corrections

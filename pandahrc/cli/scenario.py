@@ -70,10 +70,25 @@ def cmd_run(args: argparse.Namespace) -> int:
         summary["report"] = args.report
     if args.json:
         write_summary(summary, args.json)
-    print_summary(summary)
-    if args.json:
+    if summary.get("headline"):  # a scenario's own short summary (teach_session)
+        print("\n".join(summary["headline"]))
+    else:
+        print_summary(summary)
+    if args.output:
+        print(f"outputs in {args.output}/: " + ", ".join(_outputs(Path(args.output))))
+    elif args.json:
         print(f"summary written to {args.json}")
     return 0
+
+
+def _outputs(folder: Path) -> list[str]:
+    out = []
+    for item in sorted(folder.iterdir()):
+        if item.is_dir():
+            out.append(f"{item.name}/ ({sum(1 for _ in item.iterdir())} files)")
+        else:
+            out.append(item.name)
+    return out
 
 
 def register(subparsers: Any) -> None:

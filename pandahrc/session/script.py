@@ -14,7 +14,8 @@ release of the simulated person, new impedance gains). The phases:
    zero translational stiffness, light damping). Every way point is held ``hold`` s; a way
    point with ``aim`` is corrected by sight: the remaining peg-tip error to the hole axis is
    added to the hand target (at most ``max_corrections`` times, until within ``aim_tolerance``),
-   and the correction is kept for the following way points. After the last way point the
+   judged once the EE is at rest (``rest_speed``; at most ``rest_wait`` s past the hold), and
+   the correction is kept for the following way points. After the last way point the
    person lets go (``RELEASED``).
 4. ``RELEASED``: ``settle`` s later the task gains return with the equilibrium at the measured
    pose (``DONE``). The demonstration is the EE pose stream from the first COOP to the release.
@@ -72,6 +73,8 @@ class TeachScriptSettings:
     max_corrections: int = 3
     settle: float = 0.8  # s after the release before the task gains return
     guidance_timeout: float = 3.0  # s after the grab decision without COOP: the script gives up
+    rest_speed: float = 5e-3  # m/s: the person judges the peg by sight only once it is at rest
+    rest_wait: float = 2.0  # s: at most this long past ``hold`` waiting for rest, then move on
 
     @classmethod
     def from_mapping(cls, spec: dict[str, Any], hole_axis: Any, tip_offset: float) -> TeachScriptSettings:
@@ -91,6 +94,8 @@ class TeachScriptSettings:
             max_corrections=int(spec.get("max_corrections", 3)),
             settle=float(spec.get("settle", 0.8)),
             guidance_timeout=float(spec.get("guidance_timeout", 3.0)),
+            rest_speed=float(spec.get("rest_speed", 5e-3)),
+            rest_wait=float(spec.get("rest_wait", 2.0)),
         )
 
 
@@ -132,6 +137,8 @@ class TeachScript:
         self._offset = np.zeros(3)  # by-sight correction carried to later way points
         self._corrections_here = 0
         self._released_at: float | None = None
+        self._last: tuple[float, np.ndarray] | None = None
+        self._speed = 0.0  # EE speed, first-order filtered (10 ms) [m/s]
 
     def task_reference(self, start: np.ndarray, t_start: float) -> list[tuple[float, np.ndarray]]:
         """The task trajectory sampled every 10 ms: minimum-jerk segments through the way points."""
@@ -160,6 +167,11 @@ class TeachScript:
     ) -> list[Action]:
         """One robot state: ``position`` (3,) TCP [m], ``rotation`` 3x3, ``orientation`` [x, y, z, w]."""
         actions: list[Action] = []
+        if self._last is not None and t > self._last[0]:
+            v = float(np.linalg.norm(position - self._last[1])) / (t - self._last[0])
+            a = min(1.0, (t - self._last[0]) / 0.01)
+            self._speed += a * (v - self._speed)
+        self._last = (t, position.copy())
         if self.phase == Phase.TASK:
             if contact == COLL:
                 self.log.collision_at = t
@@ -197,6 +209,8 @@ class TeachScript:
         if t < self._since + wp.hold:
             return actions
         if wp.aim and self._corrections_here < self.s.max_corrections:
+            if self._speed > self.s.rest_speed and t < self._since + wp.hold + self.s.rest_wait:
+                return actions  # judged only at rest
             e = self.tip_error(position, rotation)
             if float(np.linalg.norm(e)) > self.s.aim_tolerance:
                 self._corrections_here += 1

@@ -255,7 +255,7 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
     chain_ctx = ScenarioContext(ctx.name, cspec, ctx.mode, ctx.seed, ctx.record, ctx.progress, ctx.output_dir)
     chain = run_chain(chain_ctx, collect=_collect)
     got = chain.extra.pop("collected")
-    if ctx.output_dir:  # the raw session data, for re-making the summary/figure without re-running
+    if ctx.output_dir and spec.get("keep_session_data"):  # raw data, to re-draw without re-running
         import pickle
 
         Path(ctx.output_dir).mkdir(parents=True, exist_ok=True)
@@ -330,6 +330,7 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
         )
         extra["figure"] = str(report_dir / "teach_session.png")
         extra["video"] = _video(spec, scene, got, out / "teach_session.gif", ctx.progress)
+    extra["headline"] = headline(metrics, extra)
     return ScenarioOutcome(
         metrics=metrics,
         sim_duration=sim_total,
@@ -360,3 +361,37 @@ def _video(spec: dict[str, Any], scene: dict[str, Any], got: dict[str, Any], pat
         return {"written": False, "reason": str(exc)}
     return {"written": True, "path": str(path), "wall_time": time.perf_counter() - t0,
             "size_bytes": path.stat().st_size}
+
+
+def _ms(x: float | None) -> str:
+    return "n/a" if x is None or not math.isfinite(x) else f"{x * 1e3:.0f} ms"
+
+
+def headline(metrics: dict[str, Any], extra: dict[str, Any]) -> list[str]:
+    """The five lines ``make demo`` prints (one per stage, then the verdict)."""
+    s1, s2, s3 = metrics["stage1_task"], metrics["stage2_guidance"], metrics["stage3_irlc"]
+    col, coop, sf = s1.get("collision") or {}, s2.get("cooperation") or {}, s2.get("safety_filter") or {}
+    h_cart = sf.get("h_min_cartesian") or {}
+    lines = [
+        f"1 task (Papers I+II): rim hit at {col.get('contact_time', float('nan')):.2f} s, labelled "
+        f"{s1.get('collision_label')} after {_ms(col.get('delay'))}; the robot held",
+        f"2 guidance (Paper II): grabbed, labelled {s2.get('cooperation_label')} after "
+        f"{_ms(coop.get('delay'))}; teaching gains, {len(s2.get('aim_corrections') or [])} aim corrections",
+        "3 safety (Papers IV+V): min h "
+        + ", ".join(f"{k} {v:.3f}" for k, v in h_cart.items())
+        + f", null space {sf.get('h_min_nullspace', float('nan')):.3f}; K up to "
+        f"{sf.get('max_translational_stiffness', float('nan')):.0f} N/m, tank min "
+        f"{sf.get('tank_energy_min', float('nan')):.2f} J, {sf.get('fallbacks')} fallbacks",
+    ]
+    if "tracking_error" in s3:
+        errs = " -> ".join(f"{e * 1e3:.1f}" for e in s3["tracking_error"])
+        done = "/".join("yes" if c else "no" for c in s3["completed_per_iteration"])
+        lines.append(f"4 IRLC (Paper III): {s3['executions']} executions of the {s3['demo_duration']:.1f} s "
+                     f"demonstration, tracking RMS {errs} mm, peg inserted {done}")
+    else:
+        lines.append(f"4 IRLC (Paper III): {s3.get('detail')}")
+    failed = [k for k, v in metrics["checks"].items() if not v]
+    lines.append(f"5 every stage as it should: {metrics['all_stages_ok']}"
+                 + (f" (failed: {', '.join(failed)})" if failed else "")
+                 + f"; composed chain at {extra.get('chain_real_time_factor') or 0:.2f}x real time")
+    return lines
