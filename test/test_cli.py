@@ -144,3 +144,9 @@ def test_params_file_and_launch_file_load(tmp_path):
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
+
+
+def test_output_folder_refuses_an_existing_bag(tmp_path):
+    (tmp_path / "bag").mkdir()
+    r = _cli("scenario", "run", "impedance_push", "--output", str(tmp_path), "--quiet")
+    assert r.returncode == 2 and "exists" in r.stderr and "Traceback" not in r.stderr
