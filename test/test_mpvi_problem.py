@@ -1,0 +1,106 @@
+"""The MPVI QP (Paper VI Eq. 44) against an independent dense construction solved exactly.
+
+The dense problem is built from the coupled model of Eqs. 10-11 (matrix-exponential ZOH, Eq. 42),
+the block-Toeplitz ``M_p``/``N_p`` of Eq. 50 by matrix powers, ``F = M_p^T Q_p M_p + R_p`` (Eq. 62)
+and the linearized barrier of Eqs. 36-39 at every horizon step (Eq. 43) plus the current-state
+row of :mod:`pandahrc.mpvi.problem`, in base (not modal) coordinates, and solved by quadprog
+(exact active set). :class:`MpviProblem` works per modal axis with cached matrices.
+"""
+
+import numpy as np
+import pytest
+import quadprog
+
+from pandahrc.mpvi.impedance_model import lpv_matrices, modal_model, zoh_expm
+from pandahrc.mpvi.problem import MpviProblem, QpStatus
+
+K, D, T, H = 150.0, 2.0 * np.sqrt(150.0), 0.1, 10
+GAMMA, G0, MARGIN = 5.0, 100.0, 0.001
+
+
+def _spd(rng, m):
+    Q, _ = np.linalg.qr(rng.normal(size=(m, m)))
+    return Q @ np.diag(rng.uniform(0.3, 3.0, size=m)) @ Q.T
+
+
+def _dense_solution(W, rho, v, ref_p, ref_v, Ur, c, R):
+    """Correction -u_tilde_0 [N] of Eq. 44 built densely in base coordinates (None: unconstrained)."""
+    m = rho.size
+    A, B = lpv_matrices(W, K, D)
+    Phi, Gamma = zoh_expm(A, B, T)
+    n = 2 * m
+    Mp = np.zeros((n * H, m * H))
+    Np = np.zeros((n * H, n))
+    for j in range(H):
+        Np[j * n : (j + 1) * n] = np.linalg.matrix_power(Phi, j + 1)
+        for col in range(j + 1):
+            Mp[j * n : (j + 1) * n, col * m : (col + 1) * m] = np.linalg.matrix_power(Phi, j - col) @ Gamma
+    x0 = np.concatenate([ref_p[0] - rho, ref_v[0] - v])
+    Xr = (Np @ x0 + Mp @ Ur.reshape(-1)).reshape(H, n)  # Eq. 47: reference behaviour
+    rho_r = ref_p[1:] - Xr[:, :m]
+    vel_r = ref_v[1:] - Xr[:, m:]
+    F = Mp.T @ Mp + 0.1 * np.eye(m * H)  # Q = I, R = 0.1 I (Eq. 62)
+    rows, bounds = [], []
+    for j in range(H):
+        nj = (rho_r[j] - c) / np.linalg.norm(rho_r[j] - c)
+        # rho_j = rho_r_j + (M_p U~)_pos,j, rho_dot_j = vel_r_j + (M_p U~)_vel,j (Eq. 56, 60)
+        sel = np.concatenate([nj, nj / GAMMA]) @ Mp[j * n : (j + 1) * n]
+        rows.append(-sel)
+        bounds.append(nj @ (rho_r[j] + vel_r[j] / GAMMA - c) - R)
+    r0 = rho - c
+    n0 = r0 / np.linalg.norm(r0)
+    f_ref = K * (ref_p[0] - rho) + D * (ref_v[0] - v) + Ur[0]
+    psi = np.linalg.norm(r0) - R - MARGIN + n0 @ v / GAMMA
+    row0 = np.zeros(m * H)
+    row0[:m] = n0 @ W / GAMMA
+    rows.append(row0)
+    bounds.append(n0 @ v + n0 @ W @ f_ref / GAMMA + G0 * psi)
+    Cm, u = np.array(rows), np.array(bounds)
+    if u.min() >= 0.0:
+        return None
+    x = quadprog.solve_qp(F, np.zeros(m * H), -Cm.T, -u)[0]
+    return -x[:m]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_condensed_qp_equals_the_dense_construction(seed):
+    rng = np.random.default_rng(seed)
+    m = 3
+    W = _spd(rng, m)
+    c, R = np.array([0.4, 0.0, 0.45]), 0.05
+    # a state 1-4 cm outside the sphere, the reference pulling through the obstacle
+    direction = rng.normal(size=m)
+    direction /= np.linalg.norm(direction)
+    rho = c + (R + rng.uniform(0.01, 0.04)) * direction
+    v = -direction * rng.uniform(0.0, 0.1) + rng.normal(size=m) * 0.01
+    times = T * np.arange(H + 1)
+    ref_v = np.broadcast_to(-direction * 0.05, (H + 1, m)).copy()
+    ref_p = rho - 0.01 * direction + times[:, None] * ref_v
+    Ur = rng.normal(size=(H, m)) * 2.0
+    problem = MpviProblem(m, H, T, 1, gamma=GAMMA, instant_gain=G0, instant_margin=MARGIN, eps=1e-10)
+    model = modal_model(W, K, D)
+    sol = problem.solve(model, rho, v, ref_p, ref_v, Ur, c[None], np.array([R]), None)
+    expected = _dense_solution(W, rho, v, ref_p, ref_v, Ur, c, R)
+    if expected is None:
+        assert sol.status == QpStatus.UNCONSTRAINED
+        np.testing.assert_array_equal(sol.correction, np.zeros(m))
+    else:
+        assert sol.status == QpStatus.SOLVED
+        np.testing.assert_allclose(sol.correction, expected, atol=1e-5 * max(1.0, np.abs(expected).max()))
+    # the same model object again: cached matrices, same answer
+    again = problem.solve(model, rho, v, ref_p, ref_v, Ur, c[None], np.array([R]), None)
+    np.testing.assert_allclose(again.correction, sol.correction, atol=1e-6)
+
+
+def test_far_from_the_obstacle_the_solver_is_skipped():
+    m = 3
+    problem = MpviProblem(m, H, T, 1, gamma=GAMMA, instant_gain=G0, instant_margin=MARGIN)
+    model = modal_model(np.diag([0.5, 1.0, 2.0]), K, D)
+    rho = np.array([0.0, 0.0, 0.5])
+    ref_p = np.broadcast_to(rho, (H + 1, m)).copy()
+    sol = problem.solve(
+        model, rho, np.zeros(m), ref_p, np.zeros((H + 1, m)), np.zeros((H, m)),
+        np.array([[0.4, 0.0, 0.45]]), np.array([0.05]), None,
+    )
+    assert sol.status == QpStatus.UNCONSTRAINED and sol.iterations == 0
+    np.testing.assert_array_equal(sol.correction, np.zeros(m))
