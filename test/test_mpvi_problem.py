@@ -99,8 +99,15 @@ def test_far_from_the_obstacle_the_solver_is_skipped():
     rho = np.array([0.0, 0.0, 0.5])
     ref_p = np.broadcast_to(rho, (H + 1, m)).copy()
     sol = problem.solve(
-        model, rho, np.zeros(m), ref_p, np.zeros((H + 1, m)), np.zeros((H, m)),
-        np.array([[0.4, 0.0, 0.45]]), np.array([0.05]), None,
+        model,
+        rho,
+        np.zeros(m),
+        ref_p,
+        np.zeros((H + 1, m)),
+        np.zeros((H, m)),
+        np.array([[0.4, 0.0, 0.45]]),
+        np.array([0.05]),
+        None,
     )
     assert sol.status == QpStatus.UNCONSTRAINED and sol.iterations == 0
     np.testing.assert_array_equal(sol.correction, np.zeros(m))
