@@ -36,7 +36,7 @@ from pandahrc.control.orientation import quat_from_matrix
 from pandahrc.model.dynamics import Dynamics
 from pandahrc.mpvi.barrier import safety_radius
 from pandahrc.mpvi.force_prediction import ForcePredictor
-from pandahrc.mpvi.impedance_model import modal_model, translational_mobility
+from pandahrc.mpvi.impedance_model import ModalModel, modal_model, translational_mobility
 from pandahrc.mpvi.one_step import one_step_correction
 from pandahrc.mpvi.parameters import MpviParameters
 from pandahrc.mpvi.problem import MpviProblem, QpStatus
@@ -66,6 +66,7 @@ class MpviOutputs(NamedTuple):
     solve_time: float  # proxsuite update + solve wall time [s]
     step_time: float  # whole compute(): model update, condensing, QP, torque [s]
     fallbacks: int  # cycles so far that used the fallback
+    law_time: float  # model update + condensing + QP (W, Eqs. 8-11, 41-62, proxsuite) [s]
 
 
 def impedance_gains(params: MpviParameters) -> ImpedanceGains:
@@ -94,7 +95,6 @@ def build_problem(params: MpviParameters) -> MpviProblem:
         instant_constraint=params.instant_constraint,
         instant_gain=params.instant_gain,
         instant_margin=params.instant_margin,
-        model_tolerance=params.model_tolerance,
     )
 
 
@@ -108,6 +108,11 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         self._problem = build_problem(self.params)
         self._set_obstacles(self.params)
         self._lead = self.params.step * np.arange(self.params.horizon + 1)
+        self._lead_inputs = self._lead[:-1].copy()
+        self._model: ModalModel | None = None  # LPV model in use (kept while W is within model_tolerance)
+        self._W_model = np.zeros((3, 3))
+        self._W_scale = 0.0
+        self._orientation_src: np.ndarray | None = None
         self._plan: np.ndarray | None = None
         self._last_reference: np.ndarray | None = None
         self._last_solution: tuple | None = None
@@ -131,6 +136,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         self._orientation_d = np.asarray(inputs.orientation_d, dtype=float).copy()
         self._predictor.reset()
         self._problem.reset()
+        self._model = None
         self._plan = None
 
     def reconfigure(self, params: MpviParameters) -> None:
@@ -150,12 +156,14 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
             self._problem = problem
             self._plan = None
             self._lead = params.step * np.arange(params.horizon + 1)
+            self._lead_inputs = self._lead[:-1].copy()
         else:
             self._problem.set_weights(params.q_position, params.q_velocity, params.r_input, params.gamma)
         if predictor is not None:
             self._predictor = predictor
         self._torque.set_gains(gains)
         self.params = params
+        self._model = None  # stiffness/damping may have changed: re-evaluate the LPV model
         self._set_obstacles(params)
 
     def take_over(self, other: MpviController) -> None:
@@ -189,7 +197,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
     ) -> tuple[np.ndarray, QpStatus, int, float]:
         p = self.params
         t0 = time.perf_counter()
-        model = modal_model(W, p.translational_stiffness, p.damping_t())
+        model = self._lpv_model(W)
         self._modal_time = time.perf_counter() - t0
         if p.linearization == "current":
             lin = np.broadcast_to(rho, (p.horizon, 3))
@@ -212,6 +220,21 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         self._last_solution = None
         corr = self._one_step(rho, v, W, ref_p[0] - rho, ref_v[0] - v, inputs.force_ext)
         return corr, sol.status, sol.iterations, sol.solve_time
+
+    def _lpv_model(self, W: np.ndarray) -> ModalModel:
+        """Eqs. 8-11 at the current ``W`` in modal form; the previous model object while ``W`` moved by
+        at most ``model_tolerance`` (relative, max norm) since it was built, so that the QP keeps
+        its cached matrices (0: a new model every cycle)."""
+        model = self._model
+        tol = self.params.model_tolerance
+        if model is not None and tol > 0.0 and float(np.abs(W - self._W_model).max()) <= tol * self._W_scale:
+            return model
+        p = self.params
+        model = modal_model(W, p.translational_stiffness, p.damping_t())
+        self._model = model
+        self._W_model = W
+        self._W_scale = float(np.abs(W).max())
+        return model
 
     def _one_step(
         self,
@@ -243,24 +266,32 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         rho = dyn.position
         J = dyn.J
         v = J[:3] @ inputs.dq
-        ref_p, ref_v = inputs.reference.sample(inputs.time + self._lead)
+        ref_p, ref_v = inputs.reference.sample_ahead(inputs.time, self._lead)
         self._predictor.update(inputs.time, inputs.force_ext)
-        Ur = self._predictor.predict(self._lead[:-1])
+        Ur = self._predictor.predict(self._lead_inputs)
         tW = time.perf_counter()
         W = translational_mobility(dyn.M, J)
         t1 = time.perf_counter()
         self._modal_time = 0.0
         corr, status, iters, solve_time = self._correction(inputs, rho, v, ref_p, ref_v, Ur, W)
         t2 = time.perf_counter()
-        if self._orientation_d is None or not np.array_equal(self._orientation_d, inputs.orientation_d):
-            self._orientation_d = np.asarray(inputs.orientation_d, dtype=float).copy()
-            self._torque.set_orientation(self._orientation_d)
+        od = inputs.orientation_d
+        if od is not self._orientation_src:
+            if self._orientation_d is None or not np.array_equal(self._orientation_d, od):
+                self._orientation_d = np.asarray(od, dtype=float).copy()
+                self._torque.set_orientation(self._orientation_d)
+            self._orientation_src = od
         tau, force = self._torque.compute(
             inputs.q, inputs.dq, J, rho, dyn.rotation, dyn.coriolis, ref_p[0], ref_v[0], corr
         )
-        if self._radii.size:
+        radii = self._radii
+        if radii.size == 1:
+            c = self._centers[0]
+            dx, dy, dz = float(rho[0] - c[0]), float(rho[1] - c[1]), float(rho[2] - c[2])
+            h = math.sqrt(dx * dx + dy * dy + dz * dz) - float(radii[0])
+        elif radii.size:
             diff = rho - self._centers
-            h = float(np.min(np.sqrt(np.einsum("ij,ij->i", diff, diff)) - self._radii))
+            h = float(np.min(np.sqrt(np.einsum("ij,ij->i", diff, diff)) - radii))
         else:
             h = math.inf
         force_ref = force.copy()
@@ -269,7 +300,8 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         if self.timings is not None:
             # model update: W, modal decomposition, condensed-matrix build (Eqs. 10-11, 41-42, 50);
             # condensing: X^r, barrier rows, Hessian assembly (Eqs. 47, 51-55, 62); QP: proxsuite;
-            # other: reference sampling, force prediction, torque shell
+            # mpvi = the three (the law itself); other: reference sampling, force prediction,
+            # torque shell, h
             build = self._problem.last_build_time if status != QpStatus.ONE_STEP else 0.0
             model_update = (t1 - tW) + self._modal_time + build
             condensing = (t2 - t1) - self._modal_time - build - solve_time
@@ -277,12 +309,13 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
                 ("model_update", model_update),
                 ("condensing", condensing),
                 ("qp", solve_time),
+                ("mpvi", t2 - tW),
                 ("other", (tW - t0) + (t3 - t2)),
                 ("step", t3 - t0),
             ):
                 self.timings.setdefault(key, []).append(value)
         return MpviOutputs(
-            tau, force, force_ref, corr, h, Ur, status, iters, solve_time, t3 - t0, self.fallbacks
+            tau, force, force_ref, corr, h, Ur, status, iters, solve_time, t3 - t0, self.fallbacks, t2 - tW
         )
 
     def planned_positions(self) -> np.ndarray | None:

@@ -28,6 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
+from scipy.linalg.lapack import dposv, dsyev
 
 
 class ModalModel(NamedTuple):
@@ -42,12 +43,17 @@ class ModalModel(NamedTuple):
 def translational_mobility(M: np.ndarray, J: np.ndarray) -> np.ndarray:
     """``W = J_t M^-1 J_t^T`` (3x3, [1/kg]): translational block of ``M_xi^-1`` (Eq. 3, Paper IV Eq. 19)."""
     Jt = J[:3]
-    return Jt @ np.linalg.solve(M, Jt.T)
+    x, info = dposv(M, Jt.T)[1:]  # Cholesky solve (M is symmetric positive definite)
+    if info != 0:
+        return Jt @ np.linalg.solve(M, Jt.T)
+    return Jt @ x
 
 
 def modal_model(W: np.ndarray, stiffness: float, damping: float) -> ModalModel:
     """Diagonalise ``W`` (symmetric positive definite) for the decoupled form of Eq. 8."""
-    lam, V = np.linalg.eigh(0.5 * (W + W.T))
+    lam, V, info = dsyev(W)  # LAPACK symmetric eigensolver, eigenvalues ascending (as numpy's eigh)
+    if info != 0:
+        lam, V = np.linalg.eigh(0.5 * (W + W.T))
     return ModalModel(lam, V, float(stiffness), float(damping))
 
 

@@ -45,7 +45,7 @@ class MpviParameters:
         100.0  # gamma_0: decay rate allowed for psi = h + h_dot/gamma by that row [1/s]
     )
     instant_margin: float = 0.001  # that row keeps psi >= margin [m] (robustness to model error)
-    model_tolerance: float = 1e-3  # relative mobility change that rebuilds the condensed matrices (0: always)
+    model_tolerance: float = 1e-3  # relative change of W (max norm) re-evaluating the LPV model (0: always)
     translational_stiffness: float = 150.0  # K_t [N/m] (isotropic: the modal decoupling needs it)
     translational_damping: float | None = None  # D_t [Ns/m]; None -> 2 sqrt(K_t)
     rotational_stiffness: float = 10.0  # K_r [Nm/rad]
@@ -161,7 +161,6 @@ class MpviParameters:
             or self.instant_constraint != other.instant_constraint
             or self.instant_gain != other.instant_gain
             or self.instant_margin != other.instant_margin
-            or self.model_tolerance != other.model_tolerance
             or (self.solver_eps, self.solver_max_iter) != (other.solver_eps, other.solver_max_iter)
         )
 

@@ -28,10 +28,15 @@ in steady state, hence the small ``margin`` (1 mm) and ``gamma_0 = 100/s`` by de
 If ``U_tilde = 0`` is feasible it is optimal (zero gradient, positive definite Hessian): the
 solver is skipped (status ``UNCONSTRAINED``, the reference impedance behaviour). Rows are scaled
 to unit norm (same feasible set, better conditioned). The proxsuite QP is created once per
-dimension set and warm-started from its previous result; a failed warm-started solve is retried
-once from no initial guess (a distant warm start can end in a false infeasibility certificate). The condensed
-matrices and the Hessian depend on the modal mobilities only; they are rebuilt when a
-mobility changed by more than ``model_tolerance`` (relative) since the last build (0: every call).
+dimension set, ``update``-d with the new rows and bounds (the Hessian only after a model change)
+and warm-started from its previous result; a failed warm-started solve is retried once from no
+initial guess (a distant warm start can end in a false infeasibility certificate).
+
+Cost per call (structure used): ``X^r`` for all h steps, positions and impedance variable, is one
+(2 h m) x ((2 + h) m) matrix-vector product of the cached map with ``[e_p, e_v, U^r]`` (the
+Toeplitz ``M_p``, the closed-form ``N_p`` and the modal basis folded in); the barrier rows are the
+cached Toeplitz rows ``-(P + V/gamma)_j`` scaled per modal axis by ``n_j^T V``, and their norms
+follow from the cached row norms without forming the rows first.
 
 The effective input during the current control period is ``u_0 = u^r_0 - u_tilde_0``: the force
 added to the reference impedance force is ``-V u_tilde_0`` ("first input applied").
@@ -73,7 +78,14 @@ class MpviSolution(NamedTuple):
 
 
 class MpviProblem:
-    """Eq. 44 for ``dim`` axes, horizon ``h``, ``n_obstacles`` spheres (h rows + 1 current-state row each)."""
+    """Eq. 44 for ``dim`` axes, horizon ``h``, ``n_obstacles`` spheres (h rows + 1 current-state row each).
+
+    Everything that depends on the model only (the condensed matrices, the Hessian, the map from
+    the current error and the predicted force to ``X^r``) is built once per model object: pass the
+    same :class:`ModalModel` object again and nothing is rebuilt (the controller keeps it while
+    ``W`` stays within its ``model_tolerance``). Per call only ``X^r``, the barrier rows and the
+    bounds are computed, into preallocated arrays, and the QP is ``update``-d (never re-created).
+    """
 
     def __init__(
         self,
@@ -92,19 +104,18 @@ class MpviProblem:
         instant_constraint: bool = True,
         instant_gain: float | None = None,
         instant_margin: float = 0.0,
-        model_tolerance: float = 0.0,
     ) -> None:
         self.dim, self.horizon, self.step = int(dim), int(horizon), float(step)
         self.n_obstacles = int(n_obstacles)
         self.instant = bool(instant_constraint)
         self.instant_gain = instant_gain  # decay rate of psi allowed by the current-state row; None: gamma
         self.instant_margin = float(instant_margin)  # the current-state row keeps psi >= this [m]
-        self.model_tolerance = float(model_tolerance)
         self.prediction = CondensedPrediction(horizon, step)
         self.q_position = self.q_velocity = self.r_input = self.gamma = 0.0
+        self._model: ModalModel | None = None  # the model the cached matrices were built for
         self.set_weights(q_position, q_velocity, r_input, gamma)
-        h = self.horizon
-        n = self.dim * h
+        m, h = self.dim, self.horizon
+        n = m * h
         self.rows_per_obstacle = h + (1 if self.instant else 0)
         n_in = self.n_obstacles * self.rows_per_obstacle
         self.box = math.isfinite(max_correction)
@@ -119,64 +130,100 @@ class MpviProblem:
             s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             s.verbose = False
         self._initialized = False
-        self._H4 = np.zeros((self.dim, h, self.dim, h))
+        # model-dependent (filled by _build)
+        self._H4 = np.zeros((m, h, m, h))
         self._H = self._H4.reshape(n, n)
-        self._axes = np.arange(self.dim)
+        self._axes = np.arange(m)
+        self._eye = np.eye(h)
+        self._pred: Prediction | None = None
+        # [e_p, e_v, U^r, rho_d_1..h, rho_d_dot_1..h] (base) -> [rho^r; rho^r + rho_dot^r / gamma] (base)
+        self._map = np.zeros((2 * h * m, (2 + 3 * h) * m))
+        self._neg_St = np.zeros((h, m, h))  # -(P + V/gamma) rows per step j and modal axis
+        self._St2 = np.zeros((h, m))  # squared norms of those rows
+        self._basis = np.eye(m)
+        self._VL = np.zeros((m, m))  # V diag(lambda) / gamma
+        self._W_gamma = np.zeros((m, m))  # W / gamma
+        self._fref_gains = np.zeros(3)  # [k, d, 1]: F_ref + u^r_0 from [e_p, e_v, u^r_0]
+        self._hessian_dirty = True
+        # per-call work arrays
+        self._Z = np.zeros((2 + 3 * h, m))
+        self._E = np.zeros((2 * h, m))
+        self._rho_r = np.zeros((h, m))
+        self._w_r = np.zeros((h, m))
         self._g = np.zeros(n)
         self._lower = np.full(n_in, -_INF)
         self._C = np.zeros((n_in, n))
+        self._C3 = self._C.reshape(n_in, m, h)
         self._upper = np.zeros(n_in)
+        self._normals = np.zeros((max(self.n_obstacles, 1), h, m))
+        self._instant_normals = np.zeros((max(self.n_obstacles, 1), m))
         self._box_l = np.full(n, -self.max_correction) if self.box else None
         self._box_u = np.full(n, self.max_correction) if self.box else None
-        self._eye = np.eye(h)
-        self._pred: Prediction | None = None
-        self._PV = np.zeros((self.dim, 2 * h, h))
-        self._alpha2 = np.zeros((self.dim, 2 * h))
-        self._beta2 = np.zeros((self.dim, 2 * h))
-        self._zero = np.zeros((self.dim, h))
-        self._instant_rows = np.zeros((max(self.n_obstacles, 1), self.dim))
-        self._S_t: np.ndarray | None = None
-        self._built_for: np.ndarray | None = None
-        self._hessian_dirty = True
-        self.builds = 0  # condensed-matrix rebuilds so far
+        self._zero_dev = np.zeros((m, h))
+        self.builds = 0  # model-dependent rebuilds so far
         self.retries = 0  # cold restarts after a failed warm-started solve
-        self.last_build_time = 0.0  # wall time of the last condensed-matrix build [s] (0: cached)
+        self.last_build_time = 0.0  # wall time of the last model-dependent build [s] (0: cached)
         # set to a list to record (H, C, u) of every solved problem (benchmarks)
         self.recorded: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
 
     def set_weights(self, q_position: float, q_velocity: float, r_input: float, gamma: float) -> None:
-        """Cost weights and gamma (same dimensions: no new solver)."""
+        """Cost weights and gamma (same dimensions: no new solver; the next call rebuilds)."""
         new = (float(q_position), float(q_velocity), float(r_input), float(gamma))
         if new != (self.q_position, self.q_velocity, self.r_input, self.gamma):
             self.q_position, self.q_velocity, self.r_input, self.gamma = new
-            self._built_for = None
+            self._model = None
 
     def condensed(self, model: ModalModel) -> Prediction:
-        """Eq. 50 for ``model`` (cached while the mobilities stay within ``model_tolerance``)."""
-        lam = model.mobility
+        """Eq. 50 for ``model`` (built once per model object, see the class docstring)."""
         self.last_build_time = 0.0
-        cached = self._built_for is not None and self._pred is not None and self.model_tolerance > 0.0
-        if cached and np.all(np.abs(lam - self._built_for) <= self.model_tolerance * self._built_for):
-            return self._pred
+        if model is not self._model or self._pred is None:
+            self._build(model)
+        assert self._pred is not None
+        return self._pred
+
+    def _build(self, model: ModalModel) -> None:
+        """Everything of Eqs. 47, 50, 55 and 62 that depends on the model only."""
         t0 = time.perf_counter()
+        m, h, gamma = self.dim, self.horizon, self.gamma
         pred = self.prediction.build(model)
+        V = model.basis
+        al, be = pred.alpha[:, 1:], pred.beta[:, 1:]
+        a, b = pred.a[:, None], pred.b[:, None]
+        # modal response of [pos; pos + vel / gamma] at steps 1..h to [eps_0, eps_dot_0, U^r_0..h-1]:
+        # N_p (free response, Eq. 50, closed form alpha I + beta A) and M_p (forced)
+        G = np.zeros((m, 2 * h, 2 + h))
+        G[:, :h, 0], G[:, :h, 1], G[:, :h, 2:] = al, be, pred.position
+        G[:, h:, 0] = al - a * be / gamma
+        G[:, h:, 1] = be + (al - b * be) / gamma
+        G[:, h:, 2:] = pred.position + pred.velocity / gamma
+        # in base coordinates: eps[r, a] = sum_{k, b} Z[k, b] sum_i V[a, i] G[i, r, k] V[b, i]; then
+        # rho^r = rho_d - eps_pos and rho^r + rho_dot^r / gamma = rho_d + rho_d_dot / gamma - eps_w
+        n_z = (2 + h) * m
+        mp = self._map
+        mp[:] = 0.0
+        mp[:, :n_z] = -np.einsum("ai,irk,bi->rakb", V, G, V).reshape(2 * h * m, n_z)
+        eye = np.eye(h * m)
+        mp[: h * m, n_z : n_z + h * m] = eye
+        mp[h * m :, n_z : n_z + h * m] = eye
+        mp[h * m :, n_z + h * m :] = eye / gamma
+        St = G[:, h:, 2:].transpose(1, 0, 2)  # (h, m, h): rows (P + V/gamma)_j per axis
+        np.negative(St, out=self._neg_St)
+        self._St2[:] = np.einsum("jil,jil->ji", St, St)
+        self._basis = np.ascontiguousarray(V)
+        self._VL = V * (model.mobility / gamma)
+        self._W_gamma = self._VL @ V.T
+        self._fref_gains = np.array([model.stiffness, model.damping, 1.0])
         self._pred = pred
-        self._S_t = (pred.position + pred.velocity / self.gamma).transpose(1, 0, 2)  # (h, m, h)
-        self._PV = np.concatenate([pred.position, pred.velocity], axis=1)  # (m, 2h, h)
-        self._alpha2 = np.concatenate([pred.alpha[:, 1:], pred.alpha[:, 1:]], axis=1)  # (m, 2h)
-        self._beta2 = np.concatenate([pred.beta[:, 1:], pred.beta[:, 1:]], axis=1)
-        self._built_for = lam.copy()
+        self._model = model
         self._hessian_dirty = True
         self.builds += 1
         self.last_build_time = time.perf_counter() - t0
-        return pred
 
     def hessian(self, pred: Prediction) -> np.ndarray:
         """``F = M_p^T Q_p M_p + R_p`` (Eq. 62), block diagonal over the modal axes: (m h, m h)."""
         P, V = pred.position, pred.velocity
-        Pt = P.transpose(0, 2, 1)
         blocks = (
-            self.q_position * (Pt @ P)
+            self.q_position * (P.transpose(0, 2, 1) @ P)
             + self.q_velocity * (V.transpose(0, 2, 1) @ V)
             + self.r_input * self._eye
         )
@@ -205,75 +252,75 @@ class MpviProblem:
         plane (None: the reference prediction ``X^r``).
         """
         h, gamma = self.horizon, self.gamma
-        V = model.basis
-        pred = self.condensed(model)
-        e_p = ref_positions[0] - rho
-        e_v = ref_velocities[0] - rho_dot
-        # reference behaviour X^r (Eq. 47): N_p x_k + M_p U^r, per modal axis (positions and velocities)
-        p0 = (V.T @ e_p)[:, None]
-        v0 = (V.T @ e_v)[:, None]
-        forced = (self._PV @ (force_prediction @ V).T[:, :, None])[:, :, 0]  # (m, 2h)
-        free = self._alpha2 * np.concatenate([p0, v0], axis=1).repeat(h, axis=1)
-        free += self._beta2 * np.concatenate(
-            [v0, -pred.a[:, None] * p0 - pred.b[:, None] * v0], axis=1
-        ).repeat(h, axis=1)
-        eps = (free + forced).T @ V.T  # (2h, m): modal -> base axes
-        rho_r = ref_positions[1:] - eps[:h]  # (h, m) absolute positions of X^r
-        w_r = rho_r + (ref_velocities[1:] - eps[h:]) / gamma  # impedance variable rho + rho_dot/gamma
-        zero = self._zero
+        self.last_build_time = 0.0
+        if model is not self._model:
+            self._build(model)
+        # reference behaviour X^r (Eq. 47) = N_p x_k + M_p U^r: one product with the cached map
+        Z, E = self._Z, self._E
+        np.subtract(ref_positions[0], rho, out=Z[0])
+        np.subtract(ref_velocities[0], rho_dot, out=Z[1])
+        Z[2 : 2 + h] = force_prediction
+        Z[2 + h : 2 + 2 * h] = ref_positions[1:]
+        Z[2 + 2 * h :] = ref_velocities[1:]
+        np.dot(self._map, Z.reshape(-1), out=E.reshape(-1))
+        rho_r, w_r = E[:h], E[h:]  # X^r positions and impedance variable rho + rho_dot / gamma
         if self._qp is None:
-            return MpviSolution(np.zeros(self.dim), QpStatus.UNCONSTRAINED, 0, 0.0, rho_r, zero)
+            return self._skipped(rho_r)
         lin = rho_r if linearize_at is None else linearize_at
-        rows = self.rows_per_obstacle
-        normals_all = []
+        rows, upper = self.rows_per_obstacle, self._upper
+        normals_all, instant_normals = self._normals, self._instant_normals
+        g0 = gamma if self.instant_gain is None else self.instant_gain
         for o in range(self.n_obstacles):
-            c = centers[o]
-            e = lin - c
-            normals = e / np.maximum(np.sqrt((e * e).sum(axis=1)), 1e-12)[:, None]  # (h, m)
-            normals_all.append(normals)
+            c, R = centers[o], float(radii[o])
+            e = normals_all[o]
+            np.subtract(lin, c, out=e)
+            dist = np.sqrt(np.einsum("ij,ij->i", e, e))
+            np.maximum(dist, 1e-12, out=dist)
+            e /= dist[:, None]  # unit normals n_j of the rays obstacle -> X^r_j
             lo = o * rows
-            self._upper[lo : lo + h] = ((w_r - c) * normals).sum(axis=1) - radii[o]
+            b = upper[lo : lo + h]
+            np.einsum("ij,ij->i", w_r - c, e, out=b)
+            b -= R
             if self.instant:
                 r = rho - c
-                dist = max(math.sqrt(float(r @ r)), 1e-12)
-                n0 = r / dist
-                f_ref = model.stiffness * e_p + model.damping * e_v + force_prediction[0]
-                n0V = n0 @ V
+                d0 = max(math.sqrt(float(r @ r)), 1e-12)
+                n0 = instant_normals[o]
+                np.multiply(r, 1.0 / d0, out=n0)
                 vn = float(n0 @ rho_dot)
-                psi = dist - radii[o] - self.instant_margin + vn / gamma
-                g0 = gamma if self.instant_gain is None else self.instant_gain
-                # n0^T W (F_ref + u^r_0) = (n0^T V) diag(lambda) (V^T (F_ref + u^r_0))
-                self._upper[lo + h] = vn + float(n0V @ (model.mobility * (V.T @ f_ref))) / gamma + g0 * psi
-                self._instant_rows[o] = n0V * model.mobility / gamma
-        if float(self._upper.min()) >= 0.0:
-            return MpviSolution(np.zeros(self.dim), QpStatus.UNCONSTRAINED, 0, 0.0, rho_r, zero)
-        St = self._S_t
-        n_var = self.dim * h
-        for o, normals in enumerate(normals_all):
+                psi = d0 - R - self.instant_margin + vn / gamma
+                # n0^T W (F_ref + u^r_0) / gamma, F_ref = K e_p + D e_v (the rows of Z)
+                f = self._fref_gains @ Z[:3]
+                upper[lo + h] = vn + float((n0 @ self._W_gamma) @ f) + g0 * psi
+        if float(upper.min()) >= 0.0:
+            return self._skipped(rho_r)
+        # barrier rows (Eqs. 51-55, 58-59): row j = -(n_j^T V) (P + V/gamma)_j per axis, unit norm
+        V = self._basis
+        for o in range(self.n_obstacles):
             lo = o * rows
-            self._C[lo : lo + h] = -((normals @ V)[:, :, None] * St).reshape(h, n_var)
+            nV = normals_all[o] @ V  # (h, m)
+            scale = 1.0 / np.sqrt(np.maximum(np.einsum("ji,ji,ji->j", nV, nV, self._St2), 1e-24))
+            nV *= scale[:, None]
+            np.multiply(nV[:, :, None], self._neg_St, out=self._C3[lo : lo + h])
+            upper[lo : lo + h] *= scale
             if self.instant:
-                self._C[lo + h, 0::h] = self._instant_rows[o]
-        scale = 1.0 / np.maximum(np.sqrt(np.einsum("ij,ij->i", self._C, self._C)), 1e-12)  # unit rows
-        self._C *= scale[:, None]
-        self._upper *= scale
+                row = instant_normals[o] @ self._VL  # n0^T W / gamma in modal coordinates
+                s = 1.0 / max(math.sqrt(float(row @ row)), 1e-12)
+                self._C[lo + h, 0 :: h] = row * s
+                upper[lo + h] *= s
         qp = self._qp
         new_H = self._hessian_dirty
-        H = self.hessian(pred) if new_H else self._H
-        if self.recorded is not None:
-            self.recorded.append((H.copy(), self._C.copy(), self._upper.copy()))
-        t0 = time.perf_counter()
         if new_H:
-            if not self._initialized:
-                qp.init(H, self._g, None, None, self._C, self._lower, self._upper, self._box_l, self._box_u)
-                self._initialized = True
-            else:
-                qp.update(H=H, C=self._C, u=self._upper, update_preconditioner=False)
-        elif not self._initialized:
-            qp.init(self._H, self._g, None, None, self._C, self._lower, self._upper, self._box_l, self._box_u)
+            self.hessian(self._pred)
+        if self.recorded is not None:
+            self.recorded.append((self._H.copy(), self._C.copy(), upper.copy()))
+        t0 = time.perf_counter()
+        if not self._initialized:
+            qp.init(self._H, self._g, None, None, self._C, self._lower, upper, self._box_l, self._box_u)
             self._initialized = True
+        elif new_H:
+            qp.update(H=self._H, C=self._C, u=upper, update_preconditioner=False)
         else:
-            qp.update(C=self._C, u=self._upper, update_preconditioner=False)
+            qp.update(C=self._C, u=upper, update_preconditioner=False)
         qp.solve()
         info = qp.results.info
         iters = int(info.iter)
@@ -289,13 +336,17 @@ class MpviProblem:
         solve_time = time.perf_counter() - t0
         if info.status != _SOLVED:
             status = QpStatus.INFEASIBLE if info.status == _PRIMAL_INFEASIBLE else QpStatus.NOT_CONVERGED
-            return MpviSolution(np.zeros(self.dim), status, iters, solve_time, rho_r, zero)
-        Ut = qp.results.x.reshape(self.dim, h)
-        return MpviSolution(-(V @ Ut[:, 0]), QpStatus.SOLVED, iters, solve_time, rho_r, Ut)
+            return MpviSolution(np.zeros(self.dim), status, iters, solve_time, rho_r.copy(), self._zero_dev)
+        Ut = np.array(qp.results.x).reshape(self.dim, h)
+        return MpviSolution(-(V @ Ut[:, 0]), QpStatus.SOLVED, iters, solve_time, rho_r.copy(), Ut)
+
+    def _skipped(self, rho_r: np.ndarray) -> MpviSolution:
+        """``U_tilde = 0``: the reference impedance behaviour."""
+        return MpviSolution(np.zeros(self.dim), QpStatus.UNCONSTRAINED, 0, 0.0, rho_r.copy(), self._zero_dev)
 
     def planned_positions(self, model: ModalModel, solution: MpviSolution) -> np.ndarray:
         """``rho_{k+j}`` (h, m) of the optimal plan: ``rho_d - (X^r - M_p U_tilde)`` (Eqs. 49, 56)."""
-        pred = self._pred if self._pred is not None else self.prediction.build(model)
+        pred = self.condensed(model)
         dp = (pred.position @ solution.modal_deviation[:, :, None])[:, :, 0]
         return solution.reference_positions + dp.T @ model.basis.T
 

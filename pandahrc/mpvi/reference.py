@@ -6,6 +6,8 @@ A piecewise-linear path through ``(t_i, p_i)``: held at ``p_0`` before ``t_0`` a
 
 from __future__ import annotations
 
+from bisect import bisect_right
+
 import numpy as np
 
 
@@ -30,6 +32,8 @@ class PathReference:
         self._slopes = slopes
         self._origin = np.vstack([p[:1], p])  # segment start positions
         self._start = np.concatenate([t[:1], t])
+        self._times_list = t.tolist()
+        self._velocity_rows: dict[tuple[int, int], np.ndarray] = {}  # read-only (n, m) slope rows
 
     @classmethod
     def linear_ramp(
@@ -59,6 +63,24 @@ class PathReference:
         slope = self._slopes[seg]
         pos = self._origin[seg] + slope * (t - self._start[seg])[:, None]
         return pos, slope
+
+    def sample_ahead(self, t: float, lead: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``sample(t + lead)`` for ascending ``lead``; when all of them fall on one segment (the
+        usual case over a 1 s horizon) three array operations instead of a gather.
+
+        The velocity is then a cached read-only array of the segment's slope."""
+        seg = bisect_right(self._times_list, t)
+        if seg != bisect_right(self._times_list, t + float(lead[-1])):
+            return self.sample(t + lead)
+        slope = self._slopes[seg]
+        pos = np.multiply.outer(lead + (t - float(self._start[seg])), slope)
+        pos += self._origin[seg]
+        vel = self._velocity_rows.get((seg, pos.shape[0]))
+        if vel is None:
+            vel = np.tile(slope, (pos.shape[0], 1))
+            vel.flags.writeable = False
+            self._velocity_rows[(seg, pos.shape[0])] = vel
+        return pos, vel
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         p, v = self.sample(np.array([t]))

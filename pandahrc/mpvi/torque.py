@@ -8,12 +8,18 @@ budget of MPVI with two algebraically identical shortcuts:
   ``vec = [E21 - E12, E02 - E20, E10 - E01] / (4 w)``, ``w = sqrt(1 + tr E) / 2`` (the short
   rotation, as the sign flip of ``q_d`` does; the quaternion path is used when ``w < 0.1``);
 - null-space projector applied to a vector with the push-through identity
-  ``J^T J^T# y = J^T (J J^T + l^2 I_6)^-1 J y`` (a 6x6 solve instead of a 7x7 inverse).
+  ``J^T J^T# y = J^T (J J^T + l^2 I_6)^-1 J y`` (a 6x6 Cholesky solve instead of a 7x7 inverse).
+
+The stiffness and damping act per axis on the stacked 6-vectors (one product each) and the rate
+limit is ``min(max(.))`` (numpy's ``clip`` costs twice as much on 7 values).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from scipy.linalg.lapack import dposv
 
 from pandahrc.control.cartesian_impedance import ImpedanceGains
 from pandahrc.control.orientation import matrix_from_quat, orientation_error
@@ -63,18 +69,30 @@ class ImpedanceTorque:
     ) -> tuple[np.ndarray, np.ndarray]:
         """``tau`` (7,) [Nm] and ``F = -K e - D (J dq - [v_d, 0]) + [F_ff, 0]`` (6,) [N; Nm]."""
         twist = J @ dq
-        E = R.T @ self._R_d
-        w2 = 1.0 + E[0, 0] + E[1, 1] + E[2, 2]
+        E = (R.T @ self._R_d).tolist()
+        w2 = 1.0 + E[0][0] + E[1][1] + E[2][2]
+        err = np.empty(6)  # -e: [p_d - p, -e_rot]
+        np.subtract(p_d, p, out=err[:3])
         if w2 > 0.04:
-            vec = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]]) / (2.0 * np.sqrt(w2))
-            e_rot = -(R @ vec)
+            s = 0.5 / math.sqrt(w2)
+            vec = np.array([(E[2][1] - E[1][2]) * s, (E[0][2] - E[2][0]) * s, (E[1][0] - E[0][1]) * s])
+            np.dot(R, vec, out=err[3:])
         else:
-            e_rot = orientation_error(R, self._q_d)
-        F = np.empty(6)
-        F[:3] = self._K[:3] * (p_d - p) - self._D[:3] * (twist[:3] - v_d) + force_ff
-        F[3:] = -self._K[3:] * e_rot - self._D[3:] * twist[3:]
-        y = self._kn * (self._q_ns - q) - self._dn * dq
-        tau = J.T @ (F - np.linalg.solve(J @ J.T + self._reg, J @ y)) + y + coriolis
-        tau = self._tau_prev + np.clip(tau - self._tau_prev, -self._step, self._step)
+            np.negative(orientation_error(R, self._q_d), out=err[3:])
+        twist[:3] -= v_d
+        F = self._K * err
+        F -= self._D * twist
+        F[:3] += force_ff
+        y = self._kn * (self._q_ns - q)
+        y -= self._dn * dq
+        x, info = dposv(J @ J.T + self._reg, J @ y)[1:]
+        if info != 0:
+            x = np.linalg.solve(J @ J.T + self._reg, J @ y)
+        tau = J.T @ (F - x)
+        tau += y
+        tau += coriolis
+        step = tau - self._tau_prev
+        np.minimum(np.maximum(step, -self._step, out=step), self._step, out=step)
+        tau = self._tau_prev + step
         self._tau_prev = tau
         return tau, F

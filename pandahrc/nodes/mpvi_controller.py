@@ -105,7 +105,7 @@ PARAMETERS = (
     ParameterSpec("instant_gain", 100.0, "gamma_0 of the current-state row [1/s]", _number),
     ParameterSpec("instant_margin", 0.001, "margin of the current-state row [m]", _number),
     ParameterSpec(
-        "model_tolerance", 1e-3, "relative mobility change that rebuilds the condensed matrices", _number
+        "model_tolerance", 1e-3, "relative change of W (max norm) that re-evaluates the LPV model", _number
     ),
     ParameterSpec("translational_stiffness", 150.0, "K_t [N/m]", _number),
     ParameterSpec("rotational_stiffness", 10.0, "K_r [Nm/rad]", _number),
