@@ -19,7 +19,7 @@ from pandahrc.mpvi import (
 from pandahrc.mpvi.controller import impedance_gains, orientation_of
 from pandahrc.mpvi.impedance_model import modal_model, translational_mobility
 from pandahrc.mpvi.inverse_kinematics import ee_start_configuration
-from pandahrc.mpvi.one_step import one_step_constraint, one_step_correction
+from pandahrc.mpvi.one_step import compliance_realization, one_step_constraint, one_step_correction
 from pandahrc.mpvi.problem import MpviProblem
 from pandahrc.mpvi.torque import ImpedanceTorque
 from pandahrc.plant.simulated_panda import PlantConfig, SimulatedPanda
@@ -103,7 +103,7 @@ def test_short_robot_run_mpvi_vs_baseline(model):
     for name, law in (
         ("free", MpviController(MpviParameters())),
         ("mpvi", MpviController(MpviParameters(obstacles=(OBSTACLE,)))),
-        ("one_step", OneStepController(MpviParameters(obstacles=(OBSTACLE,)))),
+        ("one_step", OneStepController(MpviParameters(obstacles=(OBSTACLE,), baseline_realization="force"))),
     ):
         plant = SimulatedPanda(PlantConfig(q0=q0, seed=1))
         s = plant.state
@@ -187,3 +187,50 @@ def test_parameter_refusal_gives_reasons_and_changes_nothing():
     assert law._problem is problem and problem.gamma == 10.0
     law.reconfigure(law.params.with_changes(horizon=5))  # new dimensions: a new QP, swapped in
     assert law._problem is not problem and law._problem.horizon == 5 and law.params.horizon == 5
+
+
+def test_compliance_realization_clips_to_what_a_diagonal_impedance_can_produce():
+    K, D = 150.0, 24.5
+    du = np.array([5.0, -5.0, 3.0])
+    # no error and no velocity on any axis: nothing can be added (Eq. 51 has nothing to scale)
+    np.testing.assert_array_equal(compliance_realization(du, np.zeros(3), np.zeros(3), K, D), np.zeros(3))
+    # x: error +0.01 m -> dK e in [(0.05 - 1) K e, 9 K e] = [-1.425, 13.5] N; y: velocity -0.1 m/s (e_dot)
+    # -> dD e_dot in [9 D (-0.1), 0] = [-22.05, 0] N; z: both error and velocity of opposite signs
+    e_p, e_v = np.array([0.01, 0.0, 0.01]), np.array([0.0, -0.1, -0.1])
+    out = compliance_realization(np.array([-5.0, -30.0, 3.0]), e_p, e_v, K, D, max_factor=10.0)
+    np.testing.assert_allclose(out, [(0.05 - 1.0) * K * 0.01, 9.0 * D * -0.1, 3.0])
+    # a representable correction passes unchanged, and the clip is the configured bound
+    np.testing.assert_array_equal(compliance_realization(du, e_p, -e_v, K, D), [5.0, 0.0, 3.0])
+    assert compliance_realization(np.array([100.0, 0, 0]), e_p, e_v, K, D, max_factor=2.0)[0] == K * 0.01
+
+
+@pytest.mark.parametrize("feedforward", [False, True])
+def test_reference_behaviour_predicts_the_free_closed_loop(model, feedforward):
+    """X^r (Eq. 47) with the law's damping (Eq. 7, or fed-forward velocity) predicts the robot 1 s ahead."""
+    start = RHO0
+    ref = PathReference.linear_ramp(start, start + np.array([0.1, 0.5, 0.1]), 10.0)
+    far = Sphere("far", [2.0, 2.0, 2.0], 0.0)  # an obstacle that never matters: the QP path runs
+    law = MpviController(MpviParameters(obstacles=(far,), reference_velocity_feedforward=feedforward))
+    plant = SimulatedPanda(PlantConfig(q0=ee_start_configuration(model, start), seed=2))
+    s = plant.state
+    dyn = model.compute(s.q, s.dq)
+    qd = orientation_of(dyn)
+    law.reset(MpviInputs(s.q, s.dq, dyn, 0.0, ref, qd, np.zeros(3)))
+    predicted, positions = None, []
+    for k in range(3000):
+        dyn = model.compute(s.q, s.dq)
+        out = law.compute(MpviInputs(s.q, s.dq, dyn, k * 1e-3, ref, qd, s.wrench_ext_hat[:3]))
+        if k == 1500:
+            predicted = law._last_reference.copy()  # rho^r at 1.6, 1.7, ..., 2.5 s
+        positions.append(dyn.position)
+        plant.submit("torque", out.tau)
+        s = plant.step()
+    actual = np.array(positions)[1500 + 100 * np.arange(1, 11)]
+    lag = np.linalg.norm(actual - ref.sample(1.5 + 0.1 * np.arange(1, 11))[0], axis=1)
+    error = np.linalg.norm(predicted - actual, axis=1)
+    # what remains is the plant's friction the impedance model does not know (~3 mm after 1 s)
+    assert np.max(error) < 5e-3
+    if not feedforward:
+        # Eq. 7 lags the ramp by D v / K = 8.5 mm (+ friction): the known input -D rho_d_dot of the
+        # error dynamics is in the prediction, which is twice as close as "on the reference"
+        assert np.min(lag) > 8e-3 and np.max(error) < 0.5 * np.min(lag)

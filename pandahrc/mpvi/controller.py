@@ -37,7 +37,7 @@ from pandahrc.model.dynamics import Dynamics
 from pandahrc.mpvi.barrier import safety_radius
 from pandahrc.mpvi.force_prediction import ForcePredictor
 from pandahrc.mpvi.impedance_model import ModalModel, modal_model, translational_mobility
-from pandahrc.mpvi.one_step import one_step_correction
+from pandahrc.mpvi.one_step import compliance_realization, one_step_correction
 from pandahrc.mpvi.parameters import MpviParameters
 from pandahrc.mpvi.problem import MpviProblem, QpStatus
 from pandahrc.mpvi.reference import PathReference
@@ -113,6 +113,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         self._W_model = np.zeros((3, 3))
         self._W_scale = 0.0
         self._orientation_src: np.ndarray | None = None
+        self._zero3 = np.zeros(3)
         self._plan: np.ndarray | None = None
         self._last_reference: np.ndarray | None = None
         self._last_solution: tuple | None = None
@@ -194,6 +195,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         ref_v: np.ndarray,
         Ur: np.ndarray,
         W: np.ndarray,
+        v_d0: np.ndarray,
     ) -> tuple[np.ndarray, QpStatus, int, float]:
         p = self.params
         t0 = time.perf_counter()
@@ -218,7 +220,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         self._plan = None
         self._last_reference = sol.reference_positions
         self._last_solution = None
-        corr = self._one_step(rho, v, W, ref_p[0] - rho, ref_v[0] - v, inputs.force_ext)
+        corr = self._one_step(rho, v, W, ref_p[0] - rho, v_d0 - v, inputs.force_ext)
         return corr, sol.status, sol.iterations, sol.solve_time
 
     def _lpv_model(self, W: np.ndarray) -> ModalModel:
@@ -273,7 +275,13 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         W = translational_mobility(dyn.M, J)
         t1 = time.perf_counter()
         self._modal_time = 0.0
-        corr, status, iters, solve_time = self._correction(inputs, rho, v, ref_p, ref_v, Ur, W)
+        if self.params.reference_velocity_feedforward:
+            v_d0, U_model = ref_v[0], Ur
+        else:
+            # Eq. 7: F = K (rho_d - rho) - D rho_dot; in the error state of Eq. 8 the reference
+            # velocity then enters as the known input -D rho_d_dot next to the external force
+            v_d0, U_model = self._zero3, Ur - self.params.damping_t() * ref_v[:-1]
+        corr, status, iters, solve_time = self._correction(inputs, rho, v, ref_p, ref_v, U_model, W, v_d0)
         t2 = time.perf_counter()
         od = inputs.orientation_d
         if od is not self._orientation_src:
@@ -282,7 +290,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
                 self._torque.set_orientation(self._orientation_d)
             self._orientation_src = od
         tau, force = self._torque.compute(
-            inputs.q, inputs.dq, J, rho, dyn.rotation, dyn.coriolis, ref_p[0], ref_v[0], corr
+            inputs.q, inputs.dq, J, rho, dyn.rotation, dyn.coriolis, ref_p[0], v_d0, corr
         )
         radii = self._radii
         if radii.size == 1:
@@ -338,9 +346,22 @@ class OneStepController(MpviController):
         ref_v: np.ndarray,
         Ur: np.ndarray,
         W: np.ndarray,
+        v_d0: np.ndarray,
     ) -> tuple[np.ndarray, QpStatus, int, float]:
         t0 = time.perf_counter()
-        corr = self._one_step(rho, v, W, ref_p[0] - rho, ref_v[0] - v, inputs.force_ext)
+        e_p, e_v = ref_p[0] - rho, v_d0 - v
+        corr = self._one_step(rho, v, W, e_p, e_v, inputs.force_ext)
+        p = self.params
+        if p.baseline_realization == "compliance":
+            corr = compliance_realization(
+                corr,
+                e_p,
+                e_v,
+                p.translational_stiffness,
+                p.damping_t(),
+                p.baseline_max_gain_factor,
+                p.baseline_min_stiffness_fraction,
+            )
         return corr, QpStatus.ONE_STEP, 0, time.perf_counter() - t0
 
 

@@ -94,3 +94,43 @@ def one_step_correction(
         hs.append(h)
     u = project_halfspaces(nominal, np.asarray(rows), np.asarray(bounds))
     return u - nominal, min(hs)
+
+
+def compliance_realization(
+    correction: np.ndarray,
+    e_p: np.ndarray,
+    e_v: np.ndarray,
+    stiffness: float,
+    damping: float,
+    max_factor: float = 10.0,
+    min_stiffness_fraction: float = 0.05,
+    threshold: float = 1e-4,
+) -> np.ndarray:
+    """The part of ``correction`` a diagonal stiffness/damping variation can produce (Paper IV Eqs. 48-51).
+
+    Paper IV applies the QP's force as a compliance variation: per Cartesian axis ``j``
+    ``du_j = dK_j e_j + dD_j e_dot_j`` (Eq. 51 with ``e = rho_d - rho`` and ``e_dot`` the velocity
+    the damping acts on, ``-rho_dot`` for Eq. 22) with ``K' = K + dK`` in S++ (here
+    ``K' >= min_stiffness_fraction K``, as :mod:`pandahrc.safety.cartesian_variation`) and the
+    damping only raised (``dD >= 0``, Sec. 3.5). The paper bounds neither from above; an impedance
+    the robot can render needs a bound, here ``K' <= max_factor K`` and ``D' <= max_factor D``
+    (a reading, not the paper's). The reachable ``du_j`` is the sum of the two intervals
+    ``dK e_j`` and ``dD e_dot_j`` (a term whose factor is below ``threshold`` in magnitude
+    contributes nothing); the correction is clipped to it, axis by axis. Without error or
+    velocity along an axis no force can be added there: a robot held on the sphere by the
+    filter cannot be pushed around it (the paper's 1-step robot "got stuck", Secs. 6.3, 6.5).
+    """
+    out = np.empty_like(correction)
+    dk_lo, dk_hi = (min_stiffness_fraction - 1.0) * stiffness, (max_factor - 1.0) * stiffness
+    dd_hi = (max_factor - 1.0) * damping
+    for j in range(correction.size):
+        lo = hi = 0.0
+        e, ed = float(e_p[j]), float(e_v[j])
+        if abs(e) > threshold:
+            a, b = dk_lo * e, dk_hi * e
+            lo, hi = min(a, b), max(a, b)
+        if abs(ed) > threshold:
+            a = dd_hi * ed
+            lo, hi = lo + min(a, 0.0), hi + max(a, 0.0)
+        out[j] = min(max(float(correction[j]), lo), hi)
+    return out

@@ -18,6 +18,7 @@ from typing import Any
 from pandahrc.geometry import Sphere
 
 PREDICTORS = ("zero", "constant", "linear")
+REALIZATIONS = ("force", "compliance")
 LINEARIZATIONS = ("reference", "plan", "current")
 
 
@@ -46,6 +47,9 @@ class MpviParameters:
     )
     instant_margin: float = 0.001  # that row keeps psi >= margin [m] (robustness to model error)
     model_tolerance: float = 1e-3  # relative change of W (max norm) re-evaluating the LPV model (0: always)
+    # False: F = K (rho_d - rho) - D rho_dot, Paper VI Eq. 7 and Paper IV Eq. 22 (the robot lags a
+    # moving reference by D v / K); True: the damping acts on rho_d_dot - rho_dot (no lag)
+    reference_velocity_feedforward: bool = False
     translational_stiffness: float = 150.0  # K_t [N/m] (isotropic: the modal decoupling needs it)
     translational_damping: float | None = None  # D_t [Ns/m]; None -> 2 sqrt(K_t)
     rotational_stiffness: float = 10.0  # K_r [Nm/rad]
@@ -56,6 +60,12 @@ class MpviParameters:
     solver_max_iter: int = 100  # proxsuite iteration limit (not converged -> fallback)
     baseline_braking_acceleration: float = 10.0  # a_br of Paper IV Eq. 31 [m/s^2]
     baseline_exponent: int = 1  # Z of Paper IV kappa(h) = gamma h^Z (1: the class-K function of Eq. 28)
+    # how the 1-step baseline applies its QP force: "force" (added as computed) or "compliance"
+    # (as Paper IV's diagonal stiffness/damping variation, Eqs. 48-51: clipped to what K' >= 0.05 K,
+    # dD >= 0 can produce; see pandahrc.mpvi.one_step.compliance_realization)
+    baseline_realization: str = "compliance"
+    baseline_max_gain_factor: float = 10.0  # compliance realization: K' <= f K, D' <= f D (a reading)
+    baseline_min_stiffness_fraction: float = 0.05  # compliance realization: K' >= f K (S++, Eq. 49)
 
     def damping_t(self) -> float:
         d = self.translational_damping
@@ -141,6 +151,20 @@ class MpviParameters:
             or self.baseline_exponent % 2 == 0
         ):
             reasons.append(f"baseline_exponent Z must be an odd integer >= 1, got {self.baseline_exponent!r}")
+        if finite("baseline_max_gain_factor") and self.baseline_max_gain_factor < 1.0:
+            reasons.append(f"baseline_max_gain_factor must be >= 1, got {self.baseline_max_gain_factor}")
+        if (
+            finite("baseline_min_stiffness_fraction")
+            and not 0.0 < self.baseline_min_stiffness_fraction <= 1.0
+        ):
+            reasons.append(
+                "baseline_min_stiffness_fraction must be in (0, 1], "
+                f"got {self.baseline_min_stiffness_fraction}"
+            )
+        if self.baseline_realization not in REALIZATIONS:
+            reasons.append(
+                f"baseline_realization must be one of {list(REALIZATIONS)}, got {self.baseline_realization!r}"
+            )
         return reasons
 
     def check(self) -> MpviParameters:

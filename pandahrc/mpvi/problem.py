@@ -305,7 +305,7 @@ class MpviProblem:
             if self.instant:
                 row = instant_normals[o] @ self._VL  # n0^T W / gamma in modal coordinates
                 s = 1.0 / max(math.sqrt(float(row @ row)), 1e-12)
-                self._C[lo + h, 0 :: h] = row * s
+                self._C[lo + h, 0::h] = row * s
                 upper[lo + h] *= s
         qp = self._qp
         new_H = self._hessian_dirty

@@ -176,6 +176,11 @@ def run_robot(
     )
 
 
+def _other_realization(name: str) -> str:
+    """The 1-step realization not configured (both are run and reported)."""
+    return "force" if name == "compliance" else "compliance"
+
+
 def _tcp_force(body: str, force: np.ndarray, dyn: Any) -> tuple[str, np.ndarray, np.ndarray]:
     """A force applied at the TCP, as ``apply_wrench`` wants it on ``panda_hand`` (torque about its origin)"""
     arm = dyn.rotation[:, 2] * TCP_OFFSET
@@ -234,14 +239,22 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
         p = base.with_changes(obstacles=obstacles, gamma=g)
         mpvi = run_robot(ctx, MpviController(p), reference, sim_time, start, label=f"mpvi gamma={g:g}")
         one = run_robot(ctx, OneStepController(p), reference, sim_time, start, label=f"1-step gamma={g:g}")
-        m_mpvi, m_one = mae(mpvi), mae(one)
+        other = p.with_changes(baseline_realization=_other_realization(p.baseline_realization))
+        alt = run_robot(
+            ctx, OneStepController(other), reference, sim_time, start, label=f"1-step alt gamma={g:g}"
+        )
+        m_mpvi, m_one, m_alt = mae(mpvi), mae(one), mae(alt)
         per_gamma[f"{g:g}"] = {
             "mae_mpvi": m_mpvi,
             "mae_baseline": m_one,
             "mae_reduction": 1.0 - m_mpvi / m_one if m_one > 0 else None,
+            f"mae_baseline_{other.baseline_realization}": m_alt,
+            f"mae_reduction_vs_{other.baseline_realization}": 1.0 - m_mpvi / m_alt if m_alt > 0 else None,
             "mpvi": _run_summary(mpvi, risk, n_eval),
             "baseline": _run_summary(one, risk, n_eval),
+            f"baseline_{other.baseline_realization}": _run_summary(alt, risk, n_eval),
         }
+        min_h = min(min_h, float(alt.h.min()))
         step_times.append(mpvi.step_time)
         mpvi_step_active.append(mpvi.step_time[mpvi.status == int(QpStatus.SOLVED)])
         min_h = min(min_h, float(mpvi.h.min()), float(one.h.min()))
@@ -262,11 +275,17 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
     med, p99 = _stats(all_steps)
     amed, ap99 = _stats(active)
     dmed, dp99 = _stats(unperturbed.dynamics_time)
+    alt_name = _other_realization(base.baseline_realization)
     metrics = {
         "gamma": headline,
+        "baseline_realization": base.baseline_realization,
+        "reference_velocity_feedforward": base.reference_velocity_feedforward,
         "mae_mpvi": head["mae_mpvi"],
         "mae_baseline": head["mae_baseline"],
         "mae_reduction": head["mae_reduction"],
+        f"mae_baseline_{alt_name}": head[f"mae_baseline_{alt_name}"],
+        f"mae_reduction_vs_{alt_name}": head[f"mae_reduction_vs_{alt_name}"],
+        f"min_h_baseline_{alt_name}": head[f"baseline_{alt_name}"]["min_h"],
         "mae_lower_bound": bound,
         "mae_reduction_bound": 1.0 - bound / head["mae_baseline"] if head["mae_baseline"] > 0 else None,
         "mae_baseline_z3": mae(z3),
@@ -286,7 +305,7 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
         "dynamics_time_p99": dp99,
         "per_gamma": per_gamma,
     }
-    return ScenarioOutcome(metrics=metrics, sim_duration=sim_time * (2 + 2 * len(gammas)))
+    return ScenarioOutcome(metrics=metrics, sim_duration=sim_time * (2 + 3 * len(gammas)))
 
 
 # -- Sec. 6.5 ---------------------------------------------------------------------------
@@ -317,7 +336,13 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
 
     results: dict[str, Any] = {}
     runs = {}
-    for name, law in (("mpvi", MpviController(params)), ("baseline", OneStepController(params))):
+    alt_name = _other_realization(params.baseline_realization)
+    alt_params = params.with_changes(baseline_realization=alt_name)
+    for name, law in (
+        ("mpvi", MpviController(params)),
+        ("baseline", OneStepController(params)),
+        (f"baseline_{alt_name}", OneStepController(alt_params)),
+    ):
         run = run_robot(ctx, law, reference, sim_time, start, push, label=name)
         runs[name] = run
         progress = (run.position - c) @ path_dir  # along the path, from the obstacle centre
@@ -353,17 +378,21 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
     metrics = {
         "mpvi_passed": results["mpvi"]["passed"],
         "baseline_passed": results["baseline"]["passed"],
+        "baseline_realization": params.baseline_realization,
+        f"baseline_{alt_name}_passed": results[f"baseline_{alt_name}"]["passed"],
+        f"min_h_baseline_{alt_name}": results[f"baseline_{alt_name}"]["min_h"],
         "final_distance_mpvi": results["mpvi"]["final_distance_to_reference"],
         "final_distance_baseline": results["baseline"]["final_distance_to_reference"],
         "time_past_obstacle_mpvi": results["mpvi"]["time_past_obstacle"],
         "time_past_obstacle_baseline": results["baseline"]["time_past_obstacle"],
-        "min_h": min(results["mpvi"]["min_h"], results["baseline"]["min_h"]),
+        "min_h": min(r["min_h"] for r in results.values()),
         "min_h_mpvi": results["mpvi"]["min_h"],
         "min_h_baseline": results["baseline"]["min_h"],
         "step_time_median": results["mpvi"]["step_time_median"],
         "step_time_p99": results["mpvi"]["step_time_p99"],
         "mpvi": results["mpvi"],
         "baseline": results["baseline"],
+        f"baseline_{alt_name}": results[f"baseline_{alt_name}"],
         "peak_applied_force": float(np.max(np.linalg.norm(runs["mpvi"].force_applied, axis=1))),
         "force_mae_zero": float(np.mean(mae_all["zero"])),
         "force_mae_constant": float(np.mean(mae_all["constant"])),
@@ -371,13 +400,16 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
         "force_mae_event": {m: float(np.mean(v)) for m, v in mae_event.items()},
         "force_mae_event_per_step": mae_event,
         "linear_beats_constant": bool(np.mean(mae_all["linear"]) < np.mean(mae_all["constant"])),
+        "force_mae_linear_by_slope_gain": linear_mae_by_gain(
+            run.t, run.force_estimate, slopes, run.force_estimate, params.step, params.horizon
+        ),
         "linear_better_steps": [
             j + 1
             for j, (lin, con) in enumerate(zip(mae_event["linear"], mae_event["constant"], strict=True))
             if lin < con
         ],
     }
-    return ScenarioOutcome(metrics=metrics, sim_duration=2 * sim_time)
+    return ScenarioOutcome(metrics=metrics, sim_duration=3 * sim_time)
 
 
 # -- Sec. 6.6 ---------------------------------------------------------------------------
@@ -389,10 +421,12 @@ def force_prediction_mae(
     step: float,
     horizon: int,
     window: np.ndarray | None = None,
+    slope_gain: float = 1.0,
 ) -> dict[str, list[float]]:
     """Eq. 78 per lead ``j T_s`` (j = 1..h) for the zero / constant / linear models [N] (Euclidean norm).
 
-    ``F_hat(t_k + j T | t_k) = F_k + r_k j T`` (Eq. 76; ``r_k = 0`` constant, ``F_hat = 0`` zero);
+    ``F_hat(t_k + j T | t_k) = F_k + c r_k j T`` (Eq. 76 with ``r_k`` proportional to the fitted slope,
+    Eq. 77: ``c = slope_gain``; ``r_k = 0`` constant, ``F_hat = 0`` zero);
     the mean runs over every ``k`` whose target sample ``k + j T f`` exists (and, with ``window``,
     whose prediction time ``t_k`` is in the window).
     """
@@ -411,8 +445,28 @@ def force_prediction_mae(
                 break
         out["zero"].append(float(np.mean(np.linalg.norm(target, axis=1))))
         out["constant"].append(float(np.mean(np.linalg.norm(target - now, axis=1))))
-        out["linear"].append(float(np.mean(np.linalg.norm(target - (now + r * j * step), axis=1))))
+        out["linear"].append(
+            float(np.mean(np.linalg.norm(target - (now + r * (slope_gain * j * step)), axis=1)))
+        )
     return out
+
+
+SLOPE_GAINS = (1.0, 0.5, 0.25)  # proportionality factors of Eq. 77 reported for the linear model
+
+
+def linear_mae_by_gain(
+    t: np.ndarray, current: np.ndarray, slope: np.ndarray, actual: np.ndarray, step: float, horizon: int
+) -> dict[str, float]:
+    """Mean over the horizon of Eq. 78 for the linear model with ``r_k = c x`` the fitted slope, per ``c``.
+
+    Eq. 77 only says ``r_k`` is *proportional* to the least-squares slope; the paper gives no factor.
+    """
+    return {
+        f"{c:g}": float(
+            np.mean(force_prediction_mae(t, current, slope, actual, step, horizon, None, c)["linear"])
+        )
+        for c in SLOPE_GAINS
+    }
 
 
 def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
@@ -503,6 +557,9 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
             for j, (lin, con) in enumerate(zip(mae["linear"], mae["constant"], strict=True))
             if lin < con
         ],
+        "force_mae_linear_by_slope_gain": linear_mae_by_gain(
+            run.t, run.force_estimate, slopes, run.force_estimate, params.step, params.horizon
+        ),
         "force_mae_per_step": mae,
         "force_mae_per_step_vs_applied": mae_gt,
         "first_correction": onset,

@@ -115,6 +115,19 @@ PARAMETERS = (
     ParameterSpec("delta_tau_max", 1.0, "torque change limit per 1 ms cycle [Nm]", finite_in(1e-6, 10.0)),
     ParameterSpec("baseline_braking_acceleration", 10.0, "a_br of Paper IV Eq. 31 [m/s^2]", _number),
     ParameterSpec("baseline_exponent", 1, "Z of Paper IV kappa = gamma h^Z (odd)", _integer),
+    ParameterSpec(
+        "baseline_realization",
+        "compliance",
+        "1-step force: compliance (Paper IV Eqs. 48-51, clipped to K' >= f K, dD >= 0) or force",
+        one_of("compliance", "force"),
+    ),
+    ParameterSpec("baseline_max_gain_factor", 10.0, "compliance realization: K' <= f K, D' <= f D", _number),
+    ParameterSpec("baseline_min_stiffness_fraction", 0.05, "compliance realization: K' >= f K", _number),
+    ParameterSpec(
+        "reference_velocity_feedforward",
+        False,
+        "damping on rho_d_dot - rho_dot (true) or on rho_dot as Paper VI Eq. 7 (false)",
+    ),
 )
 
 
@@ -153,6 +166,10 @@ def parameters_from_values(values: dict[str, Any]) -> MpviParameters:
         delta_tau_max=float(values["delta_tau_max"]),
         baseline_braking_acceleration=float(values["baseline_braking_acceleration"]),
         baseline_exponent=values["baseline_exponent"],
+        baseline_realization=str(values["baseline_realization"]),
+        baseline_max_gain_factor=float(values["baseline_max_gain_factor"]),
+        baseline_min_stiffness_fraction=float(values["baseline_min_stiffness_fraction"]),
+        reference_velocity_feedforward=bool(values["reference_velocity_feedforward"]),
     )
 
 
