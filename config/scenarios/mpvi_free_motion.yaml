@@ -1,6 +1,7 @@
 description: >
   Paper VI Sec. 6.2-6.3. Free-motion obstacle avoidance with MPVI and with the 1-step SCBF
-  baseline (Paper IV, Eq. 47), gamma in {1, 5, 10}; position MAE to the unperturbed impedance
+  baseline (Paper IV, Eq. 47; its force realized as the compliance variation of Paper IV Eqs.
+  48-51, and, reported as *_force, applied as computed), gamma in {1, 5, 10}; position MAE to the unperturbed impedance
   path (Eq. 75), its reduction at gamma = 5, min h (Eq. 25), time at risk, step times.
 kind: pandahrc.mpvi.scenarios:free_motion
 duration: 10.0             # t_max [s]: the reference ramp (Eq. 74) and the MAE window

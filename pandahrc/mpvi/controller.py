@@ -7,8 +7,9 @@ Per cycle (:meth:`MpviController.compute`):
 2. human-force prediction ``U^r`` at ``t + j T_s``, j = 0..h-1 (Eqs. 45-46, 76-77);
 3. model update: ``W = J_t M^-1 J_t^T``, modal decomposition, ZOH (Eqs. 10-11, 41-42);
 4. condensing and barrier rows at every horizon step (Eqs. 49-55), QP (44) on proxsuite;
-5. first input applied: ``F = F_ref + [Delta u, 0]`` with ``F_ref = K (p_d - p) + D (v_d - v)`` the
-   reference impedance force (Eq. 7, gravity excluded as the robot adds it) and
+5. first input applied: ``F = F_ref + [Delta u, 0]`` with ``F_ref = K (p_d - p) - D v`` the
+   reference impedance force (Eq. 7, gravity excluded as the robot adds it; ``K (p_d - p) +
+   D (v_d - v)`` with ``reference_velocity_feedforward``) and
    ``Delta u = -V u_tilde_0`` (:mod:`pandahrc.mpvi.problem`); torque
    ``tau = J^T F + null-space posture + C dq`` (the Cartesian impedance law, rate-limited).
 

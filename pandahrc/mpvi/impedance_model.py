@@ -11,9 +11,12 @@ term (``tau = J^T F + ... + C(q, dq) dq``, as franka's impedance controller), so
 dynamics become ``rho_ddot = W (F + F_ext) + dJ dq`` and the ``C_xi`` block of Eq. 10 reduces to
 the drift ``dJ dq``, neglected (it is second order in the velocity); ``W = (J M^-1 J^T)_tt`` is
 the translational block of ``M_xi^-1`` (Paper IV Eq. 19), i.e. the acceleration per unit force
-while the rotational impedance keeps the orientation (rotational force ~ 0). The damping acts on
-``d_rho_dot = rho_d_dot - rho_dot`` (reference velocity fed forward) so that Eq. 8 holds for a
-moving reference (the paper's ``-D xi_dot`` is the same for a fixed one).
+while the rotational impedance keeps the orientation (rotational force ~ 0). Moving reference:
+with the paper's law ``F = K d_rho - D rho_dot`` (Eq. 7, the default) the error dynamics are
+Eq. 8 with the known input ``-D rho_d_dot`` added to the external force (``rho_d_ddot = 0`` on a
+ramp), which is how the controller passes it; with the reference velocity fed forward
+(``F = K d_rho + D d_rho_dot``, parameter ``reference_velocity_feedforward``) Eq. 8 holds as
+written. For a fixed reference both are the same.
 
 Decoupled axes: with isotropic ``K = k I`` and ``D = d I`` (the paper's values), ``W = V diag(lambda)
 V^T`` (orthonormal ``V``) decouples Eq. 8 into m independent 2-state systems in the modal
