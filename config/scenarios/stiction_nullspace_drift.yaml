@@ -11,4 +11,5 @@ params:
   duration: 10.0         # s
   settle: 0.2            # s after the motion before measuring
   samplings: [0.001, 0.002, 0.005, 0.01]   # s
-  velocity_limit_scale: 0.9   # |dq_ref| <= 0.9 dq_max: alpha=3 needs 2.16 rad/s on joint 1 (limit 2.175)
+  velocity_limit_scale: 0.9   # |dq_ref| <= 0.9 dq_max: alpha=3 needs 2.16 rad/s on joint 1 (limit 2.175); the
+                              # velocity loop overshoots the held peaks by ~0.04 dq_max

@@ -4,9 +4,13 @@ One :meth:`DualModeController.compute` per 1 ms robot cycle:
 
 - TRAJECTORY (Algorithm 1 line 4): ``dq_ref = dq_MPC + dq_NS`` (Eq. 19) on the velocity
   interface. ``dq_MPC`` samples the active :class:`~pandahrc.trajectory.plan.JointPlan`;
-  ``dq_NS`` comes from :class:`~pandahrc.trajectory.nullspace.NullSpaceMotion` and is scaled
-  down (staying in the null space) if the joint velocity budget ``velocity_limit - |dq_MPC|``
-  would be exceeded; a last clip keeps every command inside the limit.
+  ``dq_NS = n s`` with ``n`` from :class:`~pandahrc.trajectory.nullspace.NullSpaceMotion`
+  (Eq. 17) and ``s`` Eq. 18's ``alpha sin(2 pi t / T)`` shaped by
+  :class:`~pandahrc.trajectory.rate_limit.NullSpaceScaleLimiter` so that the sum respects the
+  velocity, acceleration and jerk limits of :class:`~pandahrc.trajectory.rate_limit.CommandLimits`
+  on every joint, leaving the MPC command its share (slowed down, it stays in the null space);
+  :class:`~pandahrc.trajectory.rate_limit.JointRateLimiter` then guards the whole command per
+  joint (held-``n`` steps, plan hand-overs), and a last clip keeps it inside the velocity limit.
 - LEAD_THROUGH (line 2): ``tau = tau_ext`` (Eq. 21, :class:`~pandahrc.trajectory.lead_through.LeadThrough`)
   on the torque interface, faded in from the torque the velocity controller was applying.
 - IDLE: no goal: zero velocity.
@@ -46,6 +50,7 @@ from pandahrc.trajectory.lead_through import LeadThrough
 from pandahrc.trajectory.mpc import MpcSettings, MpcSolution, SolveRequest
 from pandahrc.trajectory.nullspace import NullSpaceMotion, NullSpaceSettings
 from pandahrc.trajectory.plan import JointPlan
+from pandahrc.trajectory.rate_limit import CommandLimits, JointRateLimiter, NullSpaceScaleLimiter
 
 
 class Mode(IntEnum):
@@ -64,6 +69,8 @@ class DualModeSettings:
     nullspace_turn_rate: float = 1.0  # bound on |dn/dt| used to shrink the MPC acceleration bound [1/s]
     nullspace_bound_floor: float = 0.0  # keep at least this fraction of each MPC bound (0: refuse instead)
     velocity_limit_scale: float = 0.98  # |dq_ref| <= scale * dq_max (Panda)
+    acceleration_limit_scale: float = 0.85  # |d dq_ref / dt| <= scale * ddq_max (room for the velocity loop)
+    jerk_limit_scale: float = 0.9  # |d^2 dq_ref / dt^2| <= scale * dddq_max
     velocity_interpolation: str = "foh"  # "foh" (Eq. 5, exact) or "linear" (node velocities)
     blend_time: float = 0.05  # torque fade into tau_ext [s]
     min_return_time: float = 1.0  # least time given to the re-plan after an intervention [s]
@@ -77,8 +84,9 @@ class DualModeSettings:
                 f"computation_delay must be in (0, metaperiod={self.mpc.metaperiod}), "
                 f"got {self.computation_delay}"
             )
-        if not 0.0 < self.velocity_limit_scale <= 1.0:
-            raise ValueError("velocity_limit_scale must be in (0, 1]")
+        for name in ("velocity_limit_scale", "acceleration_limit_scale", "jerk_limit_scale"):
+            if not 0.0 < getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in (0, 1]")
         if self.velocity_interpolation not in ("foh", "linear"):
             raise ValueError("velocity_interpolation must be 'foh' or 'linear'")
         if not self.min_return_time > 0.0:
@@ -100,7 +108,7 @@ class DualModeOutputs(NamedTuple):
     interface: str  # "velocity" or "torque"
     command: np.ndarray  # (7,) dq_ref = dq_MPC + dq_NS [rad/s] or tau = tau_ext (faded) [Nm]
     dq_mpc: np.ndarray  # (7,) plan (or bridge) velocity [rad/s]
-    dq_ns: np.ndarray  # (7,) null-space velocity actually added (after budget scaling) [rad/s]
+    dq_ns: np.ndarray  # (7,) null-space velocity actually added (n s, s shaped within the limits) [rad/s]
     request: SolveRequest | None  # a re-solve to run off the control path
     plan_installed: bool  # a new plan became active this cycle
 
@@ -112,7 +120,8 @@ class ControllerStats:
     late_plans: int = 0  # installed after their t_k (solve longer than the planned delay)
     failed_solves: int = 0
     stale_discarded: int = 0
-    nullspace_scaled: int = 0  # cycles where dq_NS had to be scaled down to fit the velocity budget
+    nullspace_scaled: int = 0  # cycles where s differed from Eq. 18 (shaped to fit the limits)
+    command_rate_limited: int = 0  # cycles where the per-joint rate limiter changed the command
     velocity_clipped: int = 0  # cycles where the final clip acted
     deadline_postponed: int = 0
     fault: str = ""
@@ -139,7 +148,15 @@ class DualModeController:
         s.validate()
         self.nullspace = NullSpaceMotion(s.nullspace)
         self.lead = LeadThrough(s.blend_time)
-        self.v_limit = PANDA_LIMITS.dq_max * s.velocity_limit_scale
+        self.command_limits = CommandLimits.from_limits(PANDA_LIMITS, s.velocity_limit_scale,
+                                                        s.acceleration_limit_scale, s.jerk_limit_scale)
+        self.v_limit = self.command_limits.velocity
+        self.ns_limiter = NullSpaceScaleLimiter(self.command_limits)
+        self.rate_limiter = JointRateLimiter(self.command_limits)
+        self._unit_prev: np.ndarray | None = None
+        self._unit_rate = np.zeros(7)  # turning rate of the held unit vector between samples [1/s]
+        self._t_sampled = 0.0
+        self._last_dq_ns = np.zeros(7)
         self.stats = ControllerStats()
         self.mode = Mode.IDLE
         self.generation = 0
@@ -187,7 +204,8 @@ class DualModeController:
             raise ValueError(
                 f"T_F = {t_final:.3f} s leaves less than {s.mpc.min_remaining} s after t_k = {t_k:.3f}"
             )
-        v = self._last_command.copy() if self.mode == Mode.TRAJECTORY else np.zeros(7)
+        # bridge at the last MPC-part velocity; the null-space part carries on in the scale limiter
+        v = self._last_command - self._last_dq_ns if self.mode == Mode.TRAJECTORY else np.zeros(7)
         self.generation += 1
         self.goal = goal.copy()
         self.t_final = float(t_final)
@@ -296,23 +314,42 @@ class DualModeController:
         else:
             dq_mpc = np.zeros(7)
         dq_ns = np.zeros(7)
-        ns_on = self.nullspace.active and self.goal is not None and not self._braking
-        if ns_on and self.t_start <= t <= self._ns_end:
-            ns = self.nullspace.compute(t, inputs.jacobian).dq_ns
-            budget = np.maximum(self.v_limit - np.abs(dq_mpc), 0.0)
-            mag = np.abs(ns)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(mag > budget, budget / np.where(mag > 0, mag, 1.0), 1.0)
-            shrink = float(np.min(ratio))
-            if shrink < 1.0:
+        window = self._ns_window(t)
+        if self.nullspace.active and (window or not self.ns_limiter.at_rest):
+            # Eq. 18's scale (0 outside its window: the limiter brings s to rest within the limits)
+            target = self.nullspace.scale(t) if window else 0.0
+            n = self._unit(t, inputs.jacobian)
+            scale = self.ns_limiter.step(target, n, self._unit_rate, dq_mpc)
+            if abs(scale - target) > 1e-9:
                 self.stats.nullspace_scaled += 1
-            dq_ns = ns * shrink
-        command = dq_mpc + dq_ns
+            dq_ns = n * scale
+        else:
+            self.ns_limiter.follow(dq_mpc)
+        command, limited = self.rate_limiter.step(dq_mpc + dq_ns)
+        if limited:
+            self.stats.command_rate_limited += 1
         clipped = np.clip(command, -self.v_limit, self.v_limit)
         if np.any(clipped != command):
             self.stats.velocity_clipped += 1
+            self.rate_limiter.reset(clipped)
         self._last_command = clipped
+        self._last_dq_ns = dq_ns
         return DualModeOutputs(self.mode, "velocity", clipped, dq_mpc, dq_ns, request, installed)
+
+    def _ns_window(self, t: float) -> bool:
+        """Eq. 18 runs on ``[t_start, t_start + its period]`` of a goal (not while braking)."""
+        return (self.nullspace.active and self.goal is not None and not self._braking
+                and self.t_start <= t <= self._ns_end)
+
+    def _unit(self, t: float, jacobian: np.ndarray) -> np.ndarray:
+        """The held unit vector of Eq. 17 (re-sampled on its schedule) and its turning rate."""
+        out = self.nullspace.compute(t, jacobian)
+        if out.sampled:
+            if self._unit_prev is not None and t > self._t_sampled:
+                self._unit_rate = (out.unit - self._unit_prev) / (t - self._t_sampled)
+            self._unit_prev = out.unit
+            self._t_sampled = t
+        return out.unit
 
     # -- the cycle -------------------------------------------------------------------------
     def compute(self, inputs: DualModeInputs) -> DualModeOutputs:
@@ -346,15 +383,22 @@ class DualModeController:
             self._bridge = _Bridge(t, inputs.q.copy(), np.clip(inputs.dq, -self.v_limit, self.v_limit))
             self._braking = True
             self.mode = Mode.TRAJECTORY
+            self.ns_limiter.reset(0.0, self._bridge.v)
+            self.rate_limiter.reset(self._bridge.v)
             return self._velocity(t, inputs, None, False)
         self.mode = Mode.TRAJECTORY
         self.generation += 1
+        self._braking = False
         ns_now = np.zeros(7)
-        if self.nullspace.active and self.t_start <= t <= self._ns_end:
-            ns_now = self.nullspace.compute(t, inputs.jacobian).dq_ns
+        s_now = 0.0
+        if self._ns_window(t):
+            s_now = self.nullspace.scale(t)
+            ns_now = self._unit(t, inputs.jacobian) * s_now
         v_b = np.clip(inputs.dq - ns_now, -self.v_limit, self.v_limit)
         self._bridge = _Bridge(t, inputs.q.copy(), v_b)
-        self._braking = False
+        # both limiters start from "the last command was the measured velocity, at rest"
+        self.ns_limiter.reset(s_now, v_b)
+        self.rate_limiter.reset(v_b + ns_now)
         self._retries = 0
         t_k = round(t + s.computation_delay, 9)
         if self.t_final - t_k < s.min_return_time:

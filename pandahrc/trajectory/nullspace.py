@@ -10,7 +10,8 @@
 configuration and held in between, while the sine is evaluated every cycle. For a full-rank
 6x7 Jacobian the null space is one-dimensional, so ``n`` is unique up to its sign; the
 arbitrary ``dq_a`` only picks the sign. We use ``dq_a`` = the previous unit vector (so the sign
-never flips between samples) and ``initial_direction`` for the first sample.
+never flips between samples, nor across a :meth:`NullSpaceMotion.reset` for a new goal) and
+``initial_direction`` for the very first sample.
 
 ``T`` is the trajectory length (Exp. 2: "the sinusoidal scaling function's period was equal to
 the length of the trajectory", so the first and last references are 0) or a fixed period
@@ -91,13 +92,15 @@ class NullSpaceMotion:
         return self.settings.alpha > 0.0
 
     def reset(self, t0: float, trajectory_length: float) -> None:
-        """Start the sine at ``t0``; ``T`` = the settings' period, else ``trajectory_length``."""
+        """Start the sine at ``t0``; ``T`` = the settings' period, else ``trajectory_length``.
+
+        The held vector is kept as the next sample's ``dq_a`` (sign continuity while still moving).
+        """
         period = self.settings.period if self.settings.period is not None else trajectory_length
         if not period > 0.0:
             raise ValueError(f"null-space period must be > 0, got {period}")
         self._t0 = float(t0)
         self._period = float(period)
-        self._unit = None
         self._next_index = 0
 
     def due(self, t: float) -> bool:

@@ -107,14 +107,22 @@ def _progress(ctx: ScenarioContext, total: int, desc: str) -> Iterator[Any]:
 
 
 class _LimitMonitor:
-    """Worst ratios to the Panda limits over all runs (measured q, dq; accelerations two ways)."""
+    """Worst ratios to the Panda limits over all runs.
+
+    Realised (what the issue's "no joint limit exceeded" is about): measured q, dq, and the joint
+    acceleration as the 1 ms backward difference of the measured dq (and over dq averaged on 10 ms).
+    Commanded, in velocity mode (Franka's joint-trajectory requirements): ``|dq_ref|``, its 1 ms
+    rate and the rate's rate, over consecutive velocity-interface cycles only.
+    """
 
     def __init__(self) -> None:
         self.position = 0.0  # max over joints of how far into the range from its centre (1 = at a limit)
         self.velocity = 0.0  # max |dq| / dq_max
         self.acceleration = 0.0  # max |ddq| / ddq_max, ddq = 1 ms backward difference of dq
         self.acceleration_10ms = 0.0  # same on dq averaged over 10 ms
+        self.reference_velocity = 0.0  # max |dq_ref| / dq_max in velocity mode
         self.reference_acceleration = 0.0  # max |d dq_ref / dt| / ddq_max in velocity mode
+        self.reference_jerk = 0.0  # max |d^2 dq_ref / dt^2| / dddq_max in velocity mode
         self.reflexes = 0
 
     def add(self, q: np.ndarray, dq: np.ndarray, command: np.ndarray, torque_mode: np.ndarray,
@@ -132,11 +140,18 @@ class _LimitMonitor:
             a10 = np.diff(smooth, axis=0) / 1e-3
             self.acceleration_10ms = max(self.acceleration_10ms, float(np.max(np.abs(a10) / L.ddq_max)))
         vel = ~np.asarray(torque_mode, dtype=bool)
+        if vel.any():
+            self.reference_velocity = max(self.reference_velocity,
+                                          float(np.max(np.abs(command[vel]) / L.dq_max)))
         both = vel[1:] & vel[:-1]
         if both.any():
-            ref = np.diff(command, axis=0)[both] / 1e-3
+            rate = np.diff(command, axis=0) / 1e-3
             self.reference_acceleration = max(self.reference_acceleration,
-                                              float(np.max(np.abs(ref) / L.ddq_max)))
+                                              float(np.max(np.abs(rate[both]) / L.ddq_max)))
+            three = both[1:] & both[:-1]
+            if three.any():
+                jerk = np.diff(rate, axis=0)[three] / 1e-3
+                self.reference_jerk = max(self.reference_jerk, float(np.max(np.abs(jerk) / L.dddq_max)))
         self.reflexes += int(reflex)
 
     def metrics(self) -> dict[str, Any]:
@@ -145,10 +160,15 @@ class _LimitMonitor:
             "velocity_ratio_max": self.velocity,
             "acceleration_ratio_max": self.acceleration,
             "acceleration_10ms_ratio_max": self.acceleration_10ms,
+            "reference_velocity_ratio_max": self.reference_velocity,
             "reference_acceleration_ratio_max": self.reference_acceleration,
+            "reference_jerk_ratio_max": self.reference_jerk,
             "reflexes": self.reflexes,
             "within_limits": bool(self.position <= 1.0 and self.velocity <= 1.0 and self.acceleration <= 1.0
                                   and self.reflexes == 0),
+            "command_within_limits": bool(self.reference_velocity <= 1.0
+                                          and self.reference_acceleration <= 1.0
+                                          and self.reference_jerk <= 1.0),
         }
 
 
@@ -215,9 +235,14 @@ def stiction_nullspace_drift(ctx: ScenarioContext) -> ScenarioOutcome:
     """Exp. 1: pure null-space motion, open loop; EE drift per null-space sampling period.
 
     With alpha = 3 rad/s at 1 Hz from Eq. 22, joint 1's share of the unit vector (|n_1| ~ 0.72) asks
-    for 2.16 rad/s, within 1 % of the Panda's 2.175 rad/s; the plant's velocity loop overshoots
-    that and trips the velocity reflex. ``velocity_limit_scale: 0.9`` makes the controller scale
-    the null-space term down (uniformly, so it stays in the null space) at the peaks instead.
+    for 2.16 rad/s (0.99 dq_max) and 13.6 rad/s^2 (0.91 ddq_max), and Eq. 18 starts at that slope
+    (1.8x the jerk limit in one cycle). The controller's scale limiter
+    (:class:`~pandahrc.trajectory.rate_limit.NullSpaceScaleLimiter`) follows Eq. 18 within the
+    command limits instead (uniformly, so the motion stays in the null space), and brings it to
+    rest after the last cycle. ``velocity_limit_scale: 0.9`` leaves room for the velocity loop's
+    overshoot at the held peaks (realised ~0.94 dq_max). At 5 and 10 ms sampling the held vector's
+    steps are rate limited per joint (they asked 1.3x / 2.8x ddq_max of the command before), which
+    delays the new vector a few ms and adds to the drift.
     """
     p = _params(ctx, {**TRAJECTORY_DEFAULTS, "q0": Q_EXP1, "alpha": 3.0, "frequency": 1.0,
                       "duration": 10.0, "settle": 0.2, "samplings": [0.001, 0.002, 0.005, 0.01],
