@@ -25,6 +25,7 @@ velocity braking curve, jerk). When the target is feasible the output equals it 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,22 +81,30 @@ def _feasible(lows: np.ndarray, highs: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return lo, hi
 
 
-def _rates_ok(prev: np.ndarray, u: np.ndarray, u_prev: np.ndarray, limits: CommandLimits, jb: np.ndarray,
-              jdt: np.ndarray, dt: float, buf: np.ndarray) -> bool:
+def _braking_rate_scalar(distance: float, jerk: float, dt: float = DT) -> float:
+    """:func:`braking_rate` for one float (this runs every cycle)."""
+    if distance == 0.0:
+        return 0.0
+    r = jerk * (math.sqrt(dt * dt + 2.0 * abs(distance) / jerk) - dt)
+    return r if distance > 0.0 else -r
+
+
+def _rates_ok(prev: np.ndarray, u: np.ndarray, u_prev: np.ndarray, bounds: np.ndarray, inv_2jb: np.ndarray,
+              dt: float, buf: np.ndarray) -> bool:
     """``command = prev + u dt`` within the velocity limit and braking curve, ``|u| <= a``, ``|du| <= j dt``.
 
-    ``buf`` is a (4, 7) scratch array (one reduction instead of four: this runs every cycle).
+    ``bounds`` (4, 7) holds ``[v; a; v; j dt]``; ``buf`` is a (4, 7) scratch array (one reduction
+    instead of four, no allocations: this runs every cycle).
     """
-    v = limits.velocity
-    c = prev + u * dt
-    np.abs(c, out=buf[0])
-    buf[0] -= v
+    np.multiply(u, dt, out=buf[0])
+    buf[0] += prev  # the command
     np.abs(u, out=buf[1])
-    buf[1] -= limits.acceleration
-    np.abs(c + u * np.abs(u) / (2.0 * jb), out=buf[2])
-    buf[2] -= v
-    np.abs(u - u_prev, out=buf[3])
-    buf[3] -= jdt
+    np.multiply(buf[1], u, out=buf[2])
+    buf[2] *= inv_2jb
+    buf[2] += buf[0]  # command + u |u| / (2 j_b): where braking from u would end
+    np.subtract(u, u_prev, out=buf[3])
+    np.abs(buf, out=buf)
+    buf -= bounds
     return bool(buf.max() <= 0.0)
 
 
@@ -141,21 +150,31 @@ class JointRateLimiter:
         self._highs = np.empty((4, 7))
         self._lows[1], self._highs[1] = -limits.acceleration, limits.acceleration
         self._buf = np.empty((4, 7))
+        self._bounds = np.stack((limits.velocity, limits.acceleration, limits.velocity, self._jdt))
+        self._inv_2jb = 0.5 / self._jb
+        self._on_track = True  # the last command was its target
 
     def reset(self, command: np.ndarray) -> None:
         """The previous cycle commanded ``command`` at rest (zero rate) and that was its target."""
         self.command = np.asarray(command, dtype=float).copy()
         self.rate = np.zeros(7)
         self._target = self.command.copy()
+        self._on_track = True
 
     def step(self, target: np.ndarray) -> tuple[np.ndarray, bool]:
         """This cycle's command and whether it differs from ``target``."""
         v, dt = self.limits.velocity, self.dt
         target = np.asarray(target, dtype=float)
         c, r = self.command, self.rate
-        desired = (target - self._target) / dt + braking_rate(self._target - c, self._jb, dt)
-        if self._feasible_rates(c, desired, r):
-            return self._advance(c, desired, target, False)
+        if self._on_track:
+            desired = (target - c) / dt
+            if _rates_ok(c, desired, r, self._bounds, self._inv_2jb, dt, self._buf):
+                self.rate = desired
+                self.command = target.copy()
+                self._target = self.command
+                return target.copy(), False
+        else:
+            desired = (target - self._target) / dt + braking_rate(self._target - c, self._jb, dt)
         brake = braking_rate(np.concatenate((v - c, v + c)), self._jb2, dt)
         lows, highs = self._lows, self._highs
         lows[0], highs[0] = (-v - c) / dt, (v - c) / dt  # hard velocity
@@ -174,11 +193,8 @@ class JointRateLimiter:
         self.rate = (command - c) / self.dt
         self.command = command
         self._target = target.copy()
-        return command.copy(), limited or bool(np.any(self._target != command))
-
-    def _feasible_rates(self, c: np.ndarray, rate: np.ndarray, r_prev: np.ndarray) -> bool:
-        """Whether ``rate`` from command ``c`` satisfies every class (the usual case: no narrowing)."""
-        return _rates_ok(c, rate, r_prev, self.limits, self._jb, self._jdt, self.dt, self._buf)
+        self._on_track = not bool(np.any(self._target != command))
+        return command.copy(), limited or not self._on_track
 
 
 class NullSpaceScaleLimiter:
@@ -206,6 +222,8 @@ class NullSpaceScaleLimiter:
         self._highs = np.empty((4, 7))
         self._lows[1], self._highs[1] = -limits.acceleration, limits.acceleration
         self._buf = np.empty((4, 7))
+        self._bounds = np.stack((limits.velocity, limits.acceleration, limits.velocity, self._jdt))
+        self._inv_2jb = 1.0 / limits.jerk  # 1 / (2 j_b), j_b = j / 2
 
     @property
     def at_rest(self) -> bool:
@@ -236,12 +254,15 @@ class NullSpaceScaleLimiter:
         dm = (m - self._mpc) / dt if self._mpc is not None else np.zeros(7)
         exo = dm + np.asarray(unit_rate, dtype=float) * s0  # rate of the command with ds = 0
         prev = m + n * s0 - exo * dt  # so that command = prev + u dt
-        abs_n = np.abs(n)
-        j_scale = 0.5 * float((L.jerk / np.maximum(abs_n, _EPS_N)).min())
-        desired = (target - self._target) / dt + float(braking_rate(self._target - s0, j_scale, dt))
+        desired = (target - self._target) / dt
+        on_track = self._target == s0
+        if not on_track:  # catching up: with half the smallest jerk available along n
+            j_scale = 0.5 * float((L.jerk / np.maximum(np.abs(n), _EPS_N)).min())
+            desired += _braking_rate_scalar(self._target - s0, j_scale, dt)
         u = exo + n * desired
-        if _rates_ok(prev, u, self._u, L, self._jb2[:7], self._jdt, dt, self._buf):
-            return self._advance(desired, target, m, u)
+        if _rates_ok(prev, u, self._u, self._bounds, self._inv_2jb, dt, self._buf):
+            return self._advance(desired, target, m, u, exact=on_track)
+        abs_n = np.abs(n)
         brake = braking_rate(np.concatenate((v - prev, v + prev)), self._jb2, dt)
         lows, highs = self._lows, self._highs  # feasible joint rates u per class
         lows[0], highs[0] = (-v - prev) / dt, (v - prev) / dt  # |command| <= v
@@ -259,8 +280,10 @@ class NullSpaceScaleLimiter:
         ds = min(max(desired, float(lo[0])), float(hi[0]))
         return self._advance(ds, target, m, exo + n * ds)
 
-    def _advance(self, ds: float, target: float, dq_mpc: np.ndarray, u: np.ndarray) -> float:
-        self.scale += ds * self.dt
+    def _advance(self, ds: float, target: float, dq_mpc: np.ndarray, u: np.ndarray,
+                 exact: bool = False) -> float:
+        # exact: on track and not limited, so the scale is Eq. 18's value itself (no rounding drift)
+        self.scale = float(target) if exact else self.scale + ds * self.dt
         self.rate = ds
         self._target = float(target)
         self._mpc = dq_mpc.copy()
