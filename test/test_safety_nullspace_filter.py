@@ -8,11 +8,15 @@ import pytest
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.model.limits import PANDA_LIMITS, Q_READY
+from pandahrc.safety.capsules import RobotCapsules
 from pandahrc.safety.nullspace_coordinates import nullspace_terms, nullspace_vector
 from pandahrc.safety.nullspace_filter import NullspaceFilterInputs, NullspaceSafetyFilter
 from pandahrc.safety.obstacle_tracking import MovingObstacle
+from pandahrc.safety.parameters import NullspaceFilterParameters
 from pandahrc.safety.posture import MidRangePosture
-from pandahrc.safety.scenarios import run_head
+from pandahrc.safety.qp_solver import WarmStartedQP
+from pandahrc.safety.reference import ReferenceNullspaceFilter
+from pandahrc.safety.scenarios import _barrier_params, _tank_params, run_head
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import load_scenario
 
@@ -71,15 +75,67 @@ def test_active_correction_produces_no_ee_acceleration():
         assert row.A @ out.variation <= row.b + 1e-6
 
 
-def test_head_scenario_keeps_h_nonnegative_and_the_ee_where_it_was():
+@pytest.fixture(scope="module")
+def head_runs() -> dict:
     spec = load_scenario("cbf_head_nullspace")
     spec["duration"] = 2.2  # covers the approach, the activation and the held elbow
     ctx = ScenarioContext("cbf_head_nullspace", spec, seed=0, progress=False)
-    on = run_head(ctx, True)
+    trace: list[NullspaceFilterInputs] = []
+    on = run_head(ctx, True, trace=trace)
     off = run_head(ctx, False)
+    return {"on": on, "off": off, "trace": trace, "spec": spec}
+
+
+def test_head_scenario_keeps_h_nonnegative_and_the_ee_where_it_was(head_runs):
+    on, off = head_runs["on"], head_runs["off"]
     assert on["min_h"] >= 0.0, on["min_h"]
     assert on["constraint_active_time"] > 0.3 and on["fallback_count"] == 0
     assert on["min_tank_energy"] >= 0.1
     assert off["min_h"] < 0.0  # without the filter the elbow enters the head's protective distance
     dev = np.linalg.norm(on["_trace"]["ee"] - off["_trace"]["ee"], axis=1).max()
     assert dev < 1e-3, dev
+
+
+def test_filter_matches_the_reference_on_the_head_trace(head_runs):
+    """Same inputs as the closed loop above into the optimised filter and the first implementation
+    (pandahrc.safety.reference): same rows, points and activity; z within the QP tolerance; where
+    z = 0 is feasible, the QP of the barrier and positivity rows (not run by the filter) indeed
+    returns z = 0 (the tank row, also satisfied by z = 0 there, cannot change that)."""
+    p = head_runs["spec"]["params"]
+    params = NullspaceFilterParameters(
+        barrier=_barrier_params(p),
+        tank=_tank_params(p),
+        nullspace_stiffness=float(p["nullspace_stiffness"]),
+        nullspace_damping=float(p["nullspace_damping"]),
+        beta=float(p["beta"]),
+        activation_distance=float(p["activation_distance"]),
+    )
+    new = NullspaceSafetyFilter(params, RobotCapsules(MODEL))
+    ref = ReferenceNullspaceFilter(params, RobotCapsules(MODEL))
+    probe = WarmStartedQP(new.H, params.max_rows + 2, update_preconditioner=True)
+    active = skipped = 0
+    for x in head_runs["trace"]:
+        a, b = new.compute(x), ref.compute(x)
+        assert (a.active, a.qp_status, a.fallback) == (b.active, b.qp_status, b.fallback)
+        assert a.h_links == b.h_links
+        np.testing.assert_allclose(a.h, b.h, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(a.variation, b.variation, atol=1e-6)
+        np.testing.assert_allclose(a.tau, b.tau, atol=1e-6)
+        # z differs at the QP tolerance (~2e-8 here); the tank accumulates the bookings
+        assert a.tank.energy == pytest.approx(b.tank.energy, abs=1e-7)
+        for pa, pb in zip(a.points, b.points, strict=True):
+            for field in ("point", "obstacle_point", "jacobian", "drift", "velocity"):
+                np.testing.assert_allclose(getattr(pa, field), getattr(pb, field), atol=1e-12)
+        for ra, rb in zip(a.rows, b.rows, strict=True):
+            np.testing.assert_allclose(ra.A, rb.A, rtol=1e-9, atol=1e-12)
+            assert ra.b == pytest.approx(rb.b, rel=1e-9, abs=1e-12)
+        if a.active:
+            active += 1
+        elif a.rows and not a.fallback and a.stiffness >= params.min_gain:
+            # rows present, all satisfied by z = 0 (positivity too: k_n >= min_gain): optimum 0
+            C = np.array([r.A for r in a.rows] + [[-1.0, 0.0], [0.0, -1.0]])
+            u = np.array([r.b for r in a.rows] + [a.stiffness - params.min_gain, a.damping - params.min_gain])
+            res = probe.solve(C, u)
+            assert res.ok and np.max(np.abs(res.x)) < 1e-7, res
+            skipped += 1
+    assert active > 300 and skipped > 300

@@ -10,6 +10,7 @@ BENCH_MODULES = (
     "pandahrc.bench.loop",
     "pandahrc.bench.contact",
     "pandahrc.bench.cbf_qp",
+    "pandahrc.bench.cbf_step",
     "pandahrc.bench.mpvi_qp",
 )
 

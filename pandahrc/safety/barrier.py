@@ -31,6 +31,7 @@ at ``ROOT_FLOOR`` to keep the derivative finite at ``d = D_s``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -68,6 +69,40 @@ def barrier_value(
     return root + float(delta_rho @ velocity) / d
 
 
+def barrier_scalars(
+    delta_rho: Sequence[float],
+    velocity: Sequence[float],
+    acceleration_free: Sequence[float],
+    safety_distance: float,
+    braking_acceleration: float,
+    gamma: float,
+    exponent: int,
+) -> tuple[float, float, float, float, float, float]:
+    """``(h, d, d - D_s, v_rel, hdot_free, b)`` of Eqs. 31, 40, 44 in scalar arithmetic.
+
+    The gain-free part of :func:`braking_barrier` on plain 3-sequences of floats (a numpy call on
+    a 3-vector costs about a microsecond, a float multiply-add a few tens of nanoseconds); the
+    row ``A = -drho^T G`` is left to the caller, which knows the structure of ``G``.
+    """
+    dx, dy, dz = delta_rho
+    vx, vy, vz = velocity
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if d < 1e-9:
+        raise ValueError("barrier point coincides with the obstacle point (|drho| = 0)")
+    rho_v = dx * vx + dy * vy + dz * vz
+    v_rel = rho_v / d
+    c = d - safety_distance
+    root = math.sqrt(2.0 * braking_acceleration * abs(c))
+    h = math.copysign(root, c) + v_rel
+    root = max(root, ROOT_FLOOR)
+    vv = vx * vx + vy * vy + vz * vz
+    ax, ay, az = acceleration_free
+    rho_a = dx * ax + dy * ay + dz * az
+    hdot_free = braking_acceleration * v_rel / root + (vv - v_rel * v_rel) / d + rho_a / d
+    b = braking_acceleration * rho_v / root + vv - v_rel * v_rel + rho_a + d * (gamma * h**exponent)
+    return h, d, c, v_rel, hdot_free, b
+
+
 def braking_barrier(
     delta_rho: np.ndarray,
     velocity: np.ndarray,
@@ -82,21 +117,15 @@ def braking_barrier(
     relative acceleration at zero correction [m/s^2], ``input_gain`` (3, m) acceleration per unit
     correction, ``safety_distance`` = ``D_s,eff`` (defaults to ``params.safety_distance``).
     """
-    a_br = params.braking_acceleration
     D_s = params.safety_distance if safety_distance is None else safety_distance
-    d = float(math.sqrt(delta_rho @ delta_rho))
-    if d < 1e-9:
-        raise ValueError("barrier point coincides with the obstacle point (|drho| = 0)")
-    rho_v = float(delta_rho @ velocity)
-    v_rel = rho_v / d
-    c = d - D_s
-    root = math.sqrt(2.0 * a_br * abs(c))
-    h = math.copysign(root, c) + v_rel
-    root = max(root, ROOT_FLOOR)
-    vv = float(velocity @ velocity)
-    rho_a = float(delta_rho @ acceleration_free)
-    hdot_free = a_br * v_rel / root + (vv - v_rel * v_rel) / d + rho_a / d
+    h, d, c, v_rel, hdot_free, b = barrier_scalars(
+        delta_rho.tolist(),
+        velocity.tolist(),
+        acceleration_free.tolist(),
+        D_s,
+        params.braking_acceleration,
+        params.gamma,
+        int(params.exponent),
+    )
     A = -(delta_rho @ input_gain)
-    gradient = -A / d
-    b = a_br * rho_v / root + vv - v_rel * v_rel + rho_a + d * kappa(h, params)
-    return BarrierRow(h, d, c, v_rel, hdot_free, gradient, A, b)
+    return BarrierRow(h, d, c, v_rel, hdot_free, -A / d, A, b)

@@ -7,6 +7,17 @@ For each link the closest capsule to an obstacle gives ``rho_i`` (closest point 
 axis), ``rho_o`` (closest point of the obstacle axis), the Jacobian ``J_i`` of the *material* point
 of the link at ``rho_i`` (Eq. 31) and its drift ``dJ_i dq`` (classical acceleration at
 ``ddq = 0``), which Eq. 33 needs for ``d(J_i dq)/dt``.
+
+Kinematics per step is one pinocchio call, ``computeJointJacobiansTimeVariation`` (placements
+``oMi``, the WORLD joint Jacobian ``J_w`` and its time derivative ``dJ_w``, ~1 us), and then, for all
+points at once: a material point ``p`` of a link carried by the joints ``S`` (its support) has
+
+    J_p = [J_w]_lin,S - [p]x [J_w]_ang,S                         (velocity of the body point at p)
+    dJ_p dq = [dJ_w dq]_lin,S + [dJ_w dq]_ang,S x p + w x (J_p dq),   w = [J_w]_ang,S dq
+
+(WORLD spatial velocity and acceleration shifted from the world origin to ``p``; columns outside
+``S`` are zero). This is what :class:`pandahrc.safety.reference.ReferenceCapsules` gets from four
+pinocchio frame queries per point; the tests check both agree to 1e-12.
 """
 
 from __future__ import annotations
@@ -33,6 +44,12 @@ class CapsuleGeometry:
     a: np.ndarray  # axis end in the link frame [m]
     b: np.ndarray  # other axis end [m]
     radius: float  # [m]
+
+
+#: ``(p @ _SKEW).reshape(3, 3) == [p]x`` (the cross-product matrix), for many ``p`` in one product
+_SKEW = np.zeros((3, 9))
+_SKEW[2, 1], _SKEW[1, 2], _SKEW[2, 3] = -1.0, 1.0, 1.0
+_SKEW[0, 5], _SKEW[1, 6], _SKEW[0, 7] = -1.0, -1.0, 1.0
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -82,6 +99,37 @@ class LinkPoint(NamedTuple):
     velocity: np.ndarray  # (3,) J_i dq [m/s]
 
 
+class PointSet(NamedTuple):
+    """The closest point of each link near each obstacle (entry ``i`` = one point).
+
+    ``candidates`` / ``candidate_delta`` hold every capsule's closest point for every obstacle
+    (row ``j * n_capsules + c`` for obstacle ``j``, capsule ``c``); ``row[i]`` selects the point's row.
+    """
+
+    link: list[int]  # index into RobotCapsules.links
+    obstacle: list[int]  # index into the obstacles passed to RobotCapsules.nearest
+    row: list[int]  # row of the point in candidates
+    radius: list[float]  # capsule radius of each point [m]
+    surface_distance: list[float]  # |rho_i - rho_o| - r_capsule - r_obstacle [m]
+    candidates: np.ndarray  # (m, 3) rho on each capsule axis closest to each obstacle [m]
+    candidate_delta: np.ndarray  # (m, 3) rho - rho_o [m]
+
+    @property
+    def point(self) -> np.ndarray:
+        """(k, 3) rho_i on the capsule axis [m]."""
+        return self.candidates[self.row]
+
+    @property
+    def delta(self) -> np.ndarray:
+        """(k, 3) drho_i = rho_i - rho_o (Eq. 26) [m]."""
+        return self.candidate_delta[self.row]
+
+    @property
+    def obstacle_point(self) -> np.ndarray:
+        """(k, 3) rho_o, the closest point on the obstacle axis [m]."""
+        return self.candidates[self.row] - self.candidate_delta[self.row]
+
+
 class RobotCapsules:
     """World capsules at ``q`` and closest points; owns its pinocchio data (not the dynamics')."""
 
@@ -97,67 +145,198 @@ class RobotCapsules:
         # vectorised geometry: capsule i belongs to frame slot _slot[i]
         self._fids = [self._frame[name] for name in self.links]
         self._slot = np.array([self.links.index(c.link) for c in self.capsules])
+        self._cap_link = self._slot.tolist()
+        self._groups = [  # (link index, its capsules in order)
+            (li, [i for i, cl in enumerate(self._cap_link) if cl == li]) for li in range(len(self.links))
+        ]
+        self._groups = [(li, g) for li, g in self._groups if g]
         self._a_loc = np.array([c.a for c in self.capsules])
         self._b_loc = np.array([c.b for c in self.capsules])
         self._radius = np.array([c.radius for c in self.capsules])
+        self._radius_list = self._radius.tolist()
         self._a_w = self._a_loc.copy()
         self._b_w = self._b_loc.copy()
+        # joint-frame geometry for the one-call kinematics (see the module docstring)
+        nv = self.model.nv
+        joints = [self.model.frames[f].parentJoint for f in self._fids]
+        place = [self.model.frames[f].placement for f in self._fids]
+        self._a_joint = np.array([place[i].act(c.a) for i, c in zip(self._slot, self.capsules, strict=True)])
+        self._b_joint = np.array([place[i].act(c.b) for i, c in zip(self._slot, self.capsules, strict=True)])
+        ab = self._b_joint - self._a_joint
+        self._ab2 = np.einsum("ij,ij->i", ab, ab)  # |b - a|^2, invariant under the placement
+        self._ends = np.stack(  # homogeneous [a, b] per capsule (n, 4, 2)
+            (np.c_[self._a_joint, np.ones(len(ab))], np.c_[self._b_joint, np.ones(len(ab))]), axis=2
+        )
+        self._ab_w = ab.copy()
+        self._support = np.zeros((len(self.links), nv))
+        for i, j in enumerate(joints):
+            for s in self.model.supports[j]:
+                if s > 0:
+                    self._support[i, self.model.joints[s].idx_v] = 1.0
+        # placement of each capsule's joint: references into data.oMi, refreshed by every kinematics call
+        self._oMi = [self.data.oMi[joints[i]] for i in self._cap_link]
+        self._placements = np.zeros((len(self.capsules), 4, 4))
+        self._placements34 = self._placements[:, :3, :]
+        self._JJ = np.zeros((12, nv))  # [J_w; dJ_w], WORLD joint Jacobian and its time derivative
+        self._support_rows: dict[int, np.ndarray] = {}  # support of every candidate row, per row count
 
     def update(self, q: np.ndarray, dq: np.ndarray) -> None:
-        """Kinematics at ``(q, dq, ddq = 0)``: placements, Jacobians, drift accelerations."""
-        m, d = self.model, self.data
-        pin.forwardKinematics(m, d, q, dq, self._zeros)
-        pin.computeJointJacobians(m, d, q)
-        pin.updateFramePlacements(m, d)
-        R = np.array([d.oMf[f].rotation for f in self._fids])[self._slot]
-        t = np.array([d.oMf[f].translation for f in self._fids])[self._slot]
-        self._a_w = np.einsum("nij,nj->ni", R, self._a_loc) + t
-        self._b_w = np.einsum("nij,nj->ni", R, self._b_loc) + t
-        self._world = list(zip(self._a_w, self._b_w, strict=True))
+        """Kinematics at ``(q, dq)``: joint placements, WORLD Jacobians and their derivatives."""
+        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, dq)
+        T = self._placements
+        for i, oMi in enumerate(self._oMi):
+            T[i] = oMi.homogeneous
+        ends = self._placements34 @ self._ends  # (n, 3, 2): [a, b] in the world
+        self._a_w = ends[:, :, 0]
+        self._b_w = ends[:, :, 1]
+        self._ab_w = ends[:, :, 1] - ends[:, :, 0]
+        self._JJ[:6] = self.data.J
+        self._JJ[6:] = self.data.dJ
 
     def segments(self) -> list[tuple[str, np.ndarray, np.ndarray, float]]:
         """``(link, a_world, b_world, radius)`` of every capsule at the last :meth:`update`."""
-        return [(c.link, a, b, c.radius) for c, (a, b) in zip(self.capsules, self._world, strict=True)]
+        return [
+            (c.link, a, b, c.radius) for c, a, b in zip(self.capsules, self._a_w, self._b_w, strict=True)
+        ]
+
+    def nearest(
+        self,
+        obstacles: Sequence[MovingObstacle],
+        max_surface_distance: float = np.inf,
+        max_points: int | None = None,
+    ) -> PointSet:
+        """Per obstacle (in order) and link (in :attr:`links` order), the closest capsule point of
+        each link within ``max_surface_distance``; the ``max_points`` nearest when there are more."""
+        links: list[int] = []
+        obs_idx: list[int] = []
+        rows: list[int] = []
+        radii: list[float] = []
+        dists: list[float] = []
+        p_rows: list[np.ndarray] = []
+        d_rows: list[np.ndarray] = []
+        a_w, ab = self._a_w, self._ab_w
+        n_caps = len(self.capsules)
+        radius = self._radius_list
+        for j, obstacle in enumerate(obstacles):
+            if isinstance(obstacle.shape, Sphere):  # vectorised point-segment distances
+                c = obstacle.shape.center
+                s = np.einsum("ij,ij->i", c - a_w, ab) / self._ab2
+                np.maximum(s, 0.0, out=s)
+                np.minimum(s, 1.0, out=s)
+                p_link = a_w + s[:, None] * ab
+                delta = p_link - c
+                dist = np.sqrt(np.einsum("ij,ij->i", delta, delta)).tolist()
+            else:
+                p_list, o_list = [], []
+                for a, b in zip(a_w, self._b_w, strict=True):
+                    p_l, p_o = obstacle.closest_to_segment(a, b)
+                    p_list.append(p_l)
+                    o_list.append(p_o)
+                p_link = np.array(p_list)
+                delta = p_link - np.array(o_list)
+                dist = np.linalg.norm(delta, axis=1).tolist()
+            r_o = obstacle.radius
+            base = n_caps * j
+            for link, group in self._groups:  # the closest capsule of each link (first one on ties)
+                i = group[0]
+                d_i = dist[i] - radius[i] - r_o
+                for g in group[1:]:
+                    d_g = dist[g] - radius[g] - r_o
+                    if d_g < d_i:
+                        i, d_i = g, d_g
+                if d_i <= max_surface_distance:
+                    links.append(link)
+                    obs_idx.append(j)
+                    rows.append(base + i)
+                    radii.append(radius[i])
+                    dists.append(d_i)
+            p_rows.append(p_link)
+            d_rows.append(delta)
+        if max_points is not None and len(links) > max_points:
+            keep = sorted(range(len(links)), key=dists.__getitem__)[:max_points]  # stable on ties
+            links, obs_idx = [links[i] for i in keep], [obs_idx[i] for i in keep]
+            rows, radii, dists = [rows[i] for i in keep], [radii[i] for i in keep], [dists[i] for i in keep]
+        if len(p_rows) == 1:
+            P, D = p_rows[0], d_rows[0]
+        elif p_rows:
+            P, D = np.concatenate(p_rows), np.concatenate(d_rows)
+        else:
+            P, D = np.zeros((0, 3)), np.zeros((0, 3))
+        return PointSet(links, obs_idx, rows, radii, dists, P, D)
+
+    def candidate_motion(self, candidates: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`motion` for every row of :attr:`PointSet.candidates` (no selection: numpy's cost
+        per call hardly depends on the row count, a gather would cost as much as the rows saved)."""
+        m = candidates.shape[0]
+        S = self._support_rows.get(m)
+        if S is None:
+            S = self._support_rows[m] = np.tile(self._support[self._cap_link], (m // len(self.capsules), 1))[
+                :, None, :
+            ]
+        return self._motion(S, candidates, X)
+
+    def jacobians(
+        self, links: Sequence[int], points: np.ndarray, dq: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(J_p (k, 3, nv), dJ_p dq (k, 3))`` of the material points ``points`` (k, 3) of ``links``."""
+        _, drift = self.motion(links, points, dq[:, None])
+        return self.point_jacobians(links, points), drift
+
+    def point_jacobians(self, links: Sequence[int], points: np.ndarray) -> np.ndarray:
+        """``J_p`` (k, 3, nv) of the material points ``points`` (k, 3) of ``links`` (module docstring)."""
+        S = self._support[links][:, None, :]  # (k, 1, nv)
+        Px = (points @ _SKEW).reshape(len(links), 3, 3)  # [p]x
+        J = self._JJ
+        return J[:3] * S - Px @ (J[3:6] * S)
+
+    def motion(
+        self, links: Sequence[int], points: np.ndarray, X: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(J_p X (k, 3, m), dJ_p dq (k, 3))`` for joint-space columns ``X = [dq, ...]`` (nv, m).
+
+        The filters need ``J_p`` only applied to a few vectors (``dq``, ``M^-1`` times the drive and
+        the correction's torque direction), so ``J_p`` itself is never formed: one product gives
+        the WORLD twists and (with ``dJ_w``) accelerations over each point's support, and one
+        shift to ``p`` turns them into point velocities (module docstring).
+        """
+        return self._motion(self._support[links][:, None, :], points, X)
+
+    def _motion(self, S: np.ndarray, points: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = points.shape[0]
+        R = (self._JJ * S) @ X  # (k, 12, m)
+        Px = (points @ _SKEW).reshape(k, 3, 3)  # [p]x
+        JX = R[:, :3] - Px @ R[:, 3:6]  # v_o + w x p per column
+        Wx = (R[:, 3:6, 0] @ _SKEW).reshape(k, 3, 3)  # [w]x
+        drift = R[:, 6:9, 0] - (Px @ R[:, 9:12, :1] - Wx @ JX[:, :, :1])[:, :, 0]
+        return JX, drift
 
     def point_kinematics(self, link: str, point: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(J_i (3, 7), dJ_i dq (3,))`` of the material point of ``link`` at ``point`` (world)."""
-        m, d = self.model, self.data
-        fid = self._frame[link]
-        Jf = pin.getFrameJacobian(m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        r = point - d.oMf[fid].translation
-        J = Jf[:3] - pin.skew(r) @ Jf[3:]
-        acc = pin.getFrameClassicalAcceleration(m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        vel = pin.getFrameVelocity(m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        w = vel.angular
-        drift = acc.linear + _cross(acc.angular, r) + _cross(w, _cross(w, r))
-        return J, drift
+        Jp, drift = self.jacobians([self.links.index(link)], np.asarray(point, dtype=float)[None], dq)
+        return Jp[0], drift[0]
 
     def closest_points(
         self, obstacle: MovingObstacle, dq: np.ndarray, max_surface_distance: float = np.inf
     ) -> list[LinkPoint]:
         """One :class:`LinkPoint` per link (its closest capsule) within ``max_surface_distance``."""
-        best: dict[str, tuple[float, np.ndarray, np.ndarray, float]] = {}
-        if isinstance(obstacle.shape, Sphere):  # vectorised point-segment distances
-            c = obstacle.shape.center
-            ab = self._b_w - self._a_w
-            s = np.clip(np.einsum("ij,ij->i", c - self._a_w, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
-            p_link = self._a_w + s[:, None] * ab
-            dist = np.linalg.norm(p_link - c, axis=1) - self._radius - obstacle.radius
-            for i in np.flatnonzero(dist <= max_surface_distance):
-                link = self.capsules[i].link
-                if link not in best or dist[i] < best[link][0]:
-                    best[link] = (float(dist[i]), p_link[i], c, float(self._radius[i]))
-        else:
-            for cap, (a, b) in zip(self.capsules, self._world, strict=True):
-                p_l, p_o = obstacle.closest_to_segment(a, b)
-                d_i = float(np.linalg.norm(p_l - p_o)) - cap.radius - obstacle.radius
-                if d_i <= max_surface_distance and (cap.link not in best or d_i < best[cap.link][0]):
-                    best[cap.link] = (d_i, p_l, p_o, cap.radius)
-        out = []
-        for link in self.links:
-            if link not in best:
-                continue
-            dist, p_link, p_obs, radius = best[link]
-            J, drift = self.point_kinematics(link, p_link, dq)
-            out.append(LinkPoint(link, obstacle.name, p_link, p_obs, radius, dist, J, drift, J @ dq))
-        return out
+        ps = self.nearest((obstacle,), max_surface_distance)
+        if not ps.link:
+            return []
+        points = ps.point
+        Jp, drift = self.jacobians(ps.link, points, dq)
+        vel = Jp @ dq
+        rho_o = ps.obstacle_point
+        return [
+            LinkPoint(
+                self.links[li],
+                obstacle.name,
+                points[i],
+                rho_o[i],
+                ps.radius[i],
+                ps.surface_distance[i],
+                Jp[i],
+                drift[i],
+                vel[i],
+            )
+            for i, li in enumerate(ps.link)
+        ]

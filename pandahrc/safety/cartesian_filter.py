@@ -31,6 +31,7 @@ exactly, so the nominal torque is returned unchanged (bit for bit) and the solve
 
 from __future__ import annotations
 
+import math
 import time
 from typing import NamedTuple
 
@@ -38,8 +39,9 @@ import numpy as np
 from scipy.linalg.lapack import dposv, dsyev
 
 from pandahrc.control.base import ControlLaw
+from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import Dynamics
-from pandahrc.safety.barrier import BarrierRow, braking_barrier
+from pandahrc.safety.barrier import BarrierRow, barrier_scalars
 from pandahrc.safety.cartesian_variation import CartesianVariation, CompliancePlanner
 from pandahrc.safety.energy_tank import EnergyTank, cartesian_alpha
 from pandahrc.safety.fallback import StandstillFallback
@@ -117,10 +119,16 @@ class CartesianSafetyFilter(ControlLaw[CartesianFilterInputs, CartesianFilterOut
         self.planner = CompliancePlanner(self.params, self.tank, dt)
         self.fallback = StandstillFallback(fallback)
         self.qp = WarmStartedQP(np.eye(6), self.params.max_obstacles, record=record)
-        self._rows = np.zeros((self.params.max_obstacles, 6))
-        self._bounds = np.zeros(self.params.max_obstacles)
-        self._gain = np.zeros((3, 6))
-        self._rhs = np.zeros((7, 7))
+        m = self.params.max_obstacles
+        self._rows = np.zeros((m, 6))  # A_j (Eq. 43); columns 3-5 stay zero (pure force)
+        self._b = np.zeros(m)  # b_j (Eq. 44 shifted by the nominal)
+        self._h = np.zeros(m)
+        self._hdot = np.zeros(m)
+        self._clearance = np.zeros(m)
+        self._d = np.zeros(m)
+        self._vrel = np.zeros(m)
+        self._rhs = np.zeros((self.n, 7), order="F")  # [J^T, drive], Fortran order for LAPACK
+        self._zero6 = np.zeros(6)
 
     def reset(self, inputs: CartesianFilterInputs | None = None) -> None:
         self.planner.reset()
@@ -130,37 +138,77 @@ class CartesianSafetyFilter(ControlLaw[CartesianFilterInputs, CartesianFilterOut
     def fallback_count(self) -> int:
         return self.fallback.counter.count
 
-    def barriers(self, inputs: CartesianFilterInputs) -> tuple[list[BarrierRow], np.ndarray, np.ndarray]:
-        """Rows of every obstacle (Eqs. 31, 40-44); also ``M_xi^-1 = J M^-1 J^T`` and the EE twist."""
+    def _assemble(self, inputs: CartesianFilterInputs) -> tuple[int, np.ndarray, np.ndarray, float]:
+        """Every obstacle's barrier (Eqs. 31, 40-44) into ``self._h`` ... ``self._rows``; returns
+        ``(k, G = M_xi^-1, EE twist, min_j b_j)``.
+
+        Per step: one Cholesky solve ``M^-1 [J^T, drive]`` and one product ``J [.]`` give ``M_xi^-1``
+        (Eq. 19) and the free EE acceleration together; the per-obstacle arithmetic runs on Python
+        floats (:func:`barrier_scalars`) and the row ``A = -drho^T Gamma [I_3, 0_3]`` is three dot
+        products written straight into the QP's preallocated rows.
+        """
         n = self.n
         dyn = inputs.dynamics
+        obstacles = inputs.obstacles
         J = dyn.J[:, :n]
         rhs = self._rhs
-        rhs[:n, :6] = J.T
-        rhs[:n, 6] = inputs.tau_nominal[:n] + inputs.tau_external[:n] - dyn.coriolis[:n]
-        _, x, info = dposv(dyn.M[:n, :n], rhs[:n])  # M^-1 [J^T, drive] (Cholesky, M in S++)
+        rhs[:, :6] = J.T
+        np.subtract(inputs.tau_nominal[:n] + inputs.tau_external[:n], dyn.coriolis[:n], out=rhs[:, 6])
+        _, x, info = dposv(dyn.M[:n, :n], rhs)  # M^-1 [J^T, drive] (Cholesky, M in S++)
         if info != 0:
             raise np.linalg.LinAlgError(f"inertia matrix not positive definite (dposv info {info})")
-        G = J @ x[:, :6]  # M_xi^-1 (Eq. 19)
-        acc = J @ x[:, 6] + dyn.dJ_dq  # EE acceleration at du = 0 [m/s^2; rad/s^2]
+        Y = J @ x  # [M_xi^-1 (Eq. 19), J M^-1 drive]
         twist = J @ inputs.dq[:n]
-        p = dyn.position
-        v = twist[:3]
-        gain = self._gain
-        gain[:, :3] = G[:3, :3]  # Gamma [I_3, 0_3] (Eqs. 36, 43): the correction is a pure force
-        rows = []
+        if not obstacles:
+            return 0, Y[:, :6], twist, math.inf
+        px, py, pz = dyn.position.tolist()
+        vx, vy, vz = twist[:3].tolist()
+        acc = (Y[:3, 6] + dyn.dJ_dq[:3]).tolist()  # EE acceleration at du = 0 [m/s^2]
+        (g00, g01, g02), (g10, g11, g12), (g20, g21, g22) = Y[:3, :3].tolist()  # Gamma (Eq. 36)
         bp = self.params.barrier
-        a_free = acc[:3]
-        for obs in inputs.obstacles:
-            rho_o = obs.closest_to_point(p)
+        a_br, gamma, Z, D_s = bp.braking_acceleration, bp.gamma, int(bp.exponent), bp.safety_distance
+        rows, hs, bs, hdot, clear = self._rows, self._h, self._b, self._hdot, self._clearance
+        b_min = math.inf
+        for j, obs in enumerate(obstacles):
+            shape = obs.shape
+            ox, oy, oz = (
+                shape.center if isinstance(shape, Sphere) else obs.closest_to_point(dyn.position)
+            ).tolist()
+            ov, oa = obs.velocity.tolist(), obs.acceleration.tolist()
+            dx, dy, dz = px - ox, py - oy, pz - oz
+            h, d, c, v_rel, hd, b = barrier_scalars(
+                (dx, dy, dz),
+                (vx - ov[0], vy - ov[1], vz - ov[2]),
+                (acc[0] - oa[0], acc[1] - oa[1], acc[2] - oa[2]),
+                D_s + obs.radius,
+                a_br,
+                gamma,
+                Z,
+            )
+            hs[j], bs[j], hdot[j], clear[j], self._d[j], self._vrel[j] = h, b, hd, c, d, v_rel
+            rows[j, 0] = -(dx * g00 + dy * g10 + dz * g20)
+            rows[j, 1] = -(dx * g01 + dy * g11 + dz * g21)
+            rows[j, 2] = -(dx * g02 + dy * g12 + dz * g22)
+            b_min = min(b_min, b)
+        return len(obstacles), Y[:, :6], twist, b_min
+
+    def barriers(self, inputs: CartesianFilterInputs) -> tuple[list[BarrierRow], np.ndarray, np.ndarray]:
+        """Rows of every obstacle (Eqs. 31, 40-44); also ``M_xi^-1 = J M^-1 J^T`` and the EE twist."""
+        k, G, twist, _ = self._assemble(inputs)
+        rows = []
+        for j in range(k):
+            A = self._rows[j].copy()
+            d = float(self._d[j])
             rows.append(
-                braking_barrier(
-                    p - rho_o,
-                    v - obs.velocity,
-                    a_free - obs.acceleration,
-                    gain,
-                    bp,
-                    bp.safety_distance + obs.radius,
+                BarrierRow(
+                    float(self._h[j]),
+                    d,
+                    float(self._clearance[j]),
+                    float(self._vrel[j]),
+                    float(self._hdot[j]),
+                    -A / d,
+                    A,
+                    float(self._b[j]),
                 )
             )
         return rows, G, twist
@@ -169,24 +217,20 @@ class CartesianSafetyFilter(ControlLaw[CartesianFilterInputs, CartesianFilterOut
         t0 = time.perf_counter()
         c0 = time.thread_time()
         n = self.n
-        if len(inputs.obstacles) > self.params.max_obstacles:
-            raise ValueError(f"{len(inputs.obstacles)} obstacles, at most {self.params.max_obstacles}")
+        k = len(inputs.obstacles)
+        if k > self.params.max_obstacles:
+            raise ValueError(f"{k} obstacles, at most {self.params.max_obstacles}")
         status, iterations, fell_back = "inactive", 0, False
-        du = np.zeros(6)
+        du = self._zero6
+        G: np.ndarray | None
         try:
-            rows, G, twist = self.barriers(inputs)
+            k, G, twist, b_min = self._assemble(inputs)
         except (ValueError, np.linalg.LinAlgError) as exc:
-            rows, G, twist = [], None, inputs.dynamics.J[:, :n] @ inputs.dq[:n]
+            k, G, twist, b_min = 0, None, inputs.dynamics.J[:, :n] @ inputs.dq[:n], math.inf
             status, fell_back = f"degenerate: {exc}", True
-        k = len(rows)
-        h = np.array([r.h for r in rows])
-        clearance = min((r.clearance for r in rows), default=float("inf"))
         active = False
-        if not fell_back and k and min(r.b for r in rows) < 0.0:
-            for i, r in enumerate(rows):
-                self._rows[i] = r.A
-                self._bounds[i] = r.b
-            res = self.qp.solve(self._rows[:k], self._bounds[:k], tolerance=self.params.constraint_tolerance)
+        if b_min < 0.0:  # du = 0 violates a row (k > 0); else the QP optimum is du = 0 exactly
+            res = self.qp.solve(self._rows[:k], self._b[:k], tolerance=self.params.constraint_tolerance)
             iterations = res.iterations
             if res.ok:
                 du, status, active = res.x, "solved", True
@@ -198,7 +242,7 @@ class CartesianSafetyFilter(ControlLaw[CartesianFilterInputs, CartesianFilterOut
         if fell_back:
             tau = inputs.tau_nominal.copy()
             tau[:n] = self.fallback.torque(inputs.dq[:n], inputs.dynamics.coriolis[:n], status)
-            du = np.zeros(6)
+            du = self._zero6
             active = False
         elif active:
             tau = inputs.tau_nominal.copy()
@@ -218,12 +262,13 @@ class CartesianSafetyFilter(ControlLaw[CartesianFilterInputs, CartesianFilterOut
         variation = self.planner.step(du, error, twist, alpha)
         Mv = dposv(G, twist)[1]  # M_xi xi_dot
         lyap = 0.5 * float(twist @ Mv) + 0.5 * float(error @ (K * error)) - alpha * float(error @ Mv)
+        h = self._h[:k].copy()
         return CartesianFilterOutputs(
             tau=tau,
-            correction=du,
+            correction=du.copy(),
             h=h,
             h_min=float(h.min()) if k else float("inf"),
-            clearance_min=clearance,
+            clearance_min=float(self._clearance[:k].min()) if k else float("inf"),
             active=active,
             stiffness=variation.stiffness,
             damping=variation.damping,

@@ -11,9 +11,11 @@ quantity used by the filters is invariant to it anyway.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
+from scipy.linalg.lapack import dgeqrf, dormqr
 
 _COLS = np.array([[j for j in range(7) if j != i] for i in range(7)])
 _SIGNS = np.array([(-1.0) ** i for i in range(7)])
@@ -37,6 +39,43 @@ def nullspace_vector(J: np.ndarray, previous: np.ndarray | None = None) -> np.nd
     if previous is not None and float(z @ previous) < 0.0:
         z = -z
     return z
+
+
+def nullspace_vector_qr(J: np.ndarray, previous: np.ndarray | None = None) -> np.ndarray:
+    """The unit ``Z`` of :func:`nullspace_vector` (same sign convention) by a Householder QR of ``J^T``.
+
+    ``J^T = Q R`` (7x6): the last column ``q_7`` of ``Q`` spans ``null(J)``, and since
+    ``[J^T, q_7] = Q [R, e_7]`` with ``det Q = 1`` (six reflectors), ``det [J^T, q_7] = prod(diag R)``;
+    the minors vector ``z`` of :func:`nullspace_vector` has ``det [J^T, z] = |z|^2 > 0`` and
+    ``|z| = |prod(diag R)|`` (Cauchy-Binet), so ``Z = sign(prod(diag R)) q_7`` and the singularity
+    test is the same. Two LAPACK calls (~5 us) instead of seven 6x6 determinants (~16 us).
+    """
+    qr, tau, _, info = dgeqrf(J.T)  # J C-contiguous: J.T is Fortran-ordered, no copy
+    if info != 0:
+        raise ValueError(f"QR of the Jacobian failed (dgeqrf info {info})")
+    det = math.prod(qr.diagonal().tolist())
+    if abs(det) < 1e-12:
+        raise ValueError("Jacobian is singular: the null space is not one-dimensional")
+    q7 = dormqr("L", "N", qr, tau, _E7, 7)[0][:, 0]
+    z = q7 if det > 0.0 else -q7
+    if previous is not None and float(z @ previous) < 0.0:
+        z = -z
+    return z
+
+
+_E7 = np.zeros((7, 1))
+_E7[6, 0] = 1.0
+
+
+def nullspace_terms_fast(
+    J: np.ndarray, M: np.ndarray, dq: np.ndarray, previous: np.ndarray | None = None
+) -> NullspaceTerms:
+    """:func:`nullspace_terms` with :func:`nullspace_vector_qr` (Eqs. 5-6, ``W = M``)."""
+    Z = nullspace_vector_qr(J, previous)
+    ZM = M @ Z  # M symmetric: Z M = (M Z)^T
+    inertia = float(ZM @ Z)
+    N = ZM / inertia
+    return NullspaceTerms(Z, inertia, N, float(N @ dq))
 
 
 def nullspace_terms(

@@ -25,6 +25,7 @@ nominal torque is returned unchanged (the solver is not run). The tank books, ev
 
 from __future__ import annotations
 
+import math
 import time
 from typing import NamedTuple
 
@@ -33,14 +34,16 @@ from scipy.linalg.lapack import dposv
 
 from pandahrc.control.base import ControlLaw
 from pandahrc.model.dynamics import Dynamics
-from pandahrc.safety.barrier import BarrierRow, braking_barrier
-from pandahrc.safety.capsules import LinkPoint, RobotCapsules
+from pandahrc.safety.barrier import BarrierRow, barrier_scalars
+from pandahrc.safety.capsules import LinkPoint, PointSet, RobotCapsules
 from pandahrc.safety.energy_tank import EnergyTank, TankUpdate, nullspace_alpha
 from pandahrc.safety.fallback import NullspaceShutdownFallback
-from pandahrc.safety.nullspace_coordinates import NullspaceTerms, nullspace_terms
+from pandahrc.safety.nullspace_coordinates import NullspaceTerms, nullspace_terms_fast
 from pandahrc.safety.obstacle_tracking import MovingObstacle
 from pandahrc.safety.parameters import FallbackParameters, NullspaceFilterParameters
-from pandahrc.safety.qp_solver import RecordedProblem, WarmStartedQP
+from pandahrc.safety.qp_solver import QPResult, RecordedProblem, WarmStartedQP
+
+_ZERO_ROW = 1e-12  # a QP row of smaller norm is treated as independent of z
 
 
 class NullspaceFilterInputs(NamedTuple):
@@ -99,13 +102,14 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         self.fallback = NullspaceShutdownFallback(fallback)
         beta = self.params.beta
         self.H = np.diag([1.0, beta * beta])
-        self.n_rows = self.params.max_rows + 3
-        self.qp = WarmStartedQP(self.H, self.n_rows, record=record, update_preconditioner=True)
+        self.n_rows = 5  # merged barrier rows (<= 2), tank, positivity x 2: see _solve_reduced
+        self.qp = WarmStartedQP(self.H, self.n_rows, record=record)
         self._C = np.zeros((self.n_rows, 2))
         self._u = np.zeros(self.n_rows)
         self.dk_prev = 0.0
         self._Z: np.ndarray | None = None
-        self._rhs = np.zeros((7, 3))
+        self._rhs = np.zeros(7)  # u_nom - C dq
+        self._X = np.zeros((7, 3))
 
     def reset(self, inputs: NullspaceFilterInputs | None = None) -> None:
         self.dk_prev = 0.0
@@ -126,47 +130,64 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         status, iterations, fell_back = "inactive", 0, False
         k_n = self.k_n if inputs.nullspace_stiffness is None else float(inputs.nullspace_stiffness)
         d_n = self.d_n if inputs.nullspace_damping is None else float(inputs.nullspace_damping)
-        terms = nullspace_terms(dyn.J, dyn.M, dq, self._Z)
+        terms = nullspace_terms_fast(dyn.J, dyn.M, dq, self._Z)
         self._Z = terms.Z
         dq_err = inputs.q_desired - q
         zq = float(terms.Z @ dq_err)
         v_N = terms.velocity
-        u_nom = inputs.tau_nominal + inputs.tau_external
-        B = np.outer(terms.N, [zq, -v_N])  # dtau per unit z (7, 2)
+        # the correction's torque is N^T w^T z with w = [Z dq_err, -v_N], and M^-1 N^T = Z^T / M_N
+        # (N = Z M / M_N, Eq. 6 with W = M): every barrier row is a multiple of w,
+        # A'_i = -(drho_i^T J_i Z^T / M_N) w (Eq. 34), and only the drive needs a Cholesky solve
         rhs = self._rhs
-        rhs[:, 0] = u_nom - dyn.coriolis
-        rhs[:, 1:] = B
-        _, x, info = dposv(dyn.M, rhs)  # M^-1 [u_nom - C dq, B] (Cholesky)
+        np.subtract(inputs.tau_nominal + inputs.tau_external, dyn.coriolis, out=rhs)
+        _, ddq_free, info = dposv(dyn.M, rhs)  # M^-1 (u_nom - C dq)
         if info != 0:
             raise np.linalg.LinAlgError(f"inertia matrix not positive definite (dposv info {info})")
-        ddq_free = x[:, 0]
-        ddq_per_z = x[:, 1:]
+        X = self._X
+        X[:, 0] = dq
+        X[:, 1] = ddq_free
+        np.divide(terms.Z, terms.inertia, out=X[:, 2])  # [dq, ddq_free, M^-1 N^T]
 
         self.capsules.update(q, dq)
-        points: list[LinkPoint] = []
-        for obs in inputs.obstacles:
-            points.extend(self.capsules.closest_points(obs, dq, p.activation_distance))
-        if len(points) > p.max_rows:
-            points.sort(key=lambda lp: lp.surface_distance)
-            points = points[: p.max_rows]
-        rows: list[BarrierRow] = []
-        obstacles = {o.name: o for o in inputs.obstacles}
+        pts = self.capsules.nearest(inputs.obstacles, p.activation_distance, p.max_rows)
+        k = len(pts.link)
         bp = p.barrier
-        try:
-            for lp in points:
-                obs = obstacles[lp.obstacle]
-                rows.append(
-                    braking_barrier(
-                        lp.point - lp.obstacle_point,
-                        lp.velocity - obs.velocity,
-                        lp.jacobian @ ddq_free + lp.drift - obs.acceleration,
-                        lp.jacobian @ ddq_per_z,
-                        bp,
-                        bp.safety_distance + lp.radius + obs.radius,
+        a_br, gamma, Zexp = bp.braking_acceleration, bp.gamma, int(bp.exponent)
+        h_list: list[float] = []
+        scal: list[tuple[float, float, float, float, float, float]] = []  # (h, d, c, v_rel, hdot, b)
+        coef: list[float] = []  # c_i with A'_i = c_i w
+        b_min = math.inf
+        if k:
+            JX, drift = self.capsules.candidate_motion(pts.candidates, X)
+            obs = inputs.obstacles
+            ov = [o.velocity.tolist() for o in obs]
+            oa = [o.acceleration.tolist() for o in obs]
+            r_o = [o.radius for o in obs]
+            drho_all = pts.candidate_delta.tolist()
+            JX_all = JX.tolist()
+            drift_all = drift.tolist()
+            try:
+                for i, r in enumerate(pts.row):
+                    j = pts.obstacle[i]
+                    dr = drho_all[r]
+                    (v0, a0, g0), (v1, a1, g1), (v2, a2, g2) = JX_all[r]
+                    f = drift_all[r]
+                    ovj, oaj = ov[j], oa[j]
+                    sc = barrier_scalars(
+                        dr,
+                        (v0 - ovj[0], v1 - ovj[1], v2 - ovj[2]),
+                        (a0 + f[0] - oaj[0], a1 + f[1] - oaj[1], a2 + f[2] - oaj[2]),
+                        bp.safety_distance + pts.radius[i] + r_o[j],
+                        a_br,
+                        gamma,
+                        Zexp,
                     )
-                )
-        except ValueError as exc:
-            status, fell_back = f"degenerate: {exc}", True
+                    scal.append(sc)
+                    h_list.append(sc[0])
+                    coef.append(-(dr[0] * g0 + dr[1] * g1 + dr[2] * g2))
+                    b_min = min(b_min, sc[5])
+            except ValueError as exc:
+                status, fell_back = f"degenerate: {exc}", True
 
         # tank row (Eqs. 41-43) and positivity (Eq. 44)
         alpha = nullspace_alpha(k_n, d_n, terms.inertia, abs(zq), p.tank) if k_n > 0.0 else 0.0
@@ -174,7 +195,7 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         eta = self.dt
         dq2 = float(dq_err @ dq_err)
         phi = self.tank.phi
-        A_T = np.array([0.5 * dq2, -phi * 0.5 * eta * s * s])
+        tank_a0, tank_a1 = 0.5 * dq2, -phi * 0.5 * eta * s * s
         b_T = (
             phi * d_n * 0.5 * eta * s * s
             + 0.5 * self.dk_prev * dq2
@@ -182,51 +203,48 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
             - p.tank.floor
             - p.tank_margin
         )
-        k = len(rows)
-        z = np.zeros(2)
+        z0 = z1 = 0.0
         active = False
-        if not fell_back and (b_T < 0.0 or any(r.b < 0.0 for r in rows)):
-            C, u = self._C, self._u
-            for i, r in enumerate(rows):
-                C[i] = r.A
-                u[i] = r.b
-            C[k] = A_T
-            u[k] = b_T
-            C[k + 1] = (-1.0, 0.0)
-            u[k + 1] = k_n - p.min_gain
-            C[k + 2] = (0.0, -1.0)
-            u[k + 2] = d_n - p.min_gain
-            res = self.qp.solve(C[: k + 3], u[: k + 3], tolerance=p.constraint_tolerance)
+        if not fell_back and (b_T < 0.0 or b_min < 0.0):
+            res = self._solve_reduced(coef, [sc[5] for sc in scal], zq, -v_N, tank_a0, tank_a1, b_T, k_n, d_n)
             iterations = res.iterations
             if res.ok:
-                z, status, active = res.x, "solved", True
+                z0, z1 = res.x.tolist()
+                status, active = "solved", True
             else:
                 status, fell_back = res.status, True
         solve_time = time.perf_counter() - t0
         solve_cpu = time.thread_time() - c0
 
         if fell_back:
-            z = self.fallback.variation(k_n, d_n, p.min_gain, status)
+            z0, z1 = self.fallback.variation(k_n, d_n, p.min_gain, status).tolist()
             active = False
+        z = np.array([z0, z1])
         if fell_back or active:
-            tau = inputs.tau_nominal + B @ z
+            tau = inputs.tau_nominal + terms.N * (z0 * zq - z1 * v_N)
         else:
             tau = inputs.tau_nominal.copy()
-        dk, dd = float(z[0]), float(z[1])
-        E_D = 0.5 * eta * (d_n + dd) * s * s
-        E_K = 0.5 * (dk - self.dk_prev) * dq2
+        E_D = 0.5 * eta * (d_n + z1) * s * s
+        E_K = 0.5 * (z0 - self.dk_prev) * dq2
         booking = self.tank.book(E_D, E_K)
-        self.dk_prev = dk
-        h = np.array([r.h for r in rows])
+        self.dk_prev = z0
+        h = np.array(h_list)
+        A_all = np.outer(coef, [zq, -v_N])  # A'_i (Eq. 34)
+        G_all = -A_all / np.array([sc[1] for sc in scal])[:, None] if scal else A_all
+        rows = tuple(
+            BarrierRow(sc[0], sc[1], sc[2], sc[3], sc[4], G_all[i], A_all[i], sc[5])
+            for i, sc in enumerate(scal)
+        )
+        points = self._link_points(inputs, pts, JX, drift) if k else ()
         return NullspaceFilterOutputs(
             tau=tau,
             variation=z,
-            stiffness=k_n + dk,
-            damping=d_n + dd,
+            stiffness=k_n + z0,
+            damping=d_n + z1,
             h=h,
             h_links=tuple((lp.link, lp.obstacle) for lp in points),
-            h_min=float(h.min()) if k else float("inf"),
-            surface_distance_min=min((lp.surface_distance for lp in points), default=float("inf")),
+            h_min=float(h.min()) if h.size else float("inf"),
+            surface_distance_min=min(pts.surface_distance, default=float("inf")),
             active=active,
             tank=booking,
             qp_status=status,
@@ -235,6 +253,102 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
             solve_cpu_time=solve_cpu,
             fallback=fell_back,
             nullspace=terms,
-            points=tuple(points),
-            rows=tuple(rows),
+            points=points,
+            rows=rows,
+        )
+
+    def _solve_reduced(
+        self,
+        coef: list[float],
+        b: list[float],
+        w0: float,
+        w1: float,
+        tank_a0: float,
+        tank_a1: float,
+        b_T: float,
+        k_n: float,
+        d_n: float,
+    ) -> QPResult:
+        """The QP of Eq. 45 with its barrier rows ``c_i w^T z <= b_i`` merged, exactly.
+
+        All barrier rows are multiples of ``w`` (see :meth:`compute`), so with ``w_hat = w / |w|``
+        they are equivalent to ``w_hat^T z <= min_{c_i > 0} b_i / (c_i |w|)`` and
+        ``-w_hat^T z <= min_{c_i < 0} b_i / (|c_i| |w|)``: at most two unit rows, plus the tank row
+        (scaled to unit norm) and the two positivity rows of Eq. 44. Scaling a row by a positive
+        number does not change the feasible set, so this is the same QP; unit rows keep proxsuite's
+        fixed preconditioner adequate. A row no ``z`` can change (``|row| <= 1e-12``) is dropped
+        when satisfied and makes the QP infeasible when violated beyond the tolerance. The solution
+        is checked against every original row.
+        """
+        p = self.params
+        tol = p.constraint_tolerance
+        wn = math.hypot(w0, w1)
+        upper = lower = math.inf
+        stuck = -math.inf  # largest violation of a row z cannot change
+        for ci, bi in zip(coef, b, strict=True):
+            scale = abs(ci) * wn
+            if scale <= _ZERO_ROW:
+                stuck = max(stuck, -bi)
+            elif ci > 0.0:
+                upper = min(upper, bi / scale)
+            else:
+                lower = min(lower, bi / scale)
+        tank_n = math.hypot(tank_a0, tank_a1)
+        if tank_n <= _ZERO_ROW:
+            stuck = max(stuck, -b_T)
+        if stuck > tol:
+            return QPResult(np.zeros(2), "primal_infeasible", 0, stuck, False)
+        C, u = self._C, self._u
+        m = 0
+        if upper < math.inf:
+            C[m, 0], C[m, 1], u[m] = w0 / wn, w1 / wn, upper
+            m += 1
+        if lower < math.inf:
+            C[m, 0], C[m, 1], u[m] = -w0 / wn, -w1 / wn, lower
+            m += 1
+        if tank_n > _ZERO_ROW:
+            C[m, 0], C[m, 1], u[m] = tank_a0 / tank_n, tank_a1 / tank_n, b_T / tank_n
+            m += 1
+        C[m, 0], C[m, 1], u[m] = -1.0, 0.0, k_n - p.min_gain
+        C[m + 1, 0], C[m + 1, 1], u[m + 1] = 0.0, -1.0, d_n - p.min_gain
+        m += 2
+        res = self.qp.solve(C[:m], u[:m], tolerance=tol)
+        if not res.ok:
+            return res
+        z0, z1 = res.x.tolist()
+        wz = w0 * z0 + w1 * z1
+        violation = max(
+            max((ci * wz - bi for ci, bi in zip(coef, b, strict=True)), default=-math.inf),
+            tank_a0 * z0 + tank_a1 * z1 - b_T,
+            -z0 - (k_n - p.min_gain),
+            -z1 - (d_n - p.min_gain),
+        )
+        if violation > tol:
+            return QPResult(res.x, "violation", res.iterations, violation, False)
+        return QPResult(res.x, res.status, res.iterations, violation, True)
+
+    def _link_points(
+        self, inputs: NullspaceFilterInputs, pts: PointSet, JX: np.ndarray, drift: np.ndarray
+    ) -> tuple[LinkPoint, ...]:
+        """The evaluated closest points as :class:`LinkPoint` (reporting only, after the QP)."""
+        links = self.capsules.links
+        names = [o.shape.name for o in inputs.obstacles]
+        point = pts.point
+        Jp = self.capsules.point_jacobians(pts.link, point)
+        vel = JX[pts.row, :, 0]
+        drift = drift[pts.row]
+        rho_o = point - pts.delta
+        return tuple(
+            LinkPoint(
+                links[li],
+                names[pts.obstacle[i]],
+                point[i],
+                rho_o[i],
+                pts.radius[i],
+                pts.surface_distance[i],
+                Jp[i],
+                drift[i],
+                vel[i],
+            )
+            for i, li in enumerate(pts.link)
         )

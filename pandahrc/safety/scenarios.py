@@ -17,6 +17,7 @@ Truth for the metrics (``h``, distances) is computed from the plant state after 
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
@@ -41,6 +42,7 @@ from pandahrc.safety.parameters import (
     TankParameters,
 )
 from pandahrc.safety.qp_solver import RecordedProblem
+from pandahrc.safety.reference import ReferenceCartesianFilter, ReferenceNullspaceFilter
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
 
 
@@ -88,9 +90,18 @@ def _progress(ctx: ScenarioContext, total: int, desc: str) -> Any:
 # Paper IV: egg
 # ---------------------------------------------------------------------------------------------
 def run_egg(
-    ctx: ScenarioContext, filter_enabled: bool, record: list[RecordedProblem] | None = None
+    ctx: ScenarioContext,
+    filter_enabled: bool,
+    record: list[RecordedProblem] | None = None,
+    trace: list[CartesianFilterInputs] | None = None,
+    reference: bool = False,
 ) -> dict[str, Any]:
-    """One run of the egg scenario; returns its metrics (no ``baseline_*`` keys)."""
+    """One run of the egg scenario; returns its metrics (no ``baseline_*`` keys).
+
+    ``trace`` receives a copy of the filter's inputs at every step (``pandahrc bench cbf-step``
+    replays them); ``reference`` puts :class:`pandahrc.safety.reference.ReferenceCartesianFilter`
+    (the first implementation) in the loop instead of the filter.
+    """
     p = dict(ctx.get("params", {}) or {})
     duration = float(ctx.get("duration", 6.0))
     plant = SimulatedPanda(
@@ -106,7 +117,7 @@ def run_egg(
     fparams = CartesianFilterParameters(
         barrier=_barrier_params(p), tank=_tank_params(p), dof=int(p.get("dof", 6)), stiffness=K, damping=D
     )
-    flt = CartesianSafetyFilter(fparams, record=record)
+    flt = (ReferenceCartesianFilter if reference else CartesianSafetyFilter)(fparams, record=record)
     n = fparams.dof
     D_s = fparams.barrier.safety_distance
     egg = dict(p.get("egg") or {})
@@ -152,11 +163,12 @@ def run_egg(
         out = nominal.compute(ImpedanceInputs(s.q, s.dq, dyn, p_ref, quat0))
         tau = out.tau
         if filter_enabled:
-            f = flt.compute(
-                CartesianFilterInputs(
-                    s.q, s.dq, dyn, out.tau, s.tau_ext_hat_filtered, (obstacle,), -out.error
-                )
+            f_in = CartesianFilterInputs(
+                s.q, s.dq, dyn, out.tau, s.tau_ext_hat_filtered, (obstacle,), -out.error
             )
+            f = flt.compute(f_in)
+            if trace is not None:
+                trace.append(copy.deepcopy(f_in))
             tau = f.tau
             solve.append(f.solve_time)
             solve_cpu.append(f.solve_cpu_time)
@@ -271,8 +283,14 @@ def run_head(
     filter_enabled: bool,
     nullspace_motion: bool = True,
     record: list[RecordedProblem] | None = None,
+    trace: list[NullspaceFilterInputs] | None = None,
+    reference: bool = False,
 ) -> dict[str, Any]:
-    """One run of the head scenario; returns metrics and the EE / joint traces under ``_trace``."""
+    """One run of the head scenario; returns metrics and the EE / joint traces under ``_trace``.
+
+    ``trace`` and ``reference`` as in :func:`run_egg` (with
+    :class:`pandahrc.safety.reference.ReferenceNullspaceFilter`).
+    """
     p = dict(ctx.get("params", {}) or {})
     duration = float(ctx.get("duration", 5.0))
     model = RobotModel()
@@ -301,7 +319,9 @@ def run_head(
         beta=float(p.get("beta", 1.0)),
         activation_distance=float(p.get("activation_distance", 0.6)),
     )
-    flt = NullspaceSafetyFilter(fparams, RobotCapsules(model), record=record)
+    flt = (ReferenceNullspaceFilter if reference else NullspaceSafetyFilter)(
+        fparams, RobotCapsules(model), record=record
+    )
     probe = RobotCapsules(model)
     head_spec = dict(p["head"])
     head_radius = float(head_spec.get("radius", 0.1))
@@ -335,11 +355,12 @@ def run_head(
         out = nominal.compute(s.q, s.dq, dyn, p_ref, quat0)
         tau = out.tau
         if filter_enabled:
-            f = flt.compute(
-                NullspaceFilterInputs(
-                    s.q, s.dq, dyn, out.tau, s.tau_ext_hat_filtered, out.q_desired, (head,), k_now, d_n
-                )
+            f_in = NullspaceFilterInputs(
+                s.q, s.dq, dyn, out.tau, s.tau_ext_hat_filtered, out.q_desired, (head,), k_now, d_n
             )
+            f = flt.compute(f_in)
+            if trace is not None:
+                trace.append(copy.deepcopy(f_in))
             tau = f.tau
             solve.append(f.solve_time)
             solve_cpu.append(f.solve_cpu_time)
