@@ -177,7 +177,8 @@ class RobotCapsules:
         self._oMi = [self.data.oMi[joints[i]] for i in self._cap_link]
         self._placements = np.zeros((len(self.capsules), 4, 4))
         self._placements34 = self._placements[:, :3, :]
-        self._JJ = np.zeros((12, nv))  # [J_w; dJ_w], WORLD joint Jacobian and its time derivative
+        self._JJ = np.zeros((6, 2 * nv))  # [J_w, dJ_w], WORLD joint Jacobian and its time derivative
+        self._support2 = np.hstack((self._support, self._support))  # support mask for [J_w, dJ_w]
         self._support_rows: dict[int, np.ndarray] = {}  # support of every candidate row, per row count
 
     def update(self, q: np.ndarray, dq: np.ndarray) -> None:
@@ -190,8 +191,9 @@ class RobotCapsules:
         self._a_w = ends[:, :, 0]
         self._b_w = ends[:, :, 1]
         self._ab_w = ends[:, :, 1] - ends[:, :, 0]
-        self._JJ[:6] = self.data.J
-        self._JJ[6:] = self.data.dJ
+        nv = self.model.nv
+        self._JJ[:, :nv] = self.data.J
+        self._JJ[:, nv:] = self.data.dJ
 
     def segments(self) -> list[tuple[str, np.ndarray, np.ndarray, float]]:
         """``(link, a_world, b_world, radius)`` of every capsule at the last :meth:`update`."""
@@ -264,16 +266,28 @@ class RobotCapsules:
             P, D = np.zeros((0, 3)), np.zeros((0, 3))
         return PointSet(links, obs_idx, rows, radii, dists, P, D)
 
-    def candidate_motion(self, candidates: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`motion` for every row of :attr:`PointSet.candidates` (no selection: numpy's cost
-        per call hardly depends on the row count, a gather would cost as much as the rows saved)."""
+    def candidate_motion(self, candidates: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """``[J_p X, dJ_p dq]`` (m, 3, k + 1) for every row of :attr:`PointSet.candidates`.
+
+        ``X`` is the (2 nv, k + 1) block matrix ``[[X_q, 0], [0, dq]]`` of :meth:`stacked`; no
+        selection is made (numpy's cost per call hardly depends on the row count, a gather would
+        cost as much as the rows it saves).
+        """
         m = candidates.shape[0]
         S = self._support_rows.get(m)
         if S is None:
-            S = self._support_rows[m] = np.tile(self._support[self._cap_link], (m // len(self.capsules), 1))[
-                :, None, :
-            ]
+            rows = np.tile(self._support2[self._cap_link], (m // len(self.capsules), 1))
+            S = self._support_rows[m] = rows[:, None, :]
         return self._motion(S, candidates, X)
+
+    @staticmethod
+    def stacked(X: np.ndarray) -> np.ndarray:
+        """``[[X, 0], [0, dq]]`` (2 nv, k + 1) for joint-space columns ``X = [dq, ...]`` (nv, k)."""
+        nv, k = X.shape
+        out = np.zeros((2 * nv, k + 1))
+        out[:nv, :k] = X
+        out[nv:, k] = X[:, 0]
+        return out
 
     def jacobians(
         self, links: Sequence[int], points: np.ndarray, dq: np.ndarray
@@ -286,8 +300,8 @@ class RobotCapsules:
         """``J_p`` (k, 3, nv) of the material points ``points`` (k, 3) of ``links`` (module docstring)."""
         S = self._support[links][:, None, :]  # (k, 1, nv)
         Px = (points @ _SKEW).reshape(len(links), 3, 3)  # [p]x
-        J = self._JJ
-        return J[:3] * S - Px @ (J[3:6] * S)
+        J = self._JJ[:, : self.model.nv]
+        return J[:3] * S - Px @ (J[3:] * S)
 
     def motion(
         self, links: Sequence[int], points: np.ndarray, X: np.ndarray
@@ -296,19 +310,20 @@ class RobotCapsules:
 
         The filters need ``J_p`` only applied to a few vectors (``dq``, ``M^-1`` times the drive and
         the correction's torque direction), so ``J_p`` itself is never formed: one product gives
-        the WORLD twists and (with ``dJ_w``) accelerations over each point's support, and one
-        shift to ``p`` turns them into point velocities (module docstring).
+        the WORLD twists (and, with ``dJ_w``, the acceleration at ``ddq = 0``) over each point's
+        support, and one shift to ``p`` turns them into point quantities (module docstring).
         """
-        return self._motion(self._support[links][:, None, :], points, X)
+        out = self._motion(self._support2[links][:, None, :], points, self.stacked(X))
+        return out[:, :, :-1], out[:, :, -1]
 
-    def _motion(self, S: np.ndarray, points: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _motion(self, S: np.ndarray, points: np.ndarray, Xs: np.ndarray) -> np.ndarray:
         k = points.shape[0]
-        R = (self._JJ * S) @ X  # (k, 12, m)
+        R = (self._JJ * S) @ Xs  # (k, 6, m + 1): WORLD twists of X's columns; last: dJ_w dq
         Px = (points @ _SKEW).reshape(k, 3, 3)  # [p]x
-        JX = R[:, :3] - Px @ R[:, 3:6]  # v_o + w x p per column
-        Wx = (R[:, 3:6, 0] @ _SKEW).reshape(k, 3, 3)  # [w]x
-        drift = R[:, 6:9, 0] - (Px @ R[:, 9:12, :1] - Wx @ JX[:, :, :1])[:, :, 0]
-        return JX, drift
+        out = R[:, :3] - Px @ R[:, 3:]  # v_o + w x p per column; last: a_o + alpha x p
+        Wx = (R[:, 3:, 0] @ _SKEW).reshape(k, 3, 3)  # [w]x, w = angular velocity (column dq)
+        out[:, :, -1:] += Wx @ out[:, :, :1]  # + w x v_p: classical acceleration at ddq = 0
+        return out
 
     def point_kinematics(self, link: str, point: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(J_i (3, 7), dJ_i dq (3,))`` of the material point of ``link`` at ``point`` (world)."""

@@ -27,6 +27,11 @@ so the EE acceleration is ``xi_ddot = J M^-1 (tau_nom + tau_ext - C dq) + dJ dq 
 ``tau_ext`` is the observer's external torque (``F_ext`` of Eq. 16 is ``J^-T tau_ext``).
 Pass-through: when ``du = 0`` satisfies every row (``b_j >= 0``) the QP optimum is ``du = 0``
 exactly, so the nominal torque is returned unchanged (bit for bit) and the solver is not run.
+
+``solve_time`` covers one Cholesky solve ``M^-1 [J^T, drive]`` and one product with ``J`` (they
+give ``M_xi^-1`` and the free EE acceleration together), the per-obstacle rows in scalar arithmetic
+and, when a row is violated, the proxsuite QP; the compliance variation, tank and Lyapunov
+bookkeeping after it (Eqs. 48-67) are not in it.
 """
 
 from __future__ import annotations

@@ -17,10 +17,18 @@ right dimensionally), and ``A' = A_BF N^T [Z dq, -v_N]``, ``b' = b_BF - A_BF k^d
 ``k^d = tau_nom + tau_ext``. Because ``J M^-1 N^T = 0`` the correction causes no EE acceleration:
 the main task is not touched (only model error can leak into it).
 
-Pass-through: when ``z = 0`` satisfies every row the QP optimum is ``z = 0`` exactly and the
-nominal torque is returned unchanged (the solver is not run). The tank books, every step,
+Pass-through: when ``z = 0`` satisfies every barrier and the tank row the QP optimum is ``z = 0``
+exactly and the nominal torque is returned unchanged (the solver is not run; the positivity rows
+are not part of this test, as in the first version: with a nominal ``k_n < min_gain``, e.g. a
+posture task ramped up from 0, the filter passes through). The tank books, every step,
 ``E_D = eta/2 (d_n + dd_n) (v_N - alpha Z dq)^2`` (Eq. 39) and
 ``E_K = 1/2 (dk_n(t_f) - dk_n(t_s)) |dq|^2`` (Eq. 40) with ``alpha`` of Eq. 19.
+
+Per step (what ``solve_time`` covers): ``Z`` by a QR of ``J^T``, one Cholesky solve for the free
+joint acceleration (``M^-1 N^T = Z^T / M_N`` needs none), one pinocchio call for every link point's
+kinematics (:class:`pandahrc.safety.capsules.RobotCapsules`), the barrier scalars per point, and,
+when a row is violated at ``z = 0``, the merged QP of :meth:`NullspaceSafetyFilter._solve_reduced`.
+The per-point report objects (``rows``, ``points``) are built after the timed part.
 """
 
 from __future__ import annotations
@@ -109,7 +117,7 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         self.dk_prev = 0.0
         self._Z: np.ndarray | None = None
         self._rhs = np.zeros(7)  # u_nom - C dq
-        self._X = np.zeros((7, 3))
+        self._X = np.zeros((14, 4))
 
     def reset(self, inputs: NullspaceFilterInputs | None = None) -> None:
         self.dk_prev = 0.0
@@ -143,10 +151,11 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         _, ddq_free, info = dposv(dyn.M, rhs)  # M^-1 (u_nom - C dq)
         if info != 0:
             raise np.linalg.LinAlgError(f"inertia matrix not positive definite (dposv info {info})")
-        X = self._X
-        X[:, 0] = dq
-        X[:, 1] = ddq_free
-        np.divide(terms.Z, terms.inertia, out=X[:, 2])  # [dq, ddq_free, M^-1 N^T]
+        X = self._X  # [[dq, ddq_free, M^-1 N^T, 0], [0, 0, 0, dq]] (RobotCapsules.stacked)
+        X[:7, 0] = dq
+        X[:7, 1] = ddq_free
+        np.divide(terms.Z, terms.inertia, out=X[:7, 2])
+        X[7:, 3] = dq
 
         self.capsules.update(q, dq)
         pts = self.capsules.nearest(inputs.obstacles, p.activation_distance, p.max_rows)
@@ -158,25 +167,24 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         coef: list[float] = []  # c_i with A'_i = c_i w
         b_min = math.inf
         if k:
-            JX, drift = self.capsules.candidate_motion(pts.candidates, X)
+            motion = self.capsules.candidate_motion(pts.candidates, X)
             obs = inputs.obstacles
             ov = [o.velocity.tolist() for o in obs]
             oa = [o.acceleration.tolist() for o in obs]
             r_o = [o.radius for o in obs]
             drho_all = pts.candidate_delta.tolist()
-            JX_all = JX.tolist()
-            drift_all = drift.tolist()
+            motion_all = motion.tolist()
             try:
                 for i, r in enumerate(pts.row):
                     j = pts.obstacle[i]
                     dr = drho_all[r]
-                    (v0, a0, g0), (v1, a1, g1), (v2, a2, g2) = JX_all[r]
-                    f = drift_all[r]
+                    # rows x, y, z of [J_p dq, J_p ddq_free, J_p M^-1 N^T, dJ_p dq]
+                    (v0, a0, g0, f0), (v1, a1, g1, f1), (v2, a2, g2, f2) = motion_all[r]
                     ovj, oaj = ov[j], oa[j]
                     sc = barrier_scalars(
                         dr,
                         (v0 - ovj[0], v1 - ovj[1], v2 - ovj[2]),
-                        (a0 + f[0] - oaj[0], a1 + f[1] - oaj[1], a2 + f[2] - oaj[2]),
+                        (a0 + f0 - oaj[0], a1 + f1 - oaj[1], a2 + f2 - oaj[2]),
                         bp.safety_distance + pts.radius[i] + r_o[j],
                         a_br,
                         gamma,
@@ -235,7 +243,7 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
             BarrierRow(sc[0], sc[1], sc[2], sc[3], sc[4], G_all[i], A_all[i], sc[5])
             for i, sc in enumerate(scal)
         )
-        points = self._link_points(inputs, pts, JX, drift) if k else ()
+        points = self._link_points(inputs, pts, motion) if k else ()
         return NullspaceFilterOutputs(
             tau=tau,
             variation=z,
@@ -328,15 +336,15 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         return QPResult(res.x, res.status, res.iterations, violation, True)
 
     def _link_points(
-        self, inputs: NullspaceFilterInputs, pts: PointSet, JX: np.ndarray, drift: np.ndarray
+        self, inputs: NullspaceFilterInputs, pts: PointSet, motion: np.ndarray
     ) -> tuple[LinkPoint, ...]:
         """The evaluated closest points as :class:`LinkPoint` (reporting only, after the QP)."""
         links = self.capsules.links
         names = [o.shape.name for o in inputs.obstacles]
         point = pts.point
         Jp = self.capsules.point_jacobians(pts.link, point)
-        vel = JX[pts.row, :, 0]
-        drift = drift[pts.row]
+        vel = motion[pts.row, :, 0]
+        drift = motion[pts.row, :, 3]
         rho_o = point - pts.delta
         return tuple(
             LinkPoint(
