@@ -155,7 +155,6 @@ class RobotCapsules:
         self._radius = np.array([c.radius for c in self.capsules])
         self._radius_list = self._radius.tolist()
         self._a_w = self._a_loc.copy()
-        self._b_w = self._b_loc.copy()
         # joint-frame geometry for the one-call kinematics (see the module docstring)
         nv = self.model.nv
         joints = [self.model.frames[f].parentJoint for f in self._fids]
@@ -164,8 +163,8 @@ class RobotCapsules:
         self._b_joint = np.array([place[i].act(c.b) for i, c in zip(self._slot, self.capsules, strict=True)])
         ab = self._b_joint - self._a_joint
         self._ab2 = np.einsum("ij,ij->i", ab, ab)  # |b - a|^2, invariant under the placement
-        self._ends = np.stack(  # homogeneous [a, b] per capsule (n, 4, 2)
-            (np.c_[self._a_joint, np.ones(len(ab))], np.c_[self._b_joint, np.ones(len(ab))]), axis=2
+        self._ends = np.stack(  # homogeneous [a, b - a] per capsule (n, 4, 2): a point, a direction
+            (np.c_[self._a_joint, np.ones(len(ab))], np.c_[ab, np.zeros(len(ab))]), axis=2
         )
         self._ab_w = ab.copy()
         self._support = np.zeros((len(self.links), nv))
@@ -187,18 +186,20 @@ class RobotCapsules:
         T = self._placements
         for i, oMi in enumerate(self._oMi):
             T[i] = oMi.homogeneous
-        ends = self._placements34 @ self._ends  # (n, 3, 2): [a, b] in the world
+        ends = self._placements34 @ self._ends  # (n, 3, 2): [a, b - a] in the world
         self._a_w = ends[:, :, 0]
-        self._b_w = ends[:, :, 1]
-        self._ab_w = ends[:, :, 1] - ends[:, :, 0]
+        self._ab_w = ends[:, :, 1]
         nv = self.model.nv
         self._JJ[:, :nv] = self.data.J
         self._JJ[:, nv:] = self.data.dJ
 
+    def _b_w(self) -> np.ndarray:
+        return self._a_w + self._ab_w
+
     def segments(self) -> list[tuple[str, np.ndarray, np.ndarray, float]]:
         """``(link, a_world, b_world, radius)`` of every capsule at the last :meth:`update`."""
         return [
-            (c.link, a, b, c.radius) for c, a, b in zip(self.capsules, self._a_w, self._b_w, strict=True)
+            (c.link, a, b, c.radius) for c, a, b in zip(self.capsules, self._a_w, self._b_w(), strict=True)
         ]
 
     def nearest(
@@ -230,7 +231,7 @@ class RobotCapsules:
                 dist = np.sqrt(np.einsum("ij,ij->i", delta, delta)).tolist()
             else:
                 p_list, o_list = [], []
-                for a, b in zip(a_w, self._b_w, strict=True):
+                for a, b in zip(a_w, self._b_w(), strict=True):
                     p_l, p_o = obstacle.closest_to_segment(a, b)
                     p_list.append(p_l)
                     o_list.append(p_o)

@@ -258,8 +258,9 @@ class ReferenceCapsules(RobotCapsules):
         R = np.array([d.oMf[f].rotation for f in self._fids])[self._slot]
         t = np.array([d.oMf[f].translation for f in self._fids])[self._slot]
         self._a_w = np.einsum("nij,nj->ni", R, self._a_loc) + t
-        self._b_w = np.einsum("nij,nj->ni", R, self._b_loc) + t
-        self._world = list(zip(self._a_w, self._b_w, strict=True))
+        self._ref_b_w = np.einsum("nij,nj->ni", R, self._b_loc) + t
+        self._ab_w = self._ref_b_w - self._a_w
+        self._world = list(zip(self._a_w, self._ref_b_w, strict=True))
 
     def point_kinematics(self, link: str, point: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         m, d = self.model, self.data
@@ -279,7 +280,7 @@ class ReferenceCapsules(RobotCapsules):
         best: dict[str, tuple[float, np.ndarray, np.ndarray, float]] = {}
         if isinstance(obstacle.shape, Sphere):
             c = obstacle.shape.center
-            ab = self._b_w - self._a_w
+            ab = self._ref_b_w - self._a_w
             s = np.clip(np.einsum("ij,ij->i", c - self._a_w, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
             p_link = self._a_w + s[:, None] * ab
             dist = np.linalg.norm(p_link - c, axis=1) - self._radius - obstacle.radius
