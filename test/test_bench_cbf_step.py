@@ -1,0 +1,25 @@
+"""``pandahrc bench cbf-step`` on short runs: both versions timed in the loop and on replayed
+inputs, same activity on every replayed step, outputs equal within the QP tolerance."""
+
+from __future__ import annotations
+
+from pandahrc.bench.cbf_step import run
+
+
+def test_bench_reports_before_after_and_agreement():
+    out = run(egg_duration=1.8, head_duration=2.0, seed=0, progress=False)
+    for name in ("cartesian", "nullspace"):
+        r = out[name]
+        rp = r["replay"]
+        assert rp["active_steps"] > 20, (name, rp["active_steps"])  # the constraint really was active
+        assert rp["steps_with_different_active_or_fallback"] == 0
+        for key in ("all", "active", "whole_compute"):
+            assert rp[key]["after"]["median"] > 0 and rp[key]["before"]["median"] > 0
+            assert rp[key]["ratio"]["median"] == rp[key]["after"]["median"] / rp[key]["before"]["median"]
+        assert max(rp["max_abs_difference"].values()) < 1e-5
+        il = r["in_loop"]
+        assert (
+            il["before"]["min_h"] == il["after"]["min_h"]
+            or abs(il["before"]["min_h"] - il["after"]["min_h"]) < 1e-9
+        )
+        assert il["after"]["fallback_count"] == 0 and il["before"]["fallback_count"] == 0
