@@ -56,6 +56,7 @@ script:                   # pandahrc.session.script.TeachScriptSettings (TCP pos
   aim_tolerance: 0.001
   max_corrections: 3
   settle: 0.8
+keep_session_data: false   # true: also write session_data.pkl (raw logs, to re-draw without re-running)
 irlc:
   iterations: 3           # executions: iteration 0 = the demonstration as it is, then 2 IRLC updates
   stop_when_completed: false
