@@ -59,7 +59,8 @@ def render_video(
         env = {**os.environ, "MUJOCO_GL": backend}
         if backend == "osmesa":
             env.setdefault("PYOPENGL_PLATFORM", "osmesa")
-        result = subprocess.run([sys.executable, "-m", "pandahrc.render.video", tmp], env=env,
+        child = "import sys; from pandahrc.render.video import _render_job; _render_job(sys.argv[1])"
+        result = subprocess.run([sys.executable, "-c", child, tmp], env=env,
                                 capture_output=not progress, text=True)
         if result.returncode != 0:
             detail = (result.stderr or "").strip().splitlines()[-1:] if not progress else []

@@ -377,9 +377,9 @@ def headline(metrics: dict[str, Any], extra: dict[str, Any]) -> list[str]:
         f"{s1.get('collision_label')} after {_ms(col.get('delay'))}; the robot held",
         f"2 guidance (Paper II): grabbed, labelled {s2.get('cooperation_label')} after "
         f"{_ms(coop.get('delay'))}; teaching gains, {len(s2.get('aim_corrections') or [])} aim corrections",
-        "3 safety (Papers IV+V): min h "
+        "3 safety (Papers IV+V): min h of the EE "
         + ", ".join(f"{k} {v:.3f}" for k, v in h_cart.items())
-        + f", null space {sf.get('h_min_nullspace', float('nan')):.3f}; K up to "
+        + f", of the links {sf.get('h_min_nullspace', float('nan')):.3f}; K up to "
         f"{sf.get('max_translational_stiffness', float('nan')):.0f} N/m, tank min "
         f"{sf.get('tank_energy_min', float('nan')):.2f} J, {sf.get('fallbacks')} fallbacks",
     ]
