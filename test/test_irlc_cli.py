@@ -57,6 +57,28 @@ def test_short_run_writes_bags_and_summary(tmp_path: Path) -> None:
     assert "iteration 1:" in res.stdout
 
 
+def test_short_ilc_run_reports_its_identified_models(tmp_path: Path) -> None:
+    out = tmp_path / "ilc"
+    res = _cli("run", "--demo", str(DEMO), "--task", "peg_in_hole", "--method", "ilc", "--iterations", "2",
+               "--duration", "2.5", "--seed", "4", "--out", str(out), "--no-progress")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["method"] == "ilc" and summary["completed_iterations"] == []
+    its = summary["iterations"]
+    assert its[1]["tracking_error"] < its[0]["tracking_error"]
+    assert its[1]["dF_reference_max"] >= its[1]["dF_reference_mean"] > 0
+    assert its[0]["dF_reference_mean"] == 0.0
+    ilc = summary["ilc"]
+    # the large move to the hole identifies the translational Eq. 36; the rotations only follow it
+    # through the coupling of M_xi, so their Eq. 36 comes from the impedance behaviour (Eq. 9)
+    tr, rot = ilc["translation"], ilc["rotation"]
+    assert tr["source"] == "fit" and tr["fit_vaf"] > 0.95 and tr["omega_n"] == tr["fit_omega_n"]
+    assert 2.0 < tr["omega_n"] < 6.0 and 0.4 < tr["delta"] < 1.2  # paper: 3.78 rad/s, 0.64
+    assert rot["source"] == "impedance" and rot["omega_n"] == rot["impedance_omega_n"]
+    assert 1.5 < rot["omega_n"] < 4.0 and rot["delta"] > 1.0  # overdamped, as the paper's 2.58 rad/s, 1.44
+    assert ilc["translation"]["eq38_holds"] and ilc["rotation"]["eq38_holds"]
+
+
 def _bad_bag_checks(res: subprocess.CompletedProcess[str], out: Path, needle: str) -> None:
     assert res.returncode == 2
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]

@@ -11,6 +11,8 @@ from pandahrc.learning.linear_ilc import (
     SecondOrderModel,
     convergence_criterion,
     fit_second_order,
+    impedance_model,
+    variance_accounted_for,
 )
 
 PAPER_TRANSLATION = SecondOrderModel(3.78, 0.64)
@@ -93,6 +95,29 @@ def test_fit_recovers_second_order_parameters() -> None:
         assert fit.delta == pytest.approx(truth.delta, rel=1e-4)
 
 
+def test_impedance_model_is_eq9_of_one_dof() -> None:
+    m = impedance_model(150.0, 50.0, 10.5)  # Paper III translation: K, D and a 10.5 kg Cartesian mass
+    assert m.omega_n == pytest.approx(3.78, abs=0.005)  # the paper's identified 3.78 rad/s ...
+    assert m.delta == pytest.approx(0.64, abs=0.011)  # ... and 0.64
+    assert 10.5 * m.omega_n**2 == pytest.approx(150.0)
+    assert 2 * m.delta * m.omega_n * 10.5 == pytest.approx(50.0)
+    with pytest.raises(ValueError):
+        impedance_model(150.0, 50.0, 0.0)
+
+
+def test_variance_accounted_for_tells_identified_from_unidentified() -> None:
+    n = 6000
+    t = np.arange(n) * H
+    s = np.clip((t - 0.5) / 2.0, 0, 1)
+    u = 0.2 * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    y = PAPER_TRANSLATION.response(u) + 0.1
+    assert variance_accounted_for(PAPER_TRANSLATION, u, y) == pytest.approx(1.0, abs=1e-12)
+    assert variance_accounted_for(PAPER_ROTATION, u, y) < 0.99  # another model explains less
+    # an output moved by something else (here: a different input) is not explained by its own input
+    other = PAPER_TRANSLATION.response(0.2 * np.sin(2 * np.pi * 0.3 * t))
+    assert variance_accounted_for(PAPER_TRANSLATION, 0.01 * u, other) < 0.5
+
+
 def test_ilc_iterations_reduce_the_error_on_its_own_model() -> None:
     n = 5000
     t = np.arange(n) * H
@@ -110,3 +135,26 @@ def test_ilc_iterations_reduce_the_error_on_its_own_model() -> None:
     norms_arr = np.array(norms)
     assert np.all(np.diff(norms_arr, axis=0) < 0)
     assert np.all(norms_arr[-1] < 0.2 * norms_arr[0])
+
+
+def test_realised_stiffness_is_what_the_impedance_law_exerts() -> None:
+    from pandahrc.control.cartesian_impedance import CartesianImpedance, ImpedanceGains, ImpedanceInputs
+    from pandahrc.control.orientation import quat_from_matrix
+    from pandahrc.learning.campaign import realised_stiffness
+    from pandahrc.learning.pose_trajectory import rotation_exp
+    from pandahrc.model.dynamics import RobotModel
+
+    K = np.array([150.0] * 3 + [15.0] * 3)
+    model = RobotModel()
+    q = np.array([0.0, -0.7854, 0.0, -2.3562, 0.0, 1.5708, 1.5708])
+    dyn = model.compute(q, np.zeros(7))
+    law = CartesianImpedance(ImpedanceGains(stiffness=K, damping=np.array([50.0] * 3 + [10.0] * 3)))
+    angle, axis = 2e-3, np.array([0.0, 0.6, 0.8])
+    q_d = quat_from_matrix(rotation_exp(angle * axis) @ dyn.rotation)
+    dp = np.array([1e-3, -2e-3, 0.5e-3])
+    law.reset(ImpedanceInputs(q, np.zeros(7), dyn, dyn.position + dp, q_d))
+    out = law.compute(ImpedanceInputs(q, np.zeros(7), dyn, dyn.position + dp, q_d))
+    k = realised_stiffness(K)
+    np.testing.assert_allclose(out.force[:3], k[:3] * dp, rtol=1e-9)
+    np.testing.assert_allclose(out.force[3:], k[3:] * angle * axis, rtol=1e-3, atol=1e-9)  # small-angle
+    assert k[3] == pytest.approx(7.5, rel=1e-6)  # the quaternion vector part: K / 2 per radian

@@ -1,6 +1,12 @@
 # Paper III Sec. 4.2: peg-in-hole under Cartesian impedance (K = 150 N/m / 15 Nm/rad,
 # D = 50 Ns/m / 10 Nms/rad), joint 7 held at pi/2, reference learned with IRLC (beta = 0.5,
 # R = 2.5 / 0.92) or the linear ILC baseline.
+# Clearance: the paper says only "slightly larger" than the peg. 2.5 mm per side is the tightest
+# of 2.5 / 2.0 / 1.5 mm at which the IRLC-learned reference keeps completing at every later
+# iteration (seeds 0-2: 21/21, 18/21, 6/21 iterations after the first completion): the simulated
+# robot's non-repeatable stiction scatters the peg tip by ~1 mm (std) at entry with K = 150 N/m.
+# Iteration 0 lands 3.7-4.9 mm off the axis (seeds 0-2, 10-13) and hits the box. Tighter
+# holes did not change the first completing iteration of either method (IRLC 2, ILC 1).
 name: peg_in_hole
 description: cylindrical peg (20 mm) into a square hole with 2.5 mm clearance per side
 kind: peg_in_hole
@@ -29,6 +35,10 @@ learning:
 ilc:
   q_cutoff_hz: 50.0         # Q: first-order low-pass (robustness)
   h_cutoff_hz: 1.0          # H: first-order high-pass (convergence rate)
+  models:                   # where each DOF group's Eq. 36 comes from (both are reported in summary.json)
+    translation: fit        # least squares on iteration 0, as the paper
+    rotation: impedance     # Eq. 9 with iteration 0's M_xi: the rotations here only follow the
+                            # translation through M_xi's coupling, so a SISO fit is not identified
 hole:
   center: [0.42, 0.15]
   top: 0.20

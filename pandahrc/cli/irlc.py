@@ -211,6 +211,7 @@ def _run(args: argparse.Namespace) -> int:
         "demonstration_duration": demo.duration,
         "initial_reference": initial_info,
         "completed_at": completed_at,
+        "completed_iterations": [r["iteration"] for r in reports if r["completed"]],
         "iterations": reports,
         "gains": {
             "stiffness": gains.stiffness.tolist(),

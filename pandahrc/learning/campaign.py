@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from pandahrc.control.orientation import orientation_error
 from pandahrc.learning.convergence import conditions_along, performance_change_model
 from pandahrc.learning.execution import ExecutionRecord, execute_reference
 from pandahrc.learning.irlc import IterationSignals, error_signal, irlc_update, performance_index, zeta_signal
@@ -25,13 +26,30 @@ from pandahrc.learning.linear_ilc import (
     SecondOrderModel,
     convergence_criterion,
     fit_second_order,
+    impedance_model,
+    variance_accounted_for,
 )
-from pandahrc.learning.pose_trajectory import PoseTrajectory
+from pandahrc.learning.pose_trajectory import PoseTrajectory, rotation_exp
 from pandahrc.learning.tasks import Task
 from pandahrc.model.dynamics import RobotModel
 
 METHODS = ("irlc", "ilc")
 MIN_FIT_SAMPLES = 1000  # iteration-0 samples before the first contact needed to fit Eq. 36
+
+
+def realised_stiffness(stiffness: np.ndarray) -> np.ndarray:
+    """The stiffness the impedance law realises for small pose errors [N/m; Nm/rad].
+
+    Translation as set; rotation scaled by the law's orientation error per radian (the
+    quaternion vector part of :func:`pandahrc.control.orientation.orientation_error`, as
+    franka's example controller: 1/2), measured here rather than assumed.
+    """
+    angle = 1e-4
+    err = orientation_error(rotation_exp(np.array([angle, 0.0, 0.0])), np.array([0.0, 0.0, 0.0, 1.0]))
+    scale = float(np.linalg.norm(err)) / angle
+    out = np.asarray(stiffness, dtype=float).copy()
+    out[3:] *= scale
+    return out
 
 
 @dataclass
@@ -48,6 +66,8 @@ class IterationReport:
     dV_model: float | None  # Eq. 24 along iteration i-1 with its M_xi, C_xi [J]; None at i = 0 and for ILC
     dF_mean: float  # mean over t of |F_t^i - F_t^0| (translational input force, Eq. 8) [N]
     dF_max: float  # max over t of the same [N]
+    dF_reference_mean: float  # mean over t of |K_t (xi_d^i - xi_d^0)_t|: force the reference shift asks [N]
+    dF_reference_max: float  # max over t of the same [N]
     conditions_hold: bool  # Theorem 3.1 (18)-(20), per-DOF reading, at every checked sample
     conditions_hold_coupled: bool  # the same with the full 6x6 matrices (Omega >= 0 sufficient form)
     condition_margins: dict[str, float]  # min over t of g_e1, g_e2, Eq. 20 slack [Ns/m]; share holding
@@ -95,6 +115,7 @@ class LearningCampaign:
         else:
             initial = demonstration.with_values(xi_R)
         self.reference = initial  # the reference the next iteration executes
+        self._first_reference = initial.xi.copy()  # xi_d^0
         self.xi_R = xi_R
         self.dxi_R = demonstration.velocity()
         self.ilc: LinearIlc | None = None
@@ -132,6 +153,8 @@ class LearningCampaign:
                 )
         pos_err = np.linalg.norm(e[:, :3], axis=1)
         dF = np.linalg.norm(rec.force[:, :3] - self._first.force[:, :3], axis=1)
+        shift = executed_reference.xi[:, :3] - self._first_reference[:, :3]
+        dF_ref = np.linalg.norm(g.stiffness[:3] * shift, axis=1)
         per_dof = conditions_along(g, rec.terms, coupled=False)
         coupled = conditions_along(g, rec.terms, coupled=True)
         res = rec.result
@@ -147,6 +170,8 @@ class LearningCampaign:
             dV_model=dV_model,
             dF_mean=float(dF.mean()),
             dF_max=float(dF.max()),
+            dF_reference_mean=float(dF_ref.mean()),
+            dF_reference_max=float(dF_ref.max()),
             conditions_hold=per_dof.holds,
             conditions_hold_coupled=coupled.holds,
             condition_margins={
@@ -182,23 +207,52 @@ class LearningCampaign:
         self.reference = self.reference.with_values(new)
 
     def _design_ilc(self, u0: np.ndarray, rec: ExecutionRecord) -> LinearIlc:
-        """Eq. 36 fitted to iteration 0 (before the first box contact), Eqs. 37-38 per DOF group."""
+        """Eq. 36 from iteration 0 (before the first box contact), Eqs. 37-38 per DOF group.
+
+        Per group (translation, rotation) the task's ``ilc.models`` chooses the source:
+
+        - ``fit``: least squares on iteration 0 (:func:`fit_second_order`), as Paper III did;
+        - ``impedance``: Eq. 36 derived from the impedance behaviour (Eq. 9) of the robot in
+          iteration 0: the stiffness the law realises, its D and the mean diagonal of ``M_xi``
+          along iteration 0 (:func:`impedance_model`). The tasks use it for the rotations, whose
+          motion in the simulated iteration 0 follows the translational accelerations through the
+          off-diagonal ``M_xi`` rather than their own reference, so a SISO fit there is not
+          identified (variance accounted for < 0 over the whole demonstration, or a damping ratio
+          on its lower bound over a short one).
+
+        Both candidates and the variance each accounts for are reported in ``ilc_criterion``.
+        """
         n = len(u0)
         contact = rec.result.first_contact_time
         end = n if contact is None else max(MIN_FIT_SAMPLES, min(n, int(contact / 1e-3)))
         opts = self.task.ilc_options
+        stiffness = realised_stiffness(self.gains.stiffness)
+        inertia = np.mean([np.diag(t.M_xi) for t in rec.terms[: max(1, end // rec.stride)]], axis=0)
         filters: list[IlcFilters] = []
         for name, cols, guess in (
             ("translation", slice(0, 3), SecondOrderModel(3.78, 0.64)),
             ("rotation", slice(3, 6), SecondOrderModel(2.58, 1.44)),
         ):
-            model = fit_second_order(u0[:end, cols], rec.xi[:end, cols], guess=guess)
+            fitted = fit_second_order(u0[:end, cols], rec.xi[:end, cols], guess=guess)
+            physical = impedance_model(
+                float(np.mean(stiffness[cols])), float(np.mean(self.gains.damping[cols])),
+                float(np.mean(inertia[cols])),
+            )
+            source = opts["models"][name]
+            model = fitted if source == "fit" else physical
             f = IlcFilters(model, q_cutoff_hz=opts["q_cutoff_hz"], h_cutoff_hz=opts["h_cutoff_hz"])
             crit = convergence_criterion(f)
             self.ilc_models[name] = model
             self.ilc_criterion[name] = {
                 "omega_n": model.omega_n,
                 "delta": model.delta,
+                "source": source,
+                "fit_omega_n": fitted.omega_n,
+                "fit_delta": fitted.delta,
+                "fit_vaf": variance_accounted_for(fitted, u0[:end, cols], rec.xi[:end, cols]),
+                "impedance_omega_n": physical.omega_n,
+                "impedance_delta": physical.delta,
+                "impedance_vaf": variance_accounted_for(physical, u0[:end, cols], rec.xi[:end, cols]),
                 "eq38_holds": crit.holds,
                 "eq38_worst_ratio": crit.worst_ratio,
                 "fit_samples": end,

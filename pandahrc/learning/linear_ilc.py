@@ -88,6 +88,34 @@ def fit_second_order(
     return SecondOrderModel(float(np.exp(sol.x[0])), float(np.exp(sol.x[1])))
 
 
+def variance_accounted_for(
+    model: SecondOrderModel, inputs: np.ndarray, outputs: np.ndarray, h: float = SAMPLE_PERIOD
+) -> float:
+    """``VAF = 1 - sum (y_model - y)^2 / sum (y - mean y)^2`` over all columns of a DOF group [-].
+
+    1 for a model that explains the output deviations exactly; about 0 (or below) when the
+    group's motion is not driven by its own input, so Eq. 36 is not identified by these data.
+    """
+    u = np.atleast_2d(np.asarray(inputs, dtype=float).T).T
+    y = np.atleast_2d(np.asarray(outputs, dtype=float).T).T
+    dy = y - y[0]
+    sim = np.column_stack([model.response(u[:, j], h) for j in range(u.shape[1])])
+    spread = float(np.sum((dy - dy.mean(axis=0)) ** 2))
+    return 1.0 - float(np.sum((sim - dy) ** 2)) / max(spread, 1e-30)
+
+
+def impedance_model(stiffness: float, damping: float, inertia: float) -> SecondOrderModel:
+    """Eq. 36 from the impedance behaviour (Eq. 9) of one decoupled DOF, ``M s^2 + D s + K``.
+
+    ``omega_n = sqrt(K / M)``, ``delta = D / (2 sqrt(K M))`` (``G_c(0) = 1``). With Paper III's
+    translational K = 150 N/m, D = 50 Ns/m and M = 10.5 kg this is its 3.78 rad/s, 0.63.
+    """
+    if stiffness <= 0 or damping <= 0 or inertia <= 0:
+        raise ValueError("impedance model needs K, D, M > 0")
+    omega_n = float(np.sqrt(stiffness / inertia))
+    return SecondOrderModel(omega_n, float(damping / (2.0 * np.sqrt(stiffness * inertia))))
+
+
 def _apply_noncausal(coeffs: dict[int, float], x: np.ndarray) -> np.ndarray:
     """``y[k] = sum_j c_j x[k + j]`` with the signal held constant beyond both ends."""
     lead = max(max(coeffs), 0)

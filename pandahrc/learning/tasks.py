@@ -322,11 +322,20 @@ class Task:
         )
 
     @property
-    def ilc_options(self) -> dict[str, float]:
+    def ilc_options(self) -> dict[str, Any]:
+        """``q_cutoff_hz``, ``h_cutoff_hz`` and ``models`` (per DOF group: ``fit`` or ``impedance``)."""
         ilc = self.spec.get("ilc") or {}
+        models = {"translation": "fit", "rotation": "fit", **(ilc.get("models") or {})}
+        for group, source in models.items():
+            if group not in ("translation", "rotation") or source not in ("fit", "impedance"):
+                raise TaskError(
+                    f"task {self.name!r}: ilc.models maps translation/rotation to fit or impedance, "
+                    f"got {group}: {source}"
+                )
         return {
             "q_cutoff_hz": float(ilc.get("q_cutoff_hz", 50.0)),
             "h_cutoff_hz": float(ilc.get("h_cutoff_hz", 1.0)),
+            "models": models,
         }
 
     @property
@@ -392,6 +401,7 @@ def load_task(name_or_path: str | Path, dof: int | None = None) -> Task:
         raise TaskError(f"{path}: dof must be 6 (joint 7 held) or 7 (null-space posture), got {use_dof}")
     task = Task(name=str(spec.get("name", path.stem)), kind=kind, spec=spec, dof=use_dof)
     task.hole  # noqa: B018 - validate the hole block now
+    task.ilc_options  # noqa: B018 - and the ILC options
     if kind == "snap_fit":
         DetentParameters.from_mapping(spec.get("latch") or {})
     return task
