@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -158,3 +160,14 @@ def test_realised_stiffness_is_what_the_impedance_law_exerts() -> None:
     np.testing.assert_allclose(out.force[:3], k[:3] * dp, rtol=1e-9)
     np.testing.assert_allclose(out.force[3:], k[3:] * angle * axis, rtol=1e-3, atol=1e-9)  # small-angle
     assert k[3] == pytest.approx(7.5, rel=1e-6)  # the quaternion vector part: K / 2 per radian
+
+
+def test_task_ilc_model_sources_are_validated(tmp_path: Path) -> None:
+    from pandahrc.learning.tasks import TaskError, load_task
+
+    opts = load_task("peg_in_hole").ilc_options
+    assert opts["models"] == {"translation": "fit", "rotation": "impedance"}
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("extends: peg_in_hole\nilc: {models: {rotation: guess}}\n")
+    with pytest.raises(TaskError, match="ilc.models"):
+        load_task(bad)
