@@ -3,7 +3,7 @@
 # R = 2.5 / 0.92) or the linear ILC baseline.
 # Clearance: the paper says only "slightly larger" than the peg. 2.5 mm per side is the tightest
 # of 2.5 / 2.0 / 1.5 mm at which the IRLC-learned reference keeps completing at every later
-# iteration (seeds 0-2: 21/21, 18/21, 6/21 iterations after the first completion): the simulated
+# iteration (seeds 0-2: 21/21, 17/21, 6/21 iterations after the first completion): the simulated
 # robot's non-repeatable stiction scatters the peg tip by ~1 mm (std) at entry with K = 150 N/m.
 # Iteration 0 lands 3.7-4.9 mm off the axis (seeds 0-2, 10-13) and hits the box. Tighter
 # holes did not change the first completing iteration of either method (IRLC 2, ILC 1).
