@@ -31,6 +31,7 @@ import numpy as np
 import proxsuite
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+MAX_INNER_ITERATIONS = 200  # per outer iteration (proxsuite default 1500)
 _LOWER = -1e20  # proxsuite's one-sided rows: l = -inf
 
 
@@ -83,6 +84,10 @@ class WarmStartedQP:
         s.eps_abs = eps_abs
         s.eps_rel = 0.0
         s.max_iter = max_iter
+        # bound the worst step: proxsuite's default allows 1500 inner iterations per outer one,
+        # which on a badly scaled problem stalled a 1 kHz filter for seconds; these problems need
+        # a handful, and a capped failure ends in the counted fallback instead
+        s.max_iter_in = MAX_INNER_ITERATIONS
         s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         if self.check_duality_gap:
             s.check_duality_gap = True
