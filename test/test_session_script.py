@@ -65,6 +65,7 @@ def test_whole_session_sequence():
     assert [a.kind for a in acts] == ["release"] and s.phase == Phase.RELEASED
     acts = s.step(3.95, p, DOWN, QUAT, 0)
     assert [a.kind for a in acts] == ["task_gains"] and s.phase == Phase.DONE
+    assert s.log.phases == [(2.5, "HOLD"), (2.7, "GUIDE"), (3.8, "RELEASED"), (3.95, "DONE")]
 
 
 def test_tip_error_uses_the_hand_axis():

@@ -41,7 +41,7 @@ from pandahrc.ros import topics
 from pandahrc.ros.conventions import MessageRejected, ns_to_stamp, pose_vectors, stamp_to_ns
 from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_array
 from pandahrc.session.log import SessionLog
-from pandahrc.session.script import Action, Phase, TeachScript, TeachScriptSettings
+from pandahrc.session.script import Action, TeachScript, TeachScriptSettings
 
 PARAMETERS = (
     ParameterSpec("script", "", "the session script (YAML text)", read_only=True),
@@ -76,7 +76,6 @@ class TeachSupervisorNode(Node):
         self._q: np.ndarray | None = None
         self._t = 0.0
         self._started = False
-        self._phase = Phase.TASK
         ctrl, flt, clf, op = (str(v[k]) for k in ("controller", "safety_filter", "classifier", "operator"))
         self.pub_ref = self.create_publisher(Path, f"/{ctrl}/reference_trajectory", 10)
         self.pub_engage = self.create_publisher(PointStamped, f"/{op}/engage", 10)
@@ -126,9 +125,6 @@ class TeachSupervisorNode(Node):
         R = matrix_from_quat(quat)
         for action in self.script.step(t, p, R, quat, self._contact):
             self._do(action, t)
-        if self.script.phase != self._phase:
-            self._phase = self.script.phase
-            self.log.phases.append((t, self._phase.name))
         recording = self.script.log.cooperation_at is not None and self.script.log.release_at is None
         if recording:
             if not self.log.demo_t and self._q is not None:

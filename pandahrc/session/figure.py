@@ -24,6 +24,7 @@ def _phase_spans(phases: list[tuple[float, str]], t_end: float) -> list[tuple[fl
 def draw_session_figure(
     got: dict[str, Any],
     log: Any,
+    phases: list[tuple[float, str]],
     obstacles: list[dict[str, Any]],
     hole_xy: Any,
     irlc_reports: list[Any],
@@ -37,7 +38,7 @@ def draw_session_figure(
 
     t, pose = got["pose_t"], got["pose"]
     t_end = float(t[-1]) if len(t) else 1.0
-    spans = _phase_spans(log.phases, t_end)
+    spans = _phase_spans(phases, t_end)
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
     ax = axes[0, 0]
     for a, b, name in spans:

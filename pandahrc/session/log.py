@@ -18,7 +18,6 @@ class SessionLog:
     demo_p: list[np.ndarray] = field(default_factory=list)
     demo_quat: list[np.ndarray] = field(default_factory=list)
     demo_q0: np.ndarray | None = None  # q at the first demonstration sample [rad]
-    phases: list[tuple[float, str]] = field(default_factory=list)  # (t, phase entered)
     gain_changes: list[tuple[float, str, bool]] = field(default_factory=list)  # t, which, accepted
 
     def safety_matrix(self) -> tuple[np.ndarray, dict[str, int], int]:

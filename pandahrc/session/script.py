@@ -122,6 +122,7 @@ class ScriptLog:
     release_at: float | None = None
     done_at: float | None = None
     corrections: list[float] = field(default_factory=list)  # tip error [m] at each correction
+    phases: list[tuple[float, str]] = field(default_factory=list)  # (t, phase entered) after TASK
     gave_up: str | None = None
 
 
@@ -139,6 +140,10 @@ class TeachScript:
         self._released_at: float | None = None
         self._last: tuple[float, np.ndarray] | None = None
         self._speed = 0.0  # EE speed, first-order filtered (10 ms) [m/s]
+
+    def _enter(self, phase: Phase, t: float) -> None:
+        self.phase = phase
+        self.log.phases.append((t, phase.name))
 
     def task_reference(self, start: np.ndarray, t_start: float) -> list[tuple[float, np.ndarray]]:
         """The task trajectory sampled every 10 ms: minimum-jerk segments through the way points."""
@@ -175,13 +180,13 @@ class TeachScript:
         if self.phase == Phase.TASK:
             if contact == COLL:
                 self.log.collision_at = t
-                self.phase = Phase.HOLD
+                self._enter(Phase.HOLD, t)
                 actions.append(Action("hold", position.copy(), orientation.copy()))
         elif self.phase == Phase.HOLD:
             assert self.log.collision_at is not None
             if t >= self.log.collision_at + self.s.grab_delay:
                 self.log.grab_decision_at = t
-                self.phase = Phase.GUIDE
+                self._enter(Phase.GUIDE, t)
                 self._index, self._since = 0, t
                 actions.append(Action("engage", self._target()))
         elif self.phase == Phase.GUIDE:
@@ -190,7 +195,7 @@ class TeachScript:
             assert self._released_at is not None
             if t >= self._released_at + self.s.settle:
                 self.log.done_at = t
-                self.phase = Phase.DONE
+                self._enter(Phase.DONE, t)
                 actions.append(Action("task_gains", position.copy(), orientation.copy()))
         return actions
 
@@ -203,7 +208,7 @@ class TeachScript:
             elif t > (self.log.grab_decision_at or t) + self.s.guidance_timeout:
                 self.log.gave_up = "no cooperation label within guidance_timeout"
                 self._released_at = t
-                self.phase = Phase.RELEASED
+                self._enter(Phase.RELEASED, t)
                 return [Action("release")]
         wp = self.s.guidance[self._index]
         if t < self._since + wp.hold:
@@ -227,6 +232,6 @@ class TeachScript:
         else:
             self._released_at = t
             self.log.release_at = t
-            self.phase = Phase.RELEASED
+            self._enter(Phase.RELEASED, t)
             actions.append(Action("release"))
         return actions

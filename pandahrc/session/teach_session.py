@@ -44,8 +44,6 @@ from pandahrc.scenarios.loader import config_dir
 from pandahrc.session.figure import draw_session_figure
 from pandahrc.session.log import SessionLog
 
-CLASSIFIER_STATES = {0: "FREE", 1: "COLL", 2: "COOP"}
-
 
 def _sphere(obj: dict[str, Any]) -> list[float]:
     return [float(x) for x in obj["pos"]] + [float(obj["size"][0])]
@@ -292,7 +290,7 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
             {k: e.get(k) for k in ("message", "label", "detection_time", "delay", "directions")}
             for e in log.events
         ],
-        "phases": [{"t": t, "phase": p} for t, p in log.phases],
+        "phases": [{"t": t, "phase": p} for t, p in script.phases],
     }
     sim_total = chain.sim_duration
     irlc_reports: list[Any] = []
@@ -326,7 +324,8 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
         report_dir = out / "report"
         report_dir.mkdir(parents=True, exist_ok=True)
         draw_session_figure(
-            got, log, obstacles, task.hole.center, irlc_reports, report_dir / "teach_session.png"
+            got, log, script.phases, obstacles, task.hole.center, irlc_reports,
+            report_dir / "teach_session.png",
         )
         extra["figure"] = str(report_dir / "teach_session.png")
         extra["video"] = _video(spec, scene, got, out / "teach_session.gif", ctx.progress)
