@@ -76,6 +76,8 @@ class Classification(NamedTuple):
     a2: bool  # Eq. 6 (paper) or c >= cos_collision (robust): collision test true
     cos_opposition: float  # c = -u_dFc . u_v in [-1, 1], dFc = F(t_det) - F(t_c) (nan at rest)
     lever_arm: float  # |dM| / |dFc|: lower bound of the contact's distance from the TCP [m] (nan: unknown)
+    reason: str = ""  # what decided the label (see ContactClassifier.classify)
+    stop_rate: float = float("nan")  # robust mode's stop test: deceleration / speed after t_c [1/s]
 
 
 def _unit(x: np.ndarray) -> np.ndarray | None:
@@ -124,10 +126,25 @@ class ContactClassifier:
             at_tool = not (lever > p.tool_radius)  # nan (no moment measured) passes
             a2 = bool(np.isfinite(cos) and cos >= p.cos_collision and at_tool)
             label = ContactLabel.COLLISION if a2 else ContactLabel.COOPERATION
+            reason = "angle+tool" if a2 else ("rest" if not np.isfinite(cos) else
+                                              "angle" if cos < p.cos_collision else "lever")
         else:
             a2 = bool(qnorm < p.gamma)
             if a1:
-                label = ContactLabel.COOPERATION
+                label, reason = ContactLabel.COOPERATION, "a1"
             else:
                 label = ContactLabel.COLLISION if a2 else ContactLabel.COOPERATION
-        return Classification(label, a1, a1_axes, quotient, qnorm, a2, cos, lever)
+                reason = "eq6" if a2 else "not eq6"
+        return Classification(label, a1, a1_axes, quotient, qnorm, a2, cos, lever, reason)
+
+    def stop_test(self, result: Classification, rate: float) -> Classification:
+        """Robust mode: a collision label stands only if the EE was stopped (``rate >= stop_rate``).
+
+        ``rate`` from :func:`pandahrc.contact.evidence.stopping_rate` over the whole stop window
+        (or as soon as it reaches the threshold).
+        """
+        if result.label != ContactLabel.COLLISION:
+            return result._replace(stop_rate=rate)
+        if rate >= self.params.stop_rate:
+            return result._replace(stop_rate=rate, reason="angle+tool+stop")
+        return result._replace(label=ContactLabel.COOPERATION, stop_rate=rate, reason="no stop")

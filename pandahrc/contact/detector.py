@@ -19,8 +19,8 @@ from typing import NamedTuple
 import numpy as np
 
 from pandahrc.contact.classifier import ContactSnapshot
+from pandahrc.contact.evidence import history_capacity, take_snapshot
 from pandahrc.contact.history import SignalHistory
-from pandahrc.contact.onset import find_onset, forward_rate
 from pandahrc.contact.parameters import ContactParameters
 from pandahrc.contact.spectrum import NaiveSpectrum, SlidingDFT
 from pandahrc.contact.state_machine import ContactEvent, ContactState, ContactStateMachine
@@ -46,8 +46,7 @@ class ContactDetector:
     def _build(self) -> None:
         p = self.params
         self.spectrum = NaiveSpectrum.from_parameters(p) if self.naive else SlidingDFT.from_parameters(p)
-        self.history = SignalHistory(max(p.N, p.samples(p.onset_lookback)) + 1)
-        self._has_moment = False
+        self.history = SignalHistory(history_capacity(p))
 
     @property
     def state(self) -> ContactState:
@@ -86,23 +85,9 @@ class ContactDetector:
         moment: np.ndarray | None = None,
     ) -> DetectorOutput:
         """As :meth:`step` with ``F_w`` computed elsewhere (replaying recorded spectra when tuning)."""
-        if moment is not None:
-            self._has_moment = True
         self.history.push(time_ns, force, velocity, moment)
-        event = self.machine.step(time_ns, spectrum, self._snapshot)
+        event = self.machine.step(time_ns, spectrum, self._snapshot, self.history)
         return DetectorOutput(self.machine.state, spectrum, event)
 
     def _snapshot(self, axes: np.ndarray, search_axis: int) -> ContactSnapshot:
-        p = self.params
-        times, force, velocity, moment = self.history.recent(p.samples(min(p.onset_lookback, p.N * p.h)) + 1)
-        onset = find_onset(force[:, search_axis], p.onset_tolerance, p.samples(p.derivative_window))
-        k = onset.index
-        rate = forward_rate(force, k, p.samples(p.derivative_window), p.h)
-        return ContactSnapshot(
-            contact_time_ns=int(times[k]),
-            force_rate=rate,
-            force_change=force[-1] - force[k],
-            velocity=velocity[k].copy(),
-            triggered=axes.copy(),
-            moment_change=(moment[-1] - moment[k]) if self._has_moment else None,
-        )
+        return take_snapshot(self.params, self.history, axes, search_axis)

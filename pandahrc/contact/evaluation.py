@@ -30,7 +30,8 @@ import numpy as np
 
 from pandahrc.contact.classifier import ContactLabel, ContactSnapshot
 from pandahrc.contact.episode import EpisodeRecord, TruthEvent
-from pandahrc.contact.onset import find_onset, forward_rate
+from pandahrc.contact.evidence import history_capacity, take_snapshot
+from pandahrc.contact.history import RecordedSignals
 from pandahrc.contact.parameters import ContactParameters
 from pandahrc.contact.spectrum import SlidingDFT
 from pandahrc.contact.state_machine import ContactEvent, ContactState, ContactStateMachine
@@ -57,31 +58,19 @@ def replay(
     F_w = record_spectrum(record, params) if spectrum is None else spectrum
     machine = ContactStateMachine(params)
     above_any = (F_w > params.F_th).any(axis=1)
-    history = max(params.N, params.samples(params.onset_lookback)) + 1
-    lookback = min(params.samples(min(params.onset_lookback, params.N * params.h)) + 1, history)
-    flat = params.samples(params.derivative_window)
-    force, velocity, times, moment = record.force, record.velocity, record.time_ns, record.moment
+    signals = RecordedSignals(record.time_ns, record.force, record.velocity, record.moment,
+                              history_capacity(params))
+    times = record.time_ns
     events: list[ContactEvent] = []
-    k = 0
 
     def snapshot(axes: np.ndarray, axis: int) -> ContactSnapshot:
-        lo = max(0, k + 1 - lookback)
-        seg = force[lo : k + 1]
-        onset = find_onset(seg[:, axis], params.onset_tolerance, flat)
-        i = onset.index
-        return ContactSnapshot(
-            contact_time_ns=int(times[lo + i]),
-            force_rate=forward_rate(seg, i, flat, params.h),
-            force_change=seg[-1] - seg[i],
-            velocity=velocity[lo + i].copy(),
-            triggered=axes.copy(),
-            moment_change=None if moment is None else moment[k] - moment[lo + i],
-        )
+        return take_snapshot(params, signals, axes, axis)
 
     for k in range(len(times)):
-        if machine.state == ContactState.FREE and not above_any[k]:
+        if machine.state == ContactState.FREE and not above_any[k] and not machine.pending:
             continue
-        event = machine.step(int(times[k]), F_w[k], snapshot)
+        signals.index = k
+        event = machine.step(int(times[k]), F_w[k], snapshot, signals)
         if event is not None:
             events.append(event)
     return events

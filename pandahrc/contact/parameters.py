@@ -41,6 +41,13 @@ class ContactParameters:
     release_hold: float = 0.05  # robust mode: F_w <= F_th this long = the direction has stopped [s]
     merge_window: float = 0.02  # robust mode: a new direction with an onset this close joins the last [s]
     tool_radius: float = 0.05  # robust mode: obstacle contacts lie this close to the TCP (fingers 37 mm) [m]
+    stop_window: float = 0.02  # robust mode: a collision stops the EE within this after t_c [s]
+    stop_rate: float = 10.0  # robust mode: ... at a deceleration >= this x its speed; 0 = no stop test [1/s]
+    stop_difference: float = 0.005  # robust mode: velocity difference giving the deceleration [s]
+    rearm_settle: float = 0.2  # robust mode: re-arm tests start this long after a collision label [s]
+    energy_window: float = 0.1  # robust mode: window of the external energy test [s]
+    energy_threshold: float = 0.005  # robust mode: energy a static obstacle cannot give; 0 = off [J]
+    moment_threshold: float = 0.3  # robust mode: off-tool moment change; 0 = off [Nm]
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -129,6 +136,14 @@ class ContactParameters:
             reasons.append(f"tool_radius = {self.tool_radius} m must be > 0")
         if self.merge_window < 0:
             reasons.append(f"merge_window = {self.merge_window} s must be >= 0")
+        for name in ("stop_rate", "energy_threshold", "moment_threshold"):
+            if getattr(self, name) < 0:
+                reasons.append(f"{name} = {getattr(self, name)} must be >= 0 (0 switches the test off)")
+        if self.rearm_settle < 0:
+            reasons.append(f"rearm_settle = {self.rearm_settle} s must be >= 0")
+        for name in ("stop_window", "stop_difference", "energy_window"):
+            if getattr(self, name) < self.h:
+                reasons.append(f"{name} = {getattr(self, name)} s must be at least one sample")
         if not -1.0 <= self.cos_collision <= 1.0:
             reasons.append(f"cos_collision = {self.cos_collision} must be in [-1, 1]")
         return reasons

@@ -31,12 +31,14 @@ change yields a :class:`ContactEvent`.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
 
 from pandahrc.contact.classifier import Classification, ContactClassifier, ContactLabel, ContactSnapshot
+from pandahrc.contact.evidence import Signals, latest_wrench, off_tool_moment, stopping_rate, window_energy
 from pandahrc.contact.parameters import ContactParameters
 
 AXES = ("x", "y", "z")
@@ -77,6 +79,16 @@ SnapshotFn = Callable[[np.ndarray, int], ContactSnapshot]
 """``snapshot(triggered_axes, search_axis)``: the backward search and the classifier's inputs."""
 
 
+@dataclass
+class _Pending:
+    """A robust-mode contact classified collision by the angle and tool tests, waiting for the stop test."""
+
+    previous: ContactState
+    axes: np.ndarray
+    snapshot: ContactSnapshot
+    result: Classification
+
+
 class ContactStateMachine:
     """Algorithm 1; :meth:`step` once per sample with the band amplitudes."""
 
@@ -95,22 +107,42 @@ class ContactStateMachine:
         self.active = np.zeros(3, dtype=bool)  # active collision directions
         self._below = np.zeros(3, dtype=np.int64)  # consecutive samples with F_w <= F_th, per axis
         self._last_onset_ns: int | None = None  # contact time of the last classification
+        self._pending: _Pending | None = None  # robust: a collision label waiting for the stop test
+        self._rearm_from_ns: int | None = None  # robust: the re-arm tests run from this time in COLL
+        self._baseline: tuple[np.ndarray, np.ndarray | None] | None = None  # robust: wrench at re-arm start
 
-    def step(self, time_ns: int, spectrum: np.ndarray, snapshot: SnapshotFn) -> ContactEvent | None:
+    @property
+    def pending(self) -> bool:
+        """Robust mode: a detected contact is waiting for the stop test (the state is not changed yet)."""
+        return self._pending is not None
+
+    def step(
+        self, time_ns: int, spectrum: np.ndarray, snapshot: SnapshotFn, signals: Signals | None = None
+    ) -> ContactEvent | None:
+        """One sample; ``signals`` (recent wrench and velocity) enables the robust stop/re-arm tests."""
         spectrum = np.asarray(spectrum, dtype=float)
         above = spectrum > self.params.F_th
         self._below = np.where(above, 0, self._below + 1)
         stopped = self._below >= self.params.hold_samples  # "stopped violating" (paper: below now)
         previous = self.state
+        if self._pending is not None:
+            assert signals is not None
+            new = above & ~self.active if self.state == ContactState.COLL else above
+            self._pending.axes |= new  # crossings while waiting: the same contact on more axes
+            if self.state == ContactState.COLL:
+                self.active &= ~stopped
+            return self._resolve(time_ns, spectrum, signals)
         if self.state == ContactState.FREE:
             if above.any():
-                return self._classify(time_ns, spectrum, above, snapshot, previous)
+                return self._classify(time_ns, spectrum, above, snapshot, previous, signals)
             return None
         if self.state == ContactState.COLL:
             new = above & ~self.active
             event = None
             if new.any():
-                event = self._classify(time_ns, spectrum, new, snapshot, previous)
+                event = self._classify(time_ns, spectrum, new, snapshot, previous, signals)
+            elif signals is not None:
+                event = self._rearm(time_ns, spectrum, snapshot, signals)
             if self.state == ContactState.COLL:
                 self.active &= ~stopped  # L. 13: drop directions that stopped violating
             return event
@@ -127,6 +159,7 @@ class ContactStateMachine:
         axes: np.ndarray,
         snapshot: SnapshotFn,
         previous: ContactState,
+        signals: Signals | None,
     ) -> ContactEvent | None:
         search_axis = int(np.argmax(np.where(axes, spectrum, -np.inf)))
         snap = snapshot(axes, search_axis)
@@ -141,11 +174,74 @@ class ContactStateMachine:
             return None
         result = self.classifier.classify(snap)
         self._last_onset_ns = snap.contact_time_ns
+        p = self.params
+        waits = p.mode == "robust" and p.stop_rate > 0 and signals is not None
+        if waits and result.label == ContactLabel.COLLISION:
+            self._pending = _Pending(previous, axes.copy(), snap, result)
+            return self._resolve(time_ns, spectrum, signals)
+        return self._decide(time_ns, spectrum, previous, axes, snap, result)
+
+    def _resolve(self, time_ns: int, spectrum: np.ndarray, signals: Signals) -> ContactEvent | None:
+        """Robust mode: the stop test of the pending contact, decided once stopped or at the window's end."""
+        pending = self._pending
+        assert pending is not None
+        rate, complete = stopping_rate(self.params, signals, pending.snapshot.contact_time_ns)
+        if not (rate >= self.params.stop_rate or complete):
+            return None
+        self._pending = None
+        result = self.classifier.stop_test(pending.result, rate)
+        return self._decide(time_ns, spectrum, pending.previous, pending.axes, pending.snapshot, result)
+
+    def _decide(
+        self,
+        time_ns: int,
+        spectrum: np.ndarray,
+        previous: ContactState,
+        axes: np.ndarray,
+        snap: ContactSnapshot,
+        result: Classification,
+    ) -> ContactEvent:
         if result.label == ContactLabel.COLLISION:
             self.state = ContactState.COLL
             self.active = self.active | axes
+            if self.params.mode == "robust":
+                self._rearm_from_ns = time_ns + int(round(self.params.rearm_settle * 1e9))
+                self._baseline = None
         else:
             self.state = ContactState.COOP
             self.active = np.zeros(3, dtype=bool)
+            self._rearm_from_ns, self._baseline = None, None
         return ContactEvent(previous, self.state, time_ns, snap.contact_time_ns, axes.copy(), spectrum.copy(),
                             result, snap)
+
+    def _rearm(
+        self, time_ns: int, spectrum: np.ndarray, snapshot: SnapshotFn, signals: Signals
+    ) -> ContactEvent | None:
+        """Robust mode, COLL after ``rearm_settle``: a new contact on the active axes (module doc)."""
+        p = self.params
+        if self._rearm_from_ns is None or time_ns < self._rearm_from_ns:
+            return None
+        force, moment = latest_wrench(signals)
+        if self._baseline is None:
+            self._baseline = (force, moment)
+            return None
+        base_force, base_moment = self._baseline
+        trigger = None
+        if p.energy_threshold > 0 and window_energy(p, signals) > p.energy_threshold:
+            trigger = "energy"
+        elif (
+            p.moment_threshold > 0
+            and moment is not None
+            and base_moment is not None
+            and off_tool_moment(force - base_force, moment - base_moment, p.tool_radius) > p.moment_threshold
+        ):
+            trigger = "moment"
+        if trigger is None:
+            return None
+        axis = int(np.argmax(np.abs(force - base_force)))
+        axes = np.zeros(3, dtype=bool)
+        axes[axis] = True
+        snap = snapshot(axes, axis)
+        self._last_onset_ns = snap.contact_time_ns
+        result = self.classifier.classify(snap)._replace(label=ContactLabel.COOPERATION, reason=trigger)
+        return self._decide(time_ns, spectrum, ContactState.COLL, axes, snap, result)
