@@ -148,15 +148,27 @@ def collision_episode():
     return rec
 
 
-def test_replay_equals_the_live_detector(collision_episode):
-    rec = collision_episode
+@pytest.fixture(scope="module")
+def coop_collision_episode():
+    from pandahrc.contact.campaign import make_world
+    from pandahrc.operator.profile import load_profiles
+
+    world = make_world(load_setup())
+    spec = EpisodeSpec("coop_collision", "top", 0, seed=1, profile="operator_2", duration=3.4)
+    return run_episode(world, spec, load_profiles(None))
+
+
+@pytest.mark.parametrize("episode", ["collision_episode", "coop_collision_episode"])
+def test_replay_equals_the_live_detector(episode, request):
+    rec = request.getfixturevalue(episode)
     assert rec.truth and rec.truth[0].label == "collision"
+    reasons = set()
     for mode in ("paper", "robust"):
         p = ContactParameters(F_th=0.1, mode=mode, cos_collision=0.7)
         det = ContactDetector(p)
         live = []
         for k in range(len(rec.time_ns)):
-            out = det.step(int(rec.time_ns[k]), rec.force[k], rec.velocity[k])
+            out = det.step(int(rec.time_ns[k]), rec.force[k], rec.velocity[k], rec.moment[k])
             if out.event is not None:
                 live.append(out.event)
         offline = replay(rec, p)
@@ -165,6 +177,13 @@ def test_replay_equals_the_live_detector(collision_episode):
             assert (a.previous, a.state, a.detection_time_ns, a.contact_time_ns) == (
                 b.previous, b.state, b.detection_time_ns, b.contact_time_ns)
             np.testing.assert_array_equal(a.directions, b.directions)
+            if a.classification is not None:
+                assert a.classification.reason == b.classification.reason
+                np.testing.assert_equal(a.classification.stop_rate, b.classification.stop_rate)
+                reasons.add(a.classification.reason)
+    assert "angle+tool+stop" in reasons  # robust: the impact passed the stop test
+    if episode == "coop_collision_episode":
+        assert "moment" in reasons  # robust: the hand on link 7 re-armed the collided machine
 
 
 def test_peg_collision_scenario_reports_its_metrics():

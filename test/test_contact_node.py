@@ -85,6 +85,7 @@ def test_classifier_chain_on_dds(ros):
         assert values["label"] == "cooperation"
         assert float(values["detection_time"]) >= op.operator.grip_onset
         assert float(values["contact_time"]) <= float(values["detection_time"])
+        assert values["reason"] in ("a1", "not eq6")  # paper mode: what decided the label
 
         # only embedded-sensor topics, nothing under /ground_truth
         subs = {name for name, _ in clf.get_subscriber_names_and_types_by_node("contact_classifier", "/")}
@@ -102,11 +103,16 @@ def test_classifier_chain_on_dds(ros):
             (Parameter("N", value=1), ">= 2"),
             (Parameter("F_th", value=float("nan")), "finite"),
             (Parameter("mode", value="magic"), "one of"),
+            (Parameter("rise_lag", value=0.5), "must not exceed rearm_settle"),
+            (Parameter("stop_rate", value=-1.0), "must be in [0.0"),
         ):
             result = _set(tester, ex, [bad])
             assert not result.successful, bad.name
             assert reason in result.reason, result.reason
         assert clf.detector.params == before
+        ok = _set(tester, ex, [Parameter("mode", value="robust"), Parameter("stop_rate", value=14.0)])
+        assert ok.successful, ok.reason
+        assert (clf.detector.params.mode, clf.detector.params.stop_rate) == ("robust", 14.0)
         # N = 100 makes w_min = 10 Hz exactly 1/(N h): accepted, the window restarts
         ok = _set(tester, ex, [Parameter("N", value=100)])
         assert ok.successful, ok.reason

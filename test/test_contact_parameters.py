@@ -37,6 +37,14 @@ def test_defaults_are_paper_values_and_valid():
         ({"onset_tolerance": -0.1}, "onset_tolerance"),
         ({"release_hold": -1.0}, "release_hold"),
         ({"tool_radius": 0.0}, "tool_radius = 0.0 m must be > 0"),
+        ({"stop_rate": -1.0}, "stop_rate = -1.0 must be >= 0 (0 switches the test off)"),
+        ({"energy_threshold": -0.1}, "energy_threshold = -0.1 must be >= 0"),
+        ({"moment_threshold": -0.1}, "moment_threshold = -0.1 must be >= 0"),
+        ({"rise_factor": -2.0}, "rise_factor = -2.0 must be >= 0"),
+        ({"stop_window": 1e-4}, "stop_window = 0.0001 s must be at least one sample"),
+        ({"energy_window": 0.0}, "energy_window = 0.0 s must be at least one sample"),
+        ({"rise_lag": 0.5}, "rise_lag = 0.5 s must not exceed rearm_settle = 0.2 s"),
+        ({"rearm_settle": -1.0}, "rearm_settle = -1.0 s must be >= 0"),
     ],
 )
 def test_each_rule_gives_its_reason(changes, needle):

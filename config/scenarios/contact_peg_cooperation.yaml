@@ -22,7 +22,7 @@ params:                    # pandahrc.contact.ContactParameters
   F_th: 0.08
   gamma: 6.2
   mode: robust
-  cos_collision: 0.0
+  cos_collision: 0.5       # robust: the force change opposes the motion within 60 deg (fixed; not tuned)
   tool_radius: 0.05        # fingers reach 37 mm from the TCP
 impedance:                 # Paper II Sec. 3.1: K = 150 N/m, 10 Nm/rad, D = 2 sqrt(K)
   stiffness: [150, 150, 150, 10, 10, 10]

@@ -156,8 +156,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 def _print(summary: dict[str, Any]) -> None:
     for mode, m in summary["methods"].items():
         p = m["parameters"]
-        print(f"[{mode}] F_th={p['F_th']} gamma={p['gamma']} cos_collision={p['cos_collision']}  "
-              f"events {m['events']}")
+        tuned = f"gamma={p['gamma']}" if mode == "paper" else (
+            f"stop_rate={p['stop_rate']} cos_collision={p['cos_collision']}")
+        print(f"[{mode}] F_th={p['F_th']} {tuned}  events {m['events']}")
         print(f"  accuracy {m['accuracy']:.3f}  specificity {m['specificity']:.3f}  sensitivity "
               f"{m['sensitivity']:.3f}  detection rate {m['detection_rate']:.3f}  false detections "
               f"{m['false_detections']}")
@@ -197,7 +198,7 @@ def register(bench_subparsers: Any) -> None:
     p.add_argument("--method", choices=MODES, default="paper", help="mode reported at the top level")
     p.add_argument("--scenario", default=None,
                    help=f"scenario YAML with task/scene/plant/params (default {DEFAULT_SETUP})")
-    p.add_argument("--no-tune", action="store_true", help="keep the scenario's F_th/gamma/cos_collision")
+    p.add_argument("--no-tune", action="store_true", help="keep the scenario's F_th/gamma/stop_rate")
     p.add_argument("--jobs", type=int, default=1, help="simulation worker processes")
     p.add_argument("--timing-samples", type=int, default=10000, help="detector steps timed per variant")
     p.add_argument("--episodes-json", default=None, help="also write per-episode specs and truth here")

@@ -48,6 +48,8 @@ class ContactParameters:
     energy_window: float = 0.1  # robust mode: window of the external energy test [s]
     energy_threshold: float = 0.005  # robust mode: energy a static obstacle cannot give; 0 = off [J]
     moment_threshold: float = 0.3  # robust mode: off-tool moment change; 0 = off [Nm]
+    rise_factor: float = 3.0  # robust mode: F_w of an active axis over this x its value rise_lag ago; 0 = off
+    rise_lag: float = 0.05  # robust mode: ... (at most rearm_settle) [s]
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -141,7 +143,12 @@ class ContactParameters:
                 reasons.append(f"{name} = {getattr(self, name)} must be >= 0 (0 switches the test off)")
         if self.rearm_settle < 0:
             reasons.append(f"rearm_settle = {self.rearm_settle} s must be >= 0")
-        for name in ("stop_window", "stop_difference", "energy_window"):
+        if self.rise_factor < 0:
+            reasons.append(f"rise_factor = {self.rise_factor} must be >= 0 (0 switches the test off)")
+        if self.rise_lag > self.rearm_settle:
+            reasons.append(f"rise_lag = {self.rise_lag} s must not exceed rearm_settle = "
+                           f"{self.rearm_settle} s (the lagged amplitudes must belong to the collision)")
+        for name in ("stop_window", "stop_difference", "energy_window", "rise_lag"):
             if getattr(self, name) < self.h:
                 reasons.append(f"{name} = {getattr(self, name)} s must be at least one sample")
         if not -1.0 <= self.cos_collision <= 1.0:

@@ -30,6 +30,7 @@ change yields a :class:`ContactEvent`.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
@@ -100,6 +101,7 @@ class ContactStateMachine:
     def set_parameters(self, params: ContactParameters) -> None:
         self.params = params
         self.classifier.params = params
+        self._lagged = deque(self._lagged, maxlen=params.samples(params.rise_lag) + 1)
 
     def reset(self) -> None:
         """Back to FREE with no active collision directions."""
@@ -110,6 +112,7 @@ class ContactStateMachine:
         self._pending: _Pending | None = None  # robust: a collision label waiting for the stop test
         self._rearm_from_ns: int | None = None  # robust: the re-arm tests run from this time in COLL
         self._baseline: tuple[np.ndarray, np.ndarray | None] | None = None  # robust: wrench at re-arm start
+        self._lagged: deque[np.ndarray] = deque(maxlen=self.params.samples(self.params.rise_lag) + 1)
 
     @property
     def pending(self) -> bool:
@@ -137,6 +140,7 @@ class ContactStateMachine:
                 return self._classify(time_ns, spectrum, above, snapshot, previous, signals)
             return None
         if self.state == ContactState.COLL:
+            self._lagged.append(spectrum)
             new = above & ~self.active
             event = None
             if new.any():
@@ -211,6 +215,8 @@ class ContactStateMachine:
             self.state = ContactState.COOP
             self.active = np.zeros(3, dtype=bool)
             self._rearm_from_ns, self._baseline = None, None
+            if self.params.mode == "robust":
+                self._below[:] = 0  # "stopped" counts from the cooperation's start (re-arms: no band rise)
         return ContactEvent(previous, self.state, time_ns, snap.contact_time_ns, axes.copy(), spectrum.copy(),
                             result, snap)
 
@@ -225,6 +231,10 @@ class ContactStateMachine:
         if self._baseline is None:
             self._baseline = (force, moment)
             return None
+        if p.rise_factor > 0 and len(self._lagged) == self._lagged.maxlen:
+            rising = self.active & (spectrum > p.rise_factor * self._lagged[0])
+            if rising.any():
+                return self._rise(time_ns, spectrum, rising, snapshot, signals)
         base_force, base_moment = self._baseline
         trigger = None
         if p.energy_threshold > 0 and window_energy(p, signals) > p.energy_threshold:
@@ -245,3 +255,18 @@ class ContactStateMachine:
         self._last_onset_ns = snap.contact_time_ns
         result = self.classifier.classify(snap)._replace(label=ContactLabel.COOPERATION, reason=trigger)
         return self._decide(time_ns, spectrum, ContactState.COLL, axes, snap, result)
+
+    def _rise(
+        self, time_ns: int, spectrum: np.ndarray, rising: np.ndarray, snapshot: SnapshotFn, signals: Signals
+    ) -> ContactEvent | None:
+        """Robust mode: a new rise of ``F_w`` on an active axis; classified unless the robot is at rest.
+
+        At rest the rise is put down to the standing collision (a stuck peg's force changes too) and
+        the re-arm tests pause for ``rearm_settle``; moving, it is a new contact like a new direction.
+        """
+        search_axis = int(np.argmax(np.where(rising, spectrum, -np.inf)))
+        snap = snapshot(rising, search_axis)
+        if float(np.linalg.norm(snap.velocity)) < self.params.velocity_floor:
+            self._rearm_from_ns = time_ns + int(round(self.params.rearm_settle * 1e9))
+            return None
+        return self._classify(time_ns, spectrum, rising, lambda axes, axis: snap, ContactState.COLL, signals)

@@ -8,8 +8,13 @@ motion, accuracy, specificity) and picks among them the one deepest inside that 
 largest Chebyshev distance, in grid steps, to a grid point outside it; beyond the grid counts as
 outside): with 28 + 28 events the optimum is usually a plateau, and its edge is the choice least
 likely to generalise. Remaining ties go to the more collision-favouring classifier threshold
-(larger ``gamma``; smaller ``cos_collision`` in robust mode), then the larger ``F_th``. Only
+(larger ``gamma``; smaller ``stop_rate`` in robust mode), then the larger ``F_th``. Only
 replays: the spectra do not depend on the tuned values.
+
+The grid's second axis is the classifier threshold that decides most labels: ``gamma`` (Eq. 6) in
+paper mode; in robust mode ``stop_rate`` (the stop test, :mod:`pandahrc.contact.evidence`), with
+``cos_collision`` and the re-arm thresholds kept at the scenario's values (on development
+campaigns the angle test changed no label once the stop test was there).
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ from pandahrc.contact.parameters import ContactParameters
 
 F_TH_GRID = (0.04, 0.06, 0.08, 0.1, 0.14, 0.2, 0.28, 0.4, 0.57, 0.85, 1.2)
 GAMMA_GRID = (1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.2, 8.0, 10.0, 13.0, 16.0, 20.0, 30.0)
-COS_GRID = (0.0, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+STOP_GRID = (3.0, 5.0, 7.0, 10.0, 14.0, 20.0, 28.0, 40.0)
 
 
 def evaluate(
@@ -48,8 +53,8 @@ def tune(
 ) -> tuple[ContactParameters, list[dict[str, Any]]]:
     """Best parameters for ``base.mode`` on the tuning episodes ``indices``, and the whole grid."""
     robust = base.mode == "robust"
-    second = COS_GRID if robust else GAMMA_GRID
-    name = "cos_collision" if robust else "gamma"
+    second = STOP_GRID if robust else GAMMA_GRID
+    name = "stop_rate" if robust else "gamma"
     table: list[dict[str, Any]] = []
     keys: dict[tuple[int, int], tuple[float, ...]] = {}
     for i, f_th in enumerate(F_TH_GRID):

@@ -21,8 +21,10 @@ Publishes (standard messages):
   (collision | cooperation | none), ``directions`` (e.g. ``x,z``), ``detection_time`` and
   ``contact_time`` [s, sim time from the stamps], ``delay`` [s], ``spectrum_x/y/z`` [N],
   ``a1`` (Eq. 5 true on a triggered axis), ``quotient_norm`` (Eq. 6), ``gamma``,
-  ``cos_opposition`` and ``lever_arm`` [m] (robust mode tests), ``force_rate_x/y/z`` [N/s],
-  ``force_change_x/y/z`` [N],
+  ``cos_opposition``, ``lever_arm`` [m] and ``stop_rate`` [1/s] (robust mode tests), ``reason``
+  (the test that decided the label: ``a1``, ``eq6``, ``not eq6`` in paper mode; ``angle+tool+stop``,
+  ``rest``, ``angle``, ``lever``, ``no stop``, ``energy``, ``moment`` in robust mode),
+  ``force_rate_x/y/z`` [N/s], ``force_change_x/y/z`` [N],
   ``velocity_x/y/z`` [m/s] (at the contact time), ``mode``.
 
 Service ``~/reset`` (std_srvs/Trigger): back to FREE with an empty window. Parameters (all live
@@ -90,28 +92,37 @@ PARAMETERS = (
                   finite_in(0.0, 10.0)),
     ParameterSpec("tool_radius", _D.tool_radius, "robust mode: obstacle contacts lie this close to the TCP",
                   finite_in(1e-6, 2.0)),
+    ParameterSpec("stop_window", _D.stop_window, "robust mode: a collision stops the EE within this [s]",
+                  finite_in(1e-5, 1.0)),
+    ParameterSpec("stop_rate", _D.stop_rate, "robust mode: ... at deceleration/speed >= this [1/s]; 0 = off",
+                  finite_in(0.0, 1e4)),
+    ParameterSpec("stop_difference", _D.stop_difference, "robust mode: velocity difference for the "
+                  "deceleration [s]", finite_in(1e-5, 1.0)),
+    ParameterSpec("rearm_settle", _D.rearm_settle, "robust mode: re-arm tests start this long after a "
+                  "collision [s]", finite_in(0.0, 10.0)),
+    ParameterSpec("energy_window", _D.energy_window, "robust mode: external energy window [s]",
+                  finite_in(1e-5, 10.0)),
+    ParameterSpec("energy_threshold", _D.energy_threshold, "robust mode: re-arm on external energy above "
+                  "this [J]; 0 = off", finite_in(0.0, 1e3)),
+    ParameterSpec("moment_threshold", _D.moment_threshold, "robust mode: re-arm on an off-tool moment change "
+                  "above this [Nm]; 0 = off", finite_in(0.0, 1e3)),
+    ParameterSpec("rise_factor", _D.rise_factor, "robust mode: re-arm on F_w of an active axis rising this "
+                  "many times; 0 = off", finite_in(0.0, 1e3)),
+    ParameterSpec("rise_lag", _D.rise_lag, "robust mode: ... over this lag [s]", finite_in(1e-5, 10.0)),
 )
+
+#: ROS parameter name -> ContactParameters field, where they differ.
+_FIELD = {"sample_period": "h"}
 
 
 def _params_from(values: dict[str, Any]) -> ContactParameters:
     """Cross-checked parameters (``ValueError`` with every reason when invalid)."""
-    return ContactParameters(
-        N=int(values["N"]),
-        w_min=float(values["w_min"]),
-        w_max=float(values["w_max"]),
-        F_th=float(values["F_th"]),
-        gamma=float(values["gamma"]),
-        h=float(values["sample_period"]),
-        mode=str(values["mode"]),
-        onset_lookback=float(values["onset_lookback"]),
-        onset_tolerance=float(values["onset_tolerance"]),
-        derivative_window=float(values["derivative_window"]),
-        velocity_floor=float(values["velocity_floor"]),
-        cos_collision=float(values["cos_collision"]),
-        release_hold=float(values["release_hold"]),
-        merge_window=float(values["merge_window"]),
-        tool_radius=float(values["tool_radius"]),
-    ).checked()
+    typed: dict[str, Any] = {}
+    for spec in PARAMETERS:
+        value = values[spec.name]
+        field = _FIELD.get(spec.name, spec.name)
+        typed[field] = int(value) if field == "N" else str(value) if field == "mode" else float(value)
+    return ContactParameters(**typed).checked()
 
 
 class ContactClassifierNode(Node):
@@ -226,7 +237,8 @@ class ContactClassifierNode(Node):
             values[f"spectrum_{a}"] = f"{v:.6g}"
         if c is not None and e.snapshot is not None:
             values.update(a1=str(c.a1).lower(), quotient_norm=f"{c.quotient_norm:.6g}",
-                          cos_opposition=f"{c.cos_opposition:.6g}", lever_arm=f"{c.lever_arm:.6g}")
+                          cos_opposition=f"{c.cos_opposition:.6g}", lever_arm=f"{c.lever_arm:.6g}",
+                          reason=c.reason, stop_rate=f"{c.stop_rate:.6g}")
             snap = e.snapshot
             for name, vec in (("force_rate", snap.force_rate), ("force_change", snap.force_change),
                               ("velocity", snap.velocity)):

@@ -1,0 +1,229 @@
+"""Robust mode's additions on constructed signals: the stop test and the re-arm tests in COLL.
+
+The spectra are scripted (axis above / below F_th as wanted), the force, moment and velocity are
+constructed streams read through :class:`RecordedSignals`, the same path as the offline replay.
+"""
+
+import numpy as np
+import pytest
+
+from pandahrc.contact.classifier import ContactLabel
+from pandahrc.contact.evidence import (
+    history_capacity,
+    off_tool_moment,
+    stopping_rate,
+    take_snapshot,
+    window_energy,
+)
+from pandahrc.contact.history import RecordedSignals, SignalHistory
+from pandahrc.contact.parameters import ContactParameters
+from pandahrc.contact.state_machine import ContactState, ContactStateMachine
+
+F, C, P = ContactState.FREE, ContactState.COLL, ContactState.COOP
+ROBUST = ContactParameters(mode="robust", F_th=0.3, cos_collision=0.5, stop_rate=10.0)
+MS = 1_000_000  # ns
+
+
+class Stream:
+    """T samples at 1 kHz: force, velocity, moment (zeros) and band amplitudes (all below F_th)."""
+
+    def __init__(self, seconds: float = 3.0) -> None:
+        n = int(round(seconds * 1000))
+        self.time_ns = np.arange(n, dtype=np.int64) * MS
+        self.t = self.time_ns * 1e-9
+        self.force = np.zeros((n, 3))
+        self.velocity = np.zeros((n, 3))
+        self.moment = np.zeros((n, 3))
+        self.spectrum = np.full((n, 3), 0.01)
+
+    def run(self, params: ContactParameters = ROBUST, with_signals: bool = True):
+        machine = ContactStateMachine(params)
+        signals = RecordedSignals(self.time_ns, self.force, self.velocity, self.moment,
+                                  history_capacity(params))
+
+        def snapshot(axes, axis):
+            return take_snapshot(params, signals, axes, axis)
+
+        events = []
+        for k in range(len(self.time_ns)):
+            signals.index = k
+            source = signals if with_signals else None
+            e = machine.step(int(self.time_ns[k]), self.spectrum[k], snapshot, source)
+            if e is not None:
+                events.append(e)
+        return machine, events
+
+
+def impact(s: Stream, at: float = 1.0, speed: float = 0.1, force: float = 10.0) -> None:
+    """Descending at ``speed``, stopped by an obstacle within 3 ms at ``at`` (force up, z above F_th)."""
+    s.velocity[:, 2] = np.where(s.t < at, -speed, -speed * np.clip(1.0 - (s.t - at) / 0.003, 0.0, 1.0))
+    s.force[:, 2] = force * np.clip((s.t - at) / 0.005, 0.0, 1.0)
+    s.spectrum[s.t >= at + 0.002, 2] = 1.0
+
+
+# -- evidence ---------------------------------------------------------------------------------
+
+
+def test_stopping_rate_tells_an_impact_from_a_braking_hand():
+    p = ROBUST
+    s = Stream(1.2)
+    impact(s)
+    sig = RecordedSignals(s.time_ns, s.force, s.velocity, None, history_capacity(p))
+    sig.index = 1030
+    rate, complete = stopping_rate(p, sig, 1000 * MS)
+    assert complete and rate == pytest.approx(1.0 / 0.005, rel=0.05)  # stopped in 3 ms: ~0.1 / 5 ms / 0.1
+    sig.index = 1001  # right after t_c: not yet decelerated, window incomplete
+    rate, complete = stopping_rate(p, sig, 1000 * MS)
+    assert not complete and rate < 10.0
+    # a hand braking at 0.5 m/s^2 from 0.1 m/s: 5 1/s
+    s.velocity[:, 2] = np.where(s.t < 1.0, -0.1, -0.1 + 0.5 * (s.t - 1.0))
+    sig.index = 1030
+    assert stopping_rate(p, sig, 1000 * MS)[0] == pytest.approx(5.0, rel=0.01)
+    # the robot's own acceleration before the contact is not the contact's
+    s.velocity[:, 2] = -0.1 - 1.0 * (s.t - 1.0)  # speeding up at 1 m/s^2 throughout
+    assert stopping_rate(p, sig, 1000 * MS)[0] == pytest.approx(0.0, abs=1e-9)
+    # at rest: undefined
+    s.velocity[:] = 0.0
+    assert np.isnan(stopping_rate(p, sig, 1000 * MS)[0])
+
+
+def test_window_energy_and_off_tool_moment():
+    p = ContactParameters(mode="robust", energy_window=0.1)
+    hist = SignalHistory(history_capacity(p))
+    for k in range(300):
+        hist.push(k * MS, np.array([0.0, 0.0, 10.0]), np.array([0.0, 0.0, 0.05]))
+    assert window_energy(p, hist) == pytest.approx(10.0 * 0.05 * 0.1)  # 100 samples of 0.5 W
+    dF = np.array([0.0, 0.0, 10.0])
+    at_tip = np.cross([0.02, 0.0, -0.015], dF)
+    on_link = np.cross([0.0, 0.2, 0.3], dF)
+    assert off_tool_moment(dF, at_tip, 0.05) < 0.0
+    assert off_tool_moment(dF, on_link, 0.05) == pytest.approx(2.0 - 0.5)
+
+
+def test_history_recent_is_time_ordered_across_the_wrap():
+    hist = SignalHistory(5)
+    for k in range(8):
+        hist.push(k, np.full(3, k), np.full(3, -k))
+    times, force, velocity, moment = hist.recent(4)
+    assert times.tolist() == [4, 5, 6, 7] and force[:, 0].tolist() == [4, 5, 6, 7] and moment is None
+    hist.push(8, np.zeros(3), np.zeros(3), np.ones(3))
+    assert hist.recent(2)[3] is not None
+
+
+# -- the stop test ------------------------------------------------------------------------------
+
+
+def test_impact_is_a_collision_decided_as_soon_as_the_ee_stops():
+    s = Stream(1.5)
+    impact(s)
+    machine, events = s.run()
+    assert [(e.previous, e.state) for e in events] == [(F, C)]
+    e = events[0]
+    assert e.classification.reason == "angle+tool+stop" and e.classification.stop_rate >= 10.0
+    assert e.detection_time_ns < (1000 + 20) * MS  # before the stop window ends
+    assert machine.active.tolist() == [False, False, True]
+
+
+def test_opposing_force_without_a_stop_is_a_cooperation_after_the_window():
+    """An upward pull during a descent: against the motion (a collision to the angle test), no stop."""
+    s = Stream(1.5)
+    s.velocity[:, 2] = np.where(s.t < 1.0, -0.1, -0.1 + 0.5 * (s.t - 1.0))
+    s.force[:, 2] = 2.0 * np.clip((s.t - 1.0) / 0.1, 0.0, 1.0)
+    s.spectrum[s.t >= 1.01, 2] = 1.0
+    machine, events = s.run()
+    assert [(e.previous, e.state) for e in events] == [(F, P)]
+    e = events[0]
+    assert e.classification.reason == "no stop" and e.classification.label == ContactLabel.COOPERATION
+    assert e.classification.cos_opposition > 0.9  # the angle test alone would have said collision
+    assert e.classification.stop_rate == pytest.approx(5.0, rel=0.05)
+    t_c = e.contact_time_ns
+    assert e.detection_time_ns == t_c + ROBUST.samples(ROBUST.stop_window) * MS  # waited the window out
+    # while waiting the state stayed FREE and no event came
+    assert not machine.pending
+
+
+def test_paper_mode_and_switched_off_stop_test_decide_at_once():
+    s = Stream(1.5)
+    s.velocity[:, 2] = np.where(s.t < 1.0, -0.1, -0.1 + 0.5 * (s.t - 1.0))
+    s.force[:, 2] = 2.0 * np.clip((s.t - 1.0) / 0.1, 0.0, 1.0)
+    s.spectrum[s.t >= 1.01, 2] = 1.0
+    for params in (ROBUST.with_values(stop_rate=0.0), ContactParameters(F_th=0.3)):
+        _, events = s.run(params)
+        assert (events[0].previous, events[0].state) == (F, C)
+        assert events[0].detection_time_ns == 1010 * MS
+        assert np.isnan(events[0].classification.stop_rate)
+        if params.mode == "paper":
+            assert len(events) == 1  # and stays collided
+        else:  # the pull reverses the robot at 1.2 s: the energy it gives then ends the collision
+            assert [(e.previous, e.state) for e in events[1:]] == [(C, P)]
+            assert events[1].classification.reason == "energy"
+            assert 1.2 < events[1].detection_time_ns * 1e-9 < 1.4
+
+
+# -- re-arm while collided ------------------------------------------------------------------------
+
+
+def test_energy_given_by_a_lift_ends_the_collision():
+    s = Stream(2.0)
+    impact(s)
+    lift = s.t >= 1.5
+    s.velocity[lift, 2] = 0.05 * np.clip((s.t[lift] - 1.5) / 0.02, 0.0, 1.0)  # a person lifts the peg off
+    s.force[lift, 2] = 10.0 + 5.0 * np.clip((s.t[lift] - 1.5) / 0.05, 0.0, 1.0)
+    machine, events = s.run()
+    assert [(e.previous, e.state) for e in events] == [(F, C), (C, P)]
+    e = events[1]
+    assert e.classification.reason == "energy" and e.classification.label == ContactLabel.COOPERATION
+    assert 1.5 < e.detection_time_ns * 1e-9 < 1.6
+    assert machine.active.tolist() == [False, False, False]
+    # no re-arm tests: the collision stays (Algorithm 1 as printed has no way out on an active axis)
+    _, events = s.run(ROBUST.with_values(energy_threshold=0.0, moment_threshold=0.0, rise_factor=0.0))
+    assert [(e.previous, e.state) for e in events] == [(F, C)]
+
+
+def test_off_tool_moment_ends_the_collision_even_at_rest():
+    s = Stream(2.0)
+    impact(s)
+    s.moment[s.t >= 1.5] = np.cross([0.0, 0.3, 0.4], [0.0, 2.0, 0.0])  # a push on an upper link
+    s.force[s.t >= 1.5, 1] = 2.0
+    _, events = s.run()
+    assert [(e.previous, e.state) for e in events] == [(F, C), (C, P)]
+    assert events[1].classification.reason == "moment" and events[1].detection_time_ns == 1500 * MS
+    # the same force change at the fingertip is the obstacle's: nothing
+    s.moment[s.t >= 1.5] = np.cross([0.02, 0.0, -0.015], [0.0, 2.0, 0.0])
+    _, events = s.run()
+    assert [(e.previous, e.state) for e in events] == [(F, C)]
+
+
+def test_re_arm_waits_for_the_collision_to_settle():
+    s = Stream(2.0)
+    impact(s)
+    s.moment[s.t >= 1.1] = np.cross([0.0, 0.3, 0.4], [0.0, 2.0, 0.0])  # within rearm_settle of the impact
+    s.force[s.t >= 1.1, 1] = 2.0
+    _, events = s.run()
+    assert [(e.previous, e.state) for e in events] == [(F, C)]  # the baseline already holds it
+
+
+def test_band_rise_on_an_active_axis_is_a_new_contact_only_when_moving():
+    s = Stream(2.5)
+    impact(s)
+    s.spectrum[(s.t >= 1.5) & (s.t < 1.6), 2] = 5.0  # a rise at rest: the standing collision's
+    # the peg slips free, moves again and hits a second obstacle at 2.0 s
+    moving = (s.t >= 1.8) & (s.t < 2.0)
+    s.velocity[moving, 2] = -0.1
+    s.velocity[s.t >= 2.0, 2] = -0.1 * np.clip(1.0 - (s.t[s.t >= 2.0] - 2.0) / 0.003, 0.0, 1.0)
+    s.force[s.t >= 2.0, 2] = 10.0 + 10.0 * np.clip((s.t[s.t >= 2.0] - 2.0) / 0.005, 0.0, 1.0)
+    s.spectrum[s.t >= 2.003, 2] = 5.0
+    _, events = s.run()
+    assert [(e.previous, e.state) for e in events] == [(F, C), (C, C)]
+    e = events[1]
+    assert e.classification.reason == "angle+tool+stop" and abs(e.contact_time_ns * 1e-9 - 2.0) < 0.005
+
+
+def test_without_signals_the_robust_machine_is_algorithm_1_with_its_tests():
+    """The scripted-snapshot use (no signals): no stop wait, no re-arm."""
+    s = Stream(2.0)
+    impact(s)
+    s.moment[s.t >= 1.5] = np.cross([0.0, 0.3, 0.4], [0.0, 2.0, 0.0])
+    _, events = s.run(with_signals=False)
+    assert [(e.previous, e.state) for e in events] == [(F, C)]
+    assert np.isnan(events[0].classification.stop_rate)
