@@ -7,6 +7,8 @@ EE linear velocity from the encoders ``(J(q) dq)[:3]``. Never ground truth.
 - :mod:`~pandahrc.contact.parameters`: ``ContactParameters`` (N, w_min, w_max, F_th, gamma...), ``validate()``
 - :mod:`~pandahrc.contact.spectrum`: sliding DFT over the band's bins (O(bins)/step), naive full FFT (Eq. 4)
 - :mod:`~pandahrc.contact.onset`: contact time by backward search along the contact axis
+- :mod:`~pandahrc.contact.history`, :mod:`~pandahrc.contact.evidence`: the recent signals (live ring
+  buffer or a recorded episode) and what is read from them (snapshot at t_c, robust stop/re-arm tests)
 - :mod:`~pandahrc.contact.classifier`: Algorithm 2 (A1 sign test Eq. 5, Hadamard quotient Eq. 6), robust mode
 - :mod:`~pandahrc.contact.state_machine`: Algorithm 1, FREE / COLL / COOP and its events
 - :mod:`~pandahrc.contact.detector`: ``ContactDetector.step(time_ns, force, velocity)``, all of the above

@@ -32,9 +32,25 @@ gives ``inf`` too, i.e. cooperation (a resting robot cannot run into a static ob
   about the TCP over the same interval: A1 speaks of collisions "of the robot end-effector or
   attached tool", and a force applied at ``r`` from the TCP has ``|dM| = |r x dF| <= |r| |dF|``,
   so a larger moment-to-force ratio places the contact away from the tool (a person holding an
-  upper link). Skipped when no moment is given.
+  upper link). Skipped when no moment is given;
+- the stop test (:meth:`ContactClassifier.stop_test`, applied by the state machine, which waits
+  for it): the EE must be stopped abruptly after ``t_c``, its deceleration along the motion
+  (beyond the robot's own acceleration before ``t_c``) reaching ``stop_rate`` times its speed
+  within ``stop_window`` (:func:`pandahrc.contact.evidence.stopping_rate`). Why: an upward pull
+  during a descent, or a push against the motion, opposes the motion exactly as an obstacle does,
+  so A1/A2 (and the angle test) call it a collision - the paper's and the previous robust mode's
+  main remaining error. A rigid obstacle ends the motion into it within a few milliseconds; a
+  hand is compliant and builds its force over tens of milliseconds. On development campaigns
+  (seeds 11 and 12, disjoint from the evaluation seeds) collisions gave rates of 22-99 1/s (1st
+  percentile 33) and the cooperations that the angle test mislabelled at most 0.4 m/s^2 of
+  deceleration, rates below 6 1/s; ``stop_rate`` itself is tuned on each campaign's tuning split.
+  The price is a later collision label: at the stop (a few ms after ``t_c`` for an impact), at
+  most ``stop_window`` after ``t_c``.
 
-Otherwise (or at rest) cooperation. ``a1``/``quotient`` are still computed and reported.
+Otherwise (or at rest) cooperation. ``a1``/``quotient`` are still computed and reported, and
+``reason`` names the test that decided (paper: ``a1``, ``eq6``, ``not eq6``; robust:
+``angle+tool`` (before the stop test), ``angle+tool+stop``, ``rest``, ``angle``, ``lever``,
+``no stop``, and the state machine's re-arm tests ``energy``, ``moment``).
 """
 
 from __future__ import annotations

@@ -18,14 +18,44 @@ Per sample, with ``above_i = F_w^i > F_th`` (Eq. 4) for ``i in {X, Y, Z}``:
 Every classification (including COLL -> COLL for a new collision direction) and every state
 change yields a :class:`ContactEvent`.
 
-``robust`` mode changes two things (``paper`` mode is Algorithm 1 as printed):
+``robust`` mode changes four things (``paper`` mode is Algorithm 1 as printed):
 
 - hysteresis: a direction has "stopped violating" (L. 13, L. 15) only after ``F_w <= F_th`` for
   ``release_hold`` seconds in a row, so an amplitude hovering at the threshold does not drop and
   re-add a collision direction (each re-add is a new classification in the paper's rule);
 - merging: a new direction in COLL whose backward-searched onset lies within ``merge_window`` of
   the last classified contact is the same contact seen on another axis (an impact crosses the
-  threshold on x, y, z a few ms apart) and joins the active collision directions unclassified.
+  threshold on x, y, z a few ms apart) and joins the active collision directions unclassified;
+- the stop test (:mod:`pandahrc.contact.classifier`): a contact the angle and tool tests call a
+  collision is decided when the EE has been stopped, or as cooperation when ``stop_window`` after
+  its contact time passed without a stop. Meanwhile the state is unchanged (:attr:`pending`) and
+  the event's ``detection_time_ns`` is the decision's;
+- re-arming the active directions in COLL. Algorithm 1 only looks for a *new* direction while
+  collided, and the 500-sample window keeps an impact's axes above ``F_th`` for up to N h, so a
+  person pushing or pulling along an active axis - or the robot, freed, being grabbed or hitting
+  again - went unseen (the previous robust mode's second remaining error). From ``rearm_settle``
+  after a collision label (the impact transient), with the wrench at that moment as baseline,
+  every COLL sample checks (:mod:`pandahrc.contact.evidence` for the physics):
+
+  * ``energy``: the external force gave the robot more than ``energy_threshold`` over the last
+    ``energy_window``; a static obstacle is passive, so this is a person moving the robot
+    (COLL -> COOP);
+  * ``moment``: the wrench change since the baseline has ``|dM| - tool_radius |dF|`` above
+    ``moment_threshold``: a contact away from the tool, a person on a link, even with the robot
+    held still by the obstacle (COLL -> COOP);
+  * band rise: ``F_w`` of an active axis above ``rise_factor`` times its value ``rise_lag`` ago, a
+    new contact on that axis; classified like a new direction (angle, tool, stop tests) if the
+    EE moved at its contact time, otherwise put down to the standing collision (a stuck peg's
+    force changes as well) and the re-arm tests pause for ``rearm_settle``.
+
+  On development campaigns (seeds 11 and 12) no collision-only episode came near the defaults
+  (largest window energy 1 mJ, largest off-tool moment change 0.14 Nm, against 5 mJ and 0.3 Nm),
+  and one of the two caught every cooperation during a collision, median 108 ms after the grip.
+  Entering COOP restarts the "stopped" count, so a re-armed cooperation (no band rise of its
+  own) lasts at least ``release_hold``.
+
+Both additions need the recent signals (``signals`` in :meth:`ContactStateMachine.step`); without
+them (the constructed-snapshot tests) the robust machine decides at once and never re-arms.
 """
 
 from __future__ import annotations
