@@ -12,7 +12,7 @@ from pandahrc.contact.episode import EpisodeSpec, run_episode
 from pandahrc.contact.evaluation import replay
 from pandahrc.contact.onset import find_onset, forward_rate
 from pandahrc.contact.parameters import ContactParameters
-from pandahrc.contact.scenarios import peg_collision
+from pandahrc.contact.scenarios import coop_during_collision, peg_collision, peg_cooperation
 from pandahrc.contact.spectrum import NaiveSpectrum, SlidingDFT
 from pandahrc.contact.state_machine import ContactState
 from pandahrc.scenarios.context import ScenarioContext
@@ -198,6 +198,25 @@ def test_peg_collision_scenario_reports_its_metrics():
     assert m["events"][0]["from"] == "FREE"
     assert out.sim_duration == pytest.approx(2.6, abs=2e-3)
     assert m["step_time_median"] < 1e-3  # far below the 1 ms period
+
+
+@pytest.mark.parametrize(
+    ("name", "function"),
+    [("contact_peg_collision", peg_collision), ("contact_peg_cooperation", peg_cooperation),
+     ("contact_coop_during_collision", coop_during_collision)],
+)
+def test_shipped_scenarios_label_their_events(name, function):
+    """As shipped (robust mode, seed 0): the main event detected and labelled as its truth."""
+    spec = load_scenario(name)
+    m = function(ScenarioContext(name=name, spec=spec, seed=0, progress=False)).metrics
+    assert m["detected"] is True and m["label"] == m["truth"], m["events"]
+    assert m["false_detections"] == 0
+    first = m["events"][0]
+    if m["truth"] == "collision" or "collision" in m:  # the impact: passed the stop test
+        assert (first["label"], first["reason"]) == ("collision", "angle+tool+stop")
+    if "collision" in m:
+        assert m["collision"]["label"] == "collision"
+        assert [e["to"] for e in m["events"][:2]] == ["COLL", "COOP"]  # cooperation while collided
 
 
 @pytest.mark.parametrize(

@@ -39,7 +39,8 @@ def _event_dict(e: ContactEvent) -> dict[str, Any]:
     if e.classification is not None:
         c = e.classification
         out.update(label=LABELS[c.label], a1=c.a1, quotient_norm=c.quotient_norm,
-                   cos_opposition=c.cos_opposition, lever_arm=c.lever_arm)
+                   cos_opposition=c.cos_opposition, lever_arm=c.lever_arm, stop_rate=c.stop_rate,
+                   reason=c.reason)
     return out
 
 
