@@ -243,3 +243,17 @@ def test_robust_tool_test_places_the_contact():
     # the paper's mode ignores the moment
     paper = ContactClassifier(ContactParameters()).classify(snap(np.cross(link, dF)))
     assert paper.label == ContactLabel.COLLISION
+
+
+def test_robust_tool_test_ignores_a_moment_at_noise_level():
+    """A contact found with a force change at noise level: its lever arm means nothing."""
+    clf = ContactClassifier(ContactParameters(mode="robust", cos_collision=0.5, tool_radius=0.05))
+    v = np.array([-0.01, 0.0, -0.02])
+    dF = np.array([0.02, 0.0, 0.06])  # 63 mN against the motion
+    dM = np.array([0.012, 0.01, 0.0])  # 16 mNm of estimate noise: |dM| / |dF| = 0.25 m
+    snap = ContactSnapshot(0, dF, dF, v, np.array([False, False, True]), dM)
+    r = clf.classify(snap)
+    assert r.lever_arm == pytest.approx(0.247, abs=1e-3)
+    assert r.label == ContactLabel.COLLISION and r.reason == "angle+tool"
+    strict = ContactClassifier(ContactParameters(mode="robust", cos_collision=0.5, moment_noise=0.0))
+    assert strict.classify(snap).reason == "lever"

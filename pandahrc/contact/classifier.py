@@ -28,11 +28,15 @@ gives ``inf`` too, i.e. cooperation (a resting robot cannot run into a static ob
   continuous test; the quotient of Eq. 6 blows up on any axis where the motion is small
   (``u_v,i -> 0`` while noise keeps ``u_dF,i`` finite) and A1's per-axis sign test fires on axes
   with negligible motion;
-- the tool test ``|dM| / |dF| <= tool_radius`` with ``dM`` the change of the estimated moment
-  about the TCP over the same interval: A1 speaks of collisions "of the robot end-effector or
-  attached tool", and a force applied at ``r`` from the TCP has ``|dM| = |r x dF| <= |r| |dF|``,
-  so a larger moment-to-force ratio places the contact away from the tool (a person holding an
-  upper link). Skipped when no moment is given;
+- the tool test ``|dM| - tool_radius |dF| <= moment_noise`` with ``dM`` the change of the
+  estimated moment about the TCP over the same interval: A1 speaks of collisions "of the robot
+  end-effector or attached tool", and a force applied at ``r`` from the TCP has
+  ``|dM| = |r x dF| <= |r| |dF|``, so a larger moment places the contact away from the tool (a
+  person holding an upper link). ``moment_noise`` is the estimate's own resolution: 0.05 Nm, about
+  the largest change of the estimated moment over 5-30 ms in free motion on the development
+  tuning splits (99.9th percentile 0.045 Nm); without it (the earlier ``|dM| / |dF| <=
+  tool_radius``) a contact detected with a force change at noise level (< 0.1 N) got a
+  meaningless lever arm and was called a cooperation. Skipped when no moment is given;
 - the stop test (:meth:`ContactClassifier.stop_test`, applied by the state machine, which waits
   for it): the EE must be stopped abruptly after ``t_c``, its deceleration along the motion
   (beyond the robot's own acceleration before ``t_c``) reaching ``stop_rate`` times its speed
@@ -101,6 +105,11 @@ def _unit(x: np.ndarray) -> np.ndarray | None:
     return None if n <= 0.0 or not np.isfinite(n) else x / n
 
 
+def off_tool_moment(d_force: np.ndarray, d_moment: np.ndarray, tool_radius: float) -> float:
+    """``|dM| - tool_radius |dF|`` [Nm]: > 0 only if the change has a contact farther than ``tool_radius``."""
+    return float(np.linalg.norm(d_moment) - tool_radius * np.linalg.norm(d_force))
+
+
 def hadamard_quotient(force_rate: np.ndarray, velocity: np.ndarray, velocity_floor: float) -> np.ndarray:
     """``u_dF ./ u_v`` (Eq. 6); ``inf`` components where undefined."""
     u_f = _unit(np.asarray(force_rate, dtype=float))
@@ -139,7 +148,11 @@ class ContactClassifier:
         if snap.moment_change is not None and u_c is not None:
             lever = float(np.linalg.norm(snap.moment_change) / np.linalg.norm(snap.force_change))
         if p.mode == "robust":
-            at_tool = not (lever > p.tool_radius)  # nan (no moment measured) passes
+            at_tool = True  # no moment measured: passes
+            if snap.moment_change is not None and u_c is not None:
+                excess = off_tool_moment(np.asarray(snap.force_change), np.asarray(snap.moment_change),
+                                         p.tool_radius)
+                at_tool = excess <= p.moment_noise
             a2 = bool(np.isfinite(cos) and cos >= p.cos_collision and at_tool)
             label = ContactLabel.COLLISION if a2 else ContactLabel.COOPERATION
             reason = "angle+tool" if a2 else ("rest" if not np.isfinite(cos) else

@@ -32,9 +32,19 @@ from typing import Protocol
 
 import numpy as np
 
-from pandahrc.contact.classifier import ContactSnapshot
+from pandahrc.contact.classifier import ContactSnapshot, off_tool_moment
 from pandahrc.contact.onset import find_onset, forward_rate
 from pandahrc.contact.parameters import ContactParameters
+
+__all__ = [
+    "Signals",
+    "history_capacity",
+    "latest_wrench",
+    "off_tool_moment",
+    "stopping_rate",
+    "take_snapshot",
+    "window_energy",
+]
 
 
 class Signals(Protocol):
@@ -111,8 +121,3 @@ def latest_wrench(signals: Signals) -> tuple[np.ndarray, np.ndarray | None]:
     """The newest force [N] and moment [Nm] (None when no moment is measured), copies."""
     _, force, _, moment = signals.recent(1)
     return force[-1].copy(), None if moment is None else moment[-1].copy()
-
-
-def off_tool_moment(d_force: np.ndarray, d_moment: np.ndarray, tool_radius: float) -> float:
-    """``|dM| - tool_radius |dF|`` [Nm]: > 0 only if the change has a contact farther than ``tool_radius``."""
-    return float(np.linalg.norm(d_moment) - tool_radius * np.linalg.norm(d_force))

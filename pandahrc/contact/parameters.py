@@ -46,6 +46,7 @@ class ContactParameters:
     release_hold: float = 0.05  # robust mode: F_w <= F_th this long = the direction has stopped [s]
     merge_window: float = 0.02  # robust mode: a new direction with an onset this close joins the last [s]
     tool_radius: float = 0.05  # robust mode: obstacle contacts lie this close to the TCP (fingers 37 mm) [m]
+    moment_noise: float = 0.05  # robust mode: moment excess the tool test ignores (estimate's noise) [Nm]
     stop_window: float = 0.02  # robust mode: a collision stops the EE within this after t_c [s]
     stop_rate: float = 10.0  # robust mode: ... at a deceleration >= this x its speed; 0 = no stop test [1/s]
     stop_difference: float = 0.005  # robust mode: velocity difference giving the deceleration [s]
@@ -143,6 +144,8 @@ class ContactParameters:
             reasons.append(f"tool_radius = {self.tool_radius} m must be > 0")
         if self.merge_window < 0:
             reasons.append(f"merge_window = {self.merge_window} s must be >= 0")
+        if self.moment_noise < 0:
+            reasons.append(f"moment_noise = {self.moment_noise} Nm must be >= 0")
         for name in ("stop_rate", "energy_threshold", "moment_threshold"):
             if getattr(self, name) < 0:
                 reasons.append(f"{name} = {getattr(self, name)} must be >= 0 (0 switches the test off)")

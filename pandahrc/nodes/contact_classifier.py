@@ -92,6 +92,8 @@ PARAMETERS = (
                   finite_in(0.0, 10.0)),
     ParameterSpec("tool_radius", _D.tool_radius, "robust mode: obstacle contacts lie this close to the TCP",
                   finite_in(1e-6, 2.0)),
+    ParameterSpec("moment_noise", _D.moment_noise, "robust mode: moment excess the tool test ignores [Nm]",
+                  finite_in(0.0, 100.0)),
     ParameterSpec("stop_window", _D.stop_window, "robust mode: a collision stops the EE within this [s]",
                   finite_in(1e-5, 1.0)),
     ParameterSpec("stop_rate", _D.stop_rate, "robust mode: ... at deceleration/speed >= this [1/s]; 0 = off",
