@@ -227,3 +227,43 @@ def test_without_signals_the_robust_machine_is_algorithm_1_with_its_tests():
     _, events = s.run(with_signals=False)
     assert [(e.previous, e.state) for e in events] == [(F, C)]
     assert np.isnan(events[0].classification.stop_rate)
+
+
+# -- tuning ------------------------------------------------------------------------------------------
+
+
+def _record(kind: str):
+    from pandahrc.contact.episode import EpisodeRecord, EpisodeSpec, TruthEvent
+
+    s = Stream(2.0)
+    n = len(s.t)
+    contact, grip = np.zeros(n, dtype=bool), np.zeros(n)
+    if kind == "collision":
+        impact(s)
+        contact[s.t >= 1.0] = True
+        truth = [TruthEvent(1.0, "collision", 10.0, "box")]
+    else:  # an upward pull during a descent: opposes the motion, brakes it at 0.5 m/s^2
+        s.velocity[:, 2] = np.where(s.t < 1.0, -0.1, -0.1 + 0.5 * (s.t - 1.0))
+        s.force[:, 2] = 2.0 * np.clip((s.t - 1.0) / 0.1, 0.0, 1.0)
+        grip[s.t >= 1.0] = 1.0
+        truth = [TruthEvent(1.0, "cooperation", 2.0, "panda_hand")]
+    spec = EpisodeSpec(kind, "top", 0, seed=0, profile=None if kind == "collision" else "operator_1")
+    return EpisodeRecord(spec, s.time_ns, s.force, s.velocity, contact, contact * 10.0, grip, grip * 2.0,
+                         truth=truth, moment=s.moment)
+
+
+def test_robust_tuning_picks_a_stop_rate_between_the_classes():
+    from pandahrc.contact.evaluation import record_spectrum
+    from pandahrc.contact.tuning import STOP_GRID, evaluate, tune
+
+    records = [_record("collision"), _record("coop_free")]
+    base = ContactParameters(mode="robust", cos_collision=0.5)
+    spectra = [record_spectrum(r, base) for r in records]
+    best, grid = tune(records, spectra, base, [0, 1])
+    assert len(grid) == len(STOP_GRID) * len({row["F_th"] for row in grid})
+    assert 5.0 < best.stop_rate <= 200.0  # the pull brakes at 5 1/s, the impact stops at ~200 1/s
+    m = evaluate(records, spectra, best)
+    assert (m["accuracy"], m["false_detections"]) == (1.0, 0)
+    # the stop test is what separates them: without it the pull is a collision at any F_th
+    m = evaluate(records, spectra, best.with_values(stop_rate=0.0))
+    assert m["sensitivity"] == 0.0
