@@ -12,7 +12,7 @@ from pandahrc.contact.episode import EpisodeSpec, run_episode
 from pandahrc.contact.evaluation import replay
 from pandahrc.contact.onset import find_onset, forward_rate
 from pandahrc.contact.parameters import ContactParameters
-from pandahrc.contact.scenarios import peg_collision
+from pandahrc.contact.scenarios import coop_during_collision, peg_collision, peg_cooperation
 from pandahrc.contact.spectrum import NaiveSpectrum, SlidingDFT
 from pandahrc.contact.state_machine import ContactState
 from pandahrc.scenarios.context import ScenarioContext
@@ -148,15 +148,27 @@ def collision_episode():
     return rec
 
 
-def test_replay_equals_the_live_detector(collision_episode):
-    rec = collision_episode
+@pytest.fixture(scope="module")
+def coop_collision_episode():
+    from pandahrc.contact.campaign import make_world
+    from pandahrc.operator.profile import load_profiles
+
+    world = make_world(load_setup())
+    spec = EpisodeSpec("coop_collision", "top", 0, seed=1, profile="operator_2", duration=3.4)
+    return run_episode(world, spec, load_profiles(None))
+
+
+@pytest.mark.parametrize("episode", ["collision_episode", "coop_collision_episode"])
+def test_replay_equals_the_live_detector(episode, request):
+    rec = request.getfixturevalue(episode)
     assert rec.truth and rec.truth[0].label == "collision"
+    reasons = set()
     for mode in ("paper", "robust"):
         p = ContactParameters(F_th=0.1, mode=mode, cos_collision=0.7)
         det = ContactDetector(p)
         live = []
         for k in range(len(rec.time_ns)):
-            out = det.step(int(rec.time_ns[k]), rec.force[k], rec.velocity[k])
+            out = det.step(int(rec.time_ns[k]), rec.force[k], rec.velocity[k], rec.moment[k])
             if out.event is not None:
                 live.append(out.event)
         offline = replay(rec, p)
@@ -165,6 +177,13 @@ def test_replay_equals_the_live_detector(collision_episode):
             assert (a.previous, a.state, a.detection_time_ns, a.contact_time_ns) == (
                 b.previous, b.state, b.detection_time_ns, b.contact_time_ns)
             np.testing.assert_array_equal(a.directions, b.directions)
+            if a.classification is not None:
+                assert a.classification.reason == b.classification.reason
+                np.testing.assert_equal(a.classification.stop_rate, b.classification.stop_rate)
+                reasons.add(a.classification.reason)
+    assert "angle+tool+stop" in reasons  # robust: the impact passed the stop test
+    if episode == "coop_collision_episode":
+        assert "moment" in reasons  # robust: the hand on link 7 re-armed the collided machine
 
 
 def test_peg_collision_scenario_reports_its_metrics():
@@ -179,6 +198,25 @@ def test_peg_collision_scenario_reports_its_metrics():
     assert m["events"][0]["from"] == "FREE"
     assert out.sim_duration == pytest.approx(2.6, abs=2e-3)
     assert m["step_time_median"] < 1e-3  # far below the 1 ms period
+
+
+@pytest.mark.parametrize(
+    ("name", "function"),
+    [("contact_peg_collision", peg_collision), ("contact_peg_cooperation", peg_cooperation),
+     ("contact_coop_during_collision", coop_during_collision)],
+)
+def test_shipped_scenarios_label_their_events(name, function):
+    """As shipped (robust mode, seed 0): the main event detected and labelled as its truth."""
+    spec = load_scenario(name)
+    m = function(ScenarioContext(name=name, spec=spec, seed=0, progress=False)).metrics
+    assert m["detected"] is True and m["label"] == m["truth"], m["events"]
+    assert m["false_detections"] == 0
+    first = m["events"][0]
+    if m["truth"] == "collision" or "collision" in m:  # the impact: passed the stop test
+        assert (first["label"], first["reason"]) == ("collision", "angle+tool+stop")
+    if "collision" in m:
+        assert m["collision"]["label"] == "collision"
+        assert [e["to"] for e in m["events"][:2]] == ["COLL", "COOP"]  # cooperation while collided
 
 
 @pytest.mark.parametrize(

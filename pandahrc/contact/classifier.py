@@ -28,13 +28,33 @@ gives ``inf`` too, i.e. cooperation (a resting robot cannot run into a static ob
   continuous test; the quotient of Eq. 6 blows up on any axis where the motion is small
   (``u_v,i -> 0`` while noise keeps ``u_dF,i`` finite) and A1's per-axis sign test fires on axes
   with negligible motion;
-- the tool test ``|dM| / |dF| <= tool_radius`` with ``dM`` the change of the estimated moment
-  about the TCP over the same interval: A1 speaks of collisions "of the robot end-effector or
-  attached tool", and a force applied at ``r`` from the TCP has ``|dM| = |r x dF| <= |r| |dF|``,
-  so a larger moment-to-force ratio places the contact away from the tool (a person holding an
-  upper link). Skipped when no moment is given.
+- the tool test ``|dM| - tool_radius |dF| <= moment_noise`` with ``dM`` the change of the
+  estimated moment about the TCP over the same interval: A1 speaks of collisions "of the robot
+  end-effector or attached tool", and a force applied at ``r`` from the TCP has
+  ``|dM| = |r x dF| <= |r| |dF|``, so a larger moment places the contact away from the tool (a
+  person holding an upper link). ``moment_noise`` is the estimate's own resolution: 0.05 Nm, about
+  the largest change of the estimated moment over 5-30 ms in free motion on the development
+  tuning splits (99.9th percentile 0.045 Nm); without it (the earlier ``|dM| / |dF| <=
+  tool_radius``) a contact detected with a force change at noise level (< 0.1 N) got a
+  meaningless lever arm and was called a cooperation. Skipped when no moment is given;
+- the stop test (:meth:`ContactClassifier.stop_test`, applied by the state machine, which waits
+  for it): the EE must be stopped abruptly after ``t_c``, its deceleration along the motion
+  (beyond the robot's own acceleration before ``t_c``) reaching ``stop_rate`` times its speed
+  within ``stop_window`` (:func:`pandahrc.contact.evidence.stopping_rate`). Why: an upward pull
+  during a descent, or a push against the motion, opposes the motion exactly as an obstacle does,
+  so A1/A2 (and the angle test) call it a collision - the paper's and the previous robust mode's
+  main remaining error. A rigid obstacle ends the motion into it within a few milliseconds; a
+  hand is compliant and builds its force over tens of milliseconds. On development campaigns
+  (seeds 11 and 12, disjoint from the evaluation seeds) collisions gave rates of 22-99 1/s (1st
+  percentile 33) and the cooperations that the angle test mislabelled at most 0.4 m/s^2 of
+  deceleration, rates below 6 1/s; ``stop_rate`` itself is tuned on each campaign's tuning split.
+  The price is a later collision label: at the stop (a few ms after ``t_c`` for an impact), at
+  most ``stop_window`` after ``t_c``.
 
-Otherwise (or at rest) cooperation. ``a1``/``quotient`` are still computed and reported.
+Otherwise (or at rest) cooperation. ``a1``/``quotient`` are still computed and reported, and
+``reason`` names the test that decided (paper: ``a1``, ``eq6``, ``not eq6``; robust:
+``angle+tool`` (before the stop test), ``angle+tool+stop``, ``rest``, ``angle``, ``lever``,
+``no stop``, and the state machine's re-arm tests ``energy``, ``moment``).
 """
 
 from __future__ import annotations
@@ -76,11 +96,18 @@ class Classification(NamedTuple):
     a2: bool  # Eq. 6 (paper) or c >= cos_collision (robust): collision test true
     cos_opposition: float  # c = -u_dFc . u_v in [-1, 1], dFc = F(t_det) - F(t_c) (nan at rest)
     lever_arm: float  # |dM| / |dFc|: lower bound of the contact's distance from the TCP [m] (nan: unknown)
+    reason: str = ""  # what decided the label (see ContactClassifier.classify)
+    stop_rate: float = float("nan")  # robust mode's stop test: deceleration / speed after t_c [1/s]
 
 
 def _unit(x: np.ndarray) -> np.ndarray | None:
     n = float(np.linalg.norm(x))
     return None if n <= 0.0 or not np.isfinite(n) else x / n
+
+
+def off_tool_moment(d_force: np.ndarray, d_moment: np.ndarray, tool_radius: float) -> float:
+    """``|dM| - tool_radius |dF|`` [Nm]: > 0 only if the change has a contact farther than ``tool_radius``."""
+    return float(np.linalg.norm(d_moment) - tool_radius * np.linalg.norm(d_force))
 
 
 def hadamard_quotient(force_rate: np.ndarray, velocity: np.ndarray, velocity_floor: float) -> np.ndarray:
@@ -121,13 +148,32 @@ class ContactClassifier:
         if snap.moment_change is not None and u_c is not None:
             lever = float(np.linalg.norm(snap.moment_change) / np.linalg.norm(snap.force_change))
         if p.mode == "robust":
-            at_tool = not (lever > p.tool_radius)  # nan (no moment measured) passes
+            at_tool = True  # no moment measured: passes
+            if snap.moment_change is not None and u_c is not None:
+                excess = off_tool_moment(np.asarray(snap.force_change), np.asarray(snap.moment_change),
+                                         p.tool_radius)
+                at_tool = excess <= p.moment_noise
             a2 = bool(np.isfinite(cos) and cos >= p.cos_collision and at_tool)
             label = ContactLabel.COLLISION if a2 else ContactLabel.COOPERATION
+            reason = "angle+tool" if a2 else ("rest" if not np.isfinite(cos) else
+                                              "angle" if cos < p.cos_collision else "lever")
         else:
             a2 = bool(qnorm < p.gamma)
             if a1:
-                label = ContactLabel.COOPERATION
+                label, reason = ContactLabel.COOPERATION, "a1"
             else:
                 label = ContactLabel.COLLISION if a2 else ContactLabel.COOPERATION
-        return Classification(label, a1, a1_axes, quotient, qnorm, a2, cos, lever)
+                reason = "eq6" if a2 else "not eq6"
+        return Classification(label, a1, a1_axes, quotient, qnorm, a2, cos, lever, reason)
+
+    def stop_test(self, result: Classification, rate: float) -> Classification:
+        """Robust mode: a collision label stands only if the EE was stopped (``rate >= stop_rate``).
+
+        ``rate`` from :func:`pandahrc.contact.evidence.stopping_rate` over the whole stop window
+        (or as soon as it reaches the threshold).
+        """
+        if result.label != ContactLabel.COLLISION:
+            return result._replace(stop_rate=rate)
+        if rate >= self.params.stop_rate:
+            return result._replace(stop_rate=rate, reason="angle+tool+stop")
+        return result._replace(label=ContactLabel.COOPERATION, stop_rate=rate, reason="no stop")

@@ -4,6 +4,11 @@ The five tuning parameters of the paper are ``N``, ``[w_min, w_max]``, ``F_th`` 
 (defaults 500, 10 Hz, 100 Hz, 0.85 N, 6.2). The remaining fields parametrize the contact-time
 backward search (Algorithm 1, Lines 4/10), which the paper describes only in words; their
 defaults are this implementation's choice and are documented in :mod:`pandahrc.contact.onset`.
+The ``robust`` mode's fields (angle, tool and stop tests, hysteresis, merging, re-arm tests in
+COLL) are documented in :mod:`pandahrc.contact.classifier` and
+:mod:`pandahrc.contact.state_machine`; their defaults were set on development campaigns (seeds
+11-13, disjoint from the evaluation seeds), and ``F_th`` and ``stop_rate`` are tuned per campaign
+on its tuning split (:mod:`pandahrc.contact.tuning`). A threshold of 0 switches a robust test off.
 
 Validity (Paper II Sec. 2.2): ``w_max <= 1/(2h)`` (Nyquist) and ``w_min >= 1/(N h)`` (window
 length), plus the obvious ones (``N >= 2``, ``w_min < w_max``, at least one DFT bin in the band,
@@ -41,6 +46,16 @@ class ContactParameters:
     release_hold: float = 0.05  # robust mode: F_w <= F_th this long = the direction has stopped [s]
     merge_window: float = 0.02  # robust mode: a new direction with an onset this close joins the last [s]
     tool_radius: float = 0.05  # robust mode: obstacle contacts lie this close to the TCP (fingers 37 mm) [m]
+    moment_noise: float = 0.05  # robust mode: moment excess the tool test ignores (estimate's noise) [Nm]
+    stop_window: float = 0.02  # robust mode: a collision stops the EE within this after t_c [s]
+    stop_rate: float = 10.0  # robust mode: ... at a deceleration >= this x its speed; 0 = no stop test [1/s]
+    stop_difference: float = 0.005  # robust mode: velocity difference giving the deceleration [s]
+    rearm_settle: float = 0.2  # robust mode: re-arm tests start this long after a collision label [s]
+    energy_window: float = 0.1  # robust mode: window of the external energy test [s]
+    energy_threshold: float = 0.005  # robust mode: energy a static obstacle cannot give; 0 = off [J]
+    moment_threshold: float = 0.3  # robust mode: off-tool moment change; 0 = off [Nm]
+    rise_factor: float = 3.0  # robust mode: F_w of an active axis over this x its value rise_lag ago; 0 = off
+    rise_lag: float = 0.05  # robust mode: ... (at most rearm_settle) [s]
 
     # -- derived -------------------------------------------------------------------------
     @property
@@ -129,6 +144,21 @@ class ContactParameters:
             reasons.append(f"tool_radius = {self.tool_radius} m must be > 0")
         if self.merge_window < 0:
             reasons.append(f"merge_window = {self.merge_window} s must be >= 0")
+        if self.moment_noise < 0:
+            reasons.append(f"moment_noise = {self.moment_noise} Nm must be >= 0")
+        for name in ("stop_rate", "energy_threshold", "moment_threshold"):
+            if getattr(self, name) < 0:
+                reasons.append(f"{name} = {getattr(self, name)} must be >= 0 (0 switches the test off)")
+        if self.rearm_settle < 0:
+            reasons.append(f"rearm_settle = {self.rearm_settle} s must be >= 0")
+        if self.rise_factor < 0:
+            reasons.append(f"rise_factor = {self.rise_factor} must be >= 0 (0 switches the test off)")
+        if self.rise_lag > self.rearm_settle:
+            reasons.append(f"rise_lag = {self.rise_lag} s must not exceed rearm_settle = "
+                           f"{self.rearm_settle} s (the lagged amplitudes must belong to the collision)")
+        for name in ("stop_window", "stop_difference", "energy_window", "rise_lag"):
+            if getattr(self, name) < self.h:
+                reasons.append(f"{name} = {getattr(self, name)} s must be at least one sample")
         if not -1.0 <= self.cos_collision <= 1.0:
             reasons.append(f"cos_collision = {self.cos_collision} must be in [-1, 1]")
         return reasons
