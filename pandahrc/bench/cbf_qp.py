@@ -18,15 +18,14 @@ nothing else heavy, or read the ratios (all solvers see the same load pattern in
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pandahrc.safety.qp_solver import RecordedProblem, WarmStartedQP
+from pandahrc.scenarios.runner import write_summary
 
 Solver = Callable[[RecordedProblem], np.ndarray]
 
@@ -198,10 +197,8 @@ def handler(args: argparse.Namespace) -> int:
             f"{r['max_distance_to_proxsuite']:13.2e} {r['max_row_violation']:10.2e}"
         )
     if args.json:
-        path = Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(result, indent=2) + "\n")
-        print(f"wrote {path}")
+        write_summary(result, args.json)  # strict JSON, written atomically
+        print(f"wrote {args.json}")
     return 0
 
 

@@ -21,14 +21,14 @@ Timings are wall clock on a shared machine: the load average is reported with th
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from pandahrc.scenarios.runner import write_summary
 
 
 def _stats(values: list[float]) -> dict[str, float | None]:
@@ -220,10 +220,8 @@ def handler(args: argparse.Namespace) -> int:
         f"{result['load_average_1min_at_end']:.2f} at end"
     )
     if args.json:
-        path = Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(result, indent=2) + "\n")
-        print(f"wrote {path}")
+        write_summary(result, args.json)  # strict JSON, written atomically
+        print(f"wrote {args.json}")
     return 0
 
 

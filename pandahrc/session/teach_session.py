@@ -121,7 +121,6 @@ def _collect(nodes: dict[str, Any], probe: Any, hw: Any) -> dict[str, Any]:
     sup = nodes["teach_supervisor"]
     t_js, js = probe.series[topics.JOINT_STATES].arrays()
     t_pose, pose = probe.series[topics.CURRENT_POSE].arrays()
-    cbf = nodes.get("cbf_safety_filter")
     return {
         "log": sup.log,
         "script": sup.script.log,
@@ -129,11 +128,6 @@ def _collect(nodes: dict[str, Any], probe: Any, hw: Any) -> dict[str, Any]:
         "q": js[:, :7] if js.size else np.zeros((0, 7)),
         "pose_t": t_pose,
         "pose": pose,
-        "cbf_fallbacks": int(cbf.fallback_count) if cbf is not None else None,
-        "cbf_step_time_median": (
-            float(np.median(cbf.step_times)) if cbf is not None and cbf.step_times else None
-        ),
-        "reflex": str(hw.plant.state.robot_mode.name) if hasattr(hw.plant.state, "robot_mode") else None,
     }
 
 
