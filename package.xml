@@ -28,6 +28,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <!-- not in rosdep: installed from PyPI (requirements.txt): mujoco, proxsuite, mcap, mcap-ros2-support, example-robot-data -->
 

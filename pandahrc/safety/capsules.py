@@ -32,7 +32,9 @@ import pinocchio as pin
 
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
+from pandahrc.safety import barrier_kernel
 from pandahrc.safety.obstacle_tracking import MovingObstacle
+from pandahrc.safety.parameters import BarrierParameters
 
 #: The seven moving links of Paper V (i in 1..n); the hand is the Cartesian filter's concern.
 DEFAULT_LINKS: tuple[str, ...] = tuple(f"panda_link{i}" for i in range(1, 8))
@@ -155,6 +157,7 @@ class RobotCapsules:
         self._radius = np.array([c.radius for c in self.capsules])
         self._radius_list = self._radius.tolist()
         self._a_w = self._a_loc.copy()
+        self._axes_stale = False
         # joint-frame geometry for the one-call kinematics (see the module docstring)
         nv = self.model.nv
         joints = [self.model.frames[f].parentJoint for f in self._fids]
@@ -179,6 +182,7 @@ class RobotCapsules:
         self._JJ = np.zeros((6, 2 * nv))  # [J_w, dJ_w], WORLD joint Jacobian and its time derivative
         self._support2 = np.hstack((self._support, self._support))  # support mask for [J_w, dJ_w]
         self._support_rows: dict[int, np.ndarray] = {}  # support of every candidate row, per row count
+        self._obstacle_arrays: dict[int, tuple[np.ndarray, ...]] = {}  # kernel inputs, per obstacle count
 
     def update(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Kinematics at ``(q, dq)``: joint placements, WORLD Jacobians and their derivatives."""
@@ -186,21 +190,28 @@ class RobotCapsules:
         T = self._placements
         for i, oMi in enumerate(self._oMi):
             T[i] = oMi.homogeneous
-        ends = self._placements34 @ self._ends  # (n, 3, 2): [a, b - a] in the world
-        self._a_w = ends[:, :, 0]
-        self._ab_w = ends[:, :, 1]
+        self._axes_stale = True  # world axes are formed when asked for (the kernel forms its own)
         nv = self.model.nv
         self._JJ[:, :nv] = self.data.J
         self._JJ[:, nv:] = self.data.dJ
 
+    def _axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """World capsule axes ``(a_w, b_w - a_w)`` (n, 3) at the last :meth:`update`."""
+        if self._axes_stale:
+            ends = self._placements34 @ self._ends  # (n, 3, 2): [a, b - a] in the world
+            self._a_w = ends[:, :, 0]
+            self._ab_w = ends[:, :, 1]
+            self._axes_stale = False
+        return self._a_w, self._ab_w
+
     def _b_w(self) -> np.ndarray:
-        return self._a_w + self._ab_w
+        a_w, ab_w = self._axes()
+        return a_w + ab_w
 
     def segments(self) -> list[tuple[str, np.ndarray, np.ndarray, float]]:
         """``(link, a_world, b_world, radius)`` of every capsule at the last :meth:`update`."""
-        return [
-            (c.link, a, b, c.radius) for c, a, b in zip(self.capsules, self._a_w, self._b_w(), strict=True)
-        ]
+        a_w, _ = self._axes()
+        return [(c.link, a, b, c.radius) for c, a, b in zip(self.capsules, a_w, self._b_w(), strict=True)]
 
     def nearest(
         self,
@@ -217,7 +228,7 @@ class RobotCapsules:
         dists: list[float] = []
         p_rows: list[np.ndarray] = []
         d_rows: list[np.ndarray] = []
-        a_w, ab = self._a_w, self._ab_w
+        a_w, ab = self._axes()
         n_caps = len(self.capsules)
         radius = self._radius_list
         for j, obstacle in enumerate(obstacles):
@@ -280,6 +291,70 @@ class RobotCapsules:
             rows = np.tile(self._support2[self._cap_link], (m // len(self.capsules), 1))
             S = self._support_rows[m] = rows[:, None, :]
         return self._motion(S, candidates, X)
+
+    def barrier_rows(
+        self,
+        obstacles: Sequence[MovingObstacle],
+        X: np.ndarray,
+        barrier: BarrierParameters,
+        max_surface_distance: float = np.inf,
+        max_points: int | None = None,
+    ) -> np.ndarray:
+        """:meth:`nearest`, :meth:`candidate_motion` and the barrier scalars in one compiled call.
+
+        Returns the ``(k, N_COLUMNS)`` rows of :func:`pandahrc.safety.barrier_kernel.barrier_rows`
+        (a view into a buffer reused by the next call); the order of the points is
+        :meth:`nearest`'s. ``X`` as for :meth:`candidate_motion`. Raises ``ValueError`` when a
+        point coincides with its obstacle point (the barrier gradient is undefined there).
+        """
+        n_obs = len(obstacles)
+        packed = self._obstacle_arrays.get(n_obs)
+        if packed is None:
+            packed = self._obstacle_arrays[n_obs] = (
+                np.zeros(n_obs, dtype=np.int64),
+                *(np.zeros((n_obs, 3)) for _ in range(4)),
+                np.zeros(n_obs),
+                np.zeros((n_obs * len(self.links), barrier_kernel.N_COLUMNS)),
+            )
+        kind, obs_a, obs_b, obs_v, obs_acc, obs_r, out = packed
+        for j, obstacle in enumerate(obstacles):
+            shape = obstacle.shape
+            if isinstance(shape, Sphere):
+                kind[j] = barrier_kernel.SPHERE
+                obs_a[j] = shape.center
+            else:
+                kind[j] = barrier_kernel.CAPSULE_OBSTACLE
+                obs_a[j] = shape.a
+                obs_b[j] = shape.b
+            obs_v[j] = obstacle.velocity
+            obs_acc[j] = obstacle.acceleration
+            obs_r[j] = shape.radius
+        k = barrier_kernel.barrier_rows(
+            self._placements,
+            self._ends,
+            self._radius,
+            self._slot,
+            len(self.links),
+            self._support2,
+            self._JJ,
+            X,
+            kind,
+            obs_a,
+            obs_b,
+            obs_r,
+            obs_v,
+            obs_acc,
+            barrier.safety_distance,
+            barrier.braking_acceleration,
+            barrier.gamma,
+            int(barrier.exponent),
+            float(max_surface_distance),
+            len(out) if max_points is None else int(max_points),
+            out,
+        )
+        if k == barrier_kernel.DEGENERATE:
+            raise ValueError("barrier point coincides with the obstacle point (|drho| = 0)")
+        return out[:k]
 
     @staticmethod
     def stacked(X: np.ndarray) -> np.ndarray:

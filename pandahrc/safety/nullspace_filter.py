@@ -24,10 +24,12 @@ posture task ramped up from 0, the filter passes through). The tank books, every
 ``E_D = eta/2 (d_n + dd_n) (v_N - alpha Z dq)^2`` (Eq. 39) and
 ``E_K = 1/2 (dk_n(t_f) - dk_n(t_s)) |dq|^2`` (Eq. 40) with ``alpha`` of Eq. 19.
 
-Per step (what ``solve_time`` covers): ``Z`` by a QR of ``J^T``, one Cholesky solve for the free
-joint acceleration (``M^-1 N^T = Z^T / M_N`` needs none), one pinocchio call for every link point's
-kinematics (:class:`pandahrc.safety.capsules.RobotCapsules`), the barrier scalars per point, and,
-when a row is violated at ``z = 0``, the merged QP of :meth:`NullspaceSafetyFilter._solve_reduced`.
+Per step (what ``solve_time`` covers): ``Z``, ``M_N``, ``N``, ``v_N`` and the free joint
+acceleration in one compiled call (:func:`pandahrc.safety.nullspace_kernel.nullspace_drive`:
+Householder QR of ``J^T``, Cholesky solve; ``M^-1 N^T = Z^T / M_N`` needs none), one pinocchio
+call for the joint placements and Jacobians, one compiled call for every link's closest capsule
+point, its motion and its barrier scalars (:func:`pandahrc.safety.barrier_kernel.barrier_rows`),
+and, when a row is violated at ``z = 0``, the merged QP of :meth:`NullspaceSafetyFilter._solve_reduced`.
 The per-point report objects (``rows``, ``points``) are built after the timed part.
 """
 
@@ -38,15 +40,17 @@ import time
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg.lapack import dposv
 
 from pandahrc.control.base import ControlLaw
+from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import Dynamics
-from pandahrc.safety.barrier import BarrierRow, barrier_scalars
-from pandahrc.safety.capsules import LinkPoint, PointSet, RobotCapsules
+from pandahrc.safety import barrier_kernel as kern
+from pandahrc.safety.barrier import BarrierRow
+from pandahrc.safety.capsules import LinkPoint, RobotCapsules
 from pandahrc.safety.energy_tank import EnergyTank, TankUpdate, nullspace_alpha
 from pandahrc.safety.fallback import NullspaceShutdownFallback
-from pandahrc.safety.nullspace_coordinates import NullspaceTerms, nullspace_terms_fast
+from pandahrc.safety.nullspace_coordinates import NullspaceTerms
+from pandahrc.safety.nullspace_kernel import INERTIA_NOT_POSITIVE_DEFINITE, SINGULAR_JACOBIAN, nullspace_drive
 from pandahrc.safety.obstacle_tracking import MovingObstacle
 from pandahrc.safety.parameters import FallbackParameters, NullspaceFilterParameters
 from pandahrc.safety.qp_solver import QPResult, RecordedProblem, WarmStartedQP
@@ -118,6 +122,21 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         self._Z: np.ndarray | None = None
         self._rhs = np.zeros(7)  # u_nom - C dq
         self._X = np.zeros((14, 4))
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Load (or, on the first use after an install, compile: ~8 s) both numba kernels here, at
+        construction (the node's configure), so that the first control cycle does not pay for it.
+        Not real-time safe."""
+        q = 0.5 * (self.capsules.model.lowerPositionLimit + self.capsules.model.upperPositionLimit)
+        zero = np.zeros(7)
+        dyn = self.capsules.robot.compute(q, zero)
+        Z, N = np.empty(7), np.empty(7)
+        nullspace_drive(dyn.J, dyn.M, zero, zero, zero, Z, False, Z, N, self._X)
+        self.capsules.update(q, zero)
+        far = MovingObstacle(Sphere("warm_up", [10.0, 0.0, 0.0], 0.1))
+        self.capsules.barrier_rows((far,), self._X, self.params.barrier, self.params.activation_distance)
+        self._X[:] = 0.0
 
     def reset(self, inputs: NullspaceFilterInputs | None = None) -> None:
         self.dk_prev = 0.0
@@ -138,64 +157,41 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         status, iterations, fell_back = "inactive", 0, False
         k_n = self.k_n if inputs.nullspace_stiffness is None else float(inputs.nullspace_stiffness)
         d_n = self.d_n if inputs.nullspace_damping is None else float(inputs.nullspace_damping)
-        terms = nullspace_terms_fast(dyn.J, dyn.M, dq, self._Z)
-        self._Z = terms.Z
-        dq_err = inputs.q_desired - q
-        zq = float(terms.Z @ dq_err)
-        v_N = terms.velocity
         # the correction's torque is N^T w^T z with w = [Z dq_err, -v_N], and M^-1 N^T = Z^T / M_N
         # (N = Z M / M_N, Eq. 6 with W = M): every barrier row is a multiple of w,
         # A'_i = -(drho_i^T J_i Z^T / M_N) w (Eq. 34), and only the drive needs a Cholesky solve
+        dq_err = inputs.q_desired - q
         rhs = self._rhs
-        np.subtract(inputs.tau_nominal + inputs.tau_external, dyn.coriolis, out=rhs)
-        _, ddq_free, info = dposv(dyn.M, rhs)  # M^-1 (u_nom - C dq)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"inertia matrix not positive definite (dposv info {info})")
+        np.subtract(inputs.tau_nominal + inputs.tau_external, dyn.coriolis, out=rhs)  # u_nom - C dq
+        Z, N = np.empty(7), np.empty(7)
         X = self._X  # [[dq, ddq_free, M^-1 N^T, 0], [0, 0, 0, dq]] (RobotCapsules.stacked)
-        X[:7, 0] = dq
-        X[:7, 1] = ddq_free
-        np.divide(terms.Z, terms.inertia, out=X[:7, 2])
-        X[7:, 3] = dq
+        previous = self._Z
+        inertia, v_N, zq = nullspace_drive(
+            np.ascontiguousarray(dyn.J),
+            np.ascontiguousarray(dyn.M),
+            dq, dq_err, rhs, Z if previous is None else previous, previous is not None, Z, N, X
+        )
+        if inertia == SINGULAR_JACOBIAN:
+            raise ValueError("Jacobian is singular: the null space is not one-dimensional")
+        if inertia == INERTIA_NOT_POSITIVE_DEFINITE:
+            raise np.linalg.LinAlgError("inertia matrix not positive definite (Cholesky failed)")
+        terms = NullspaceTerms(Z, inertia, N, v_N)
+        self._Z = Z
 
         self.capsules.update(q, dq)
-        pts = self.capsules.nearest(inputs.obstacles, p.activation_distance, p.max_rows)
-        k = len(pts.link)
         bp = p.barrier
-        a_br, gamma, Zexp = bp.braking_acceleration, bp.gamma, int(bp.exponent)
-        h_list: list[float] = []
-        scal: list[tuple[float, float, float, float, float, float]] = []  # (h, d, c, v_rel, hdot, b)
         coef: list[float] = []  # c_i with A'_i = c_i w
+        b_list: list[float] = []
         b_min = math.inf
-        if k:
-            motion = self.capsules.candidate_motion(pts.candidates, X)
-            obs = inputs.obstacles
-            ov = [o.velocity.tolist() for o in obs]
-            oa = [o.acceleration.tolist() for o in obs]
-            r_o = [o.radius for o in obs]
-            drho_all = pts.candidate_delta.tolist()
-            motion_all = motion.tolist()
-            try:
-                for i, r in enumerate(pts.row):
-                    j = pts.obstacle[i]
-                    dr = drho_all[r]
-                    # rows x, y, z of [J_p dq, J_p ddq_free, J_p M^-1 N^T, dJ_p dq]
-                    (v0, a0, g0, f0), (v1, a1, g1, f1), (v2, a2, g2, f2) = motion_all[r]
-                    ovj, oaj = ov[j], oa[j]
-                    sc = barrier_scalars(
-                        dr,
-                        (v0 - ovj[0], v1 - ovj[1], v2 - ovj[2]),
-                        (a0 + f0 - oaj[0], a1 + f1 - oaj[1], a2 + f2 - oaj[2]),
-                        bp.safety_distance + pts.radius[i] + r_o[j],
-                        a_br,
-                        gamma,
-                        Zexp,
-                    )
-                    scal.append(sc)
-                    h_list.append(sc[0])
-                    coef.append(-(dr[0] * g0 + dr[1] * g1 + dr[2] * g2))
-                    b_min = min(b_min, sc[5])
-            except ValueError as exc:
-                status, fell_back = f"degenerate: {exc}", True
+        try:
+            rows_k = self.capsules.barrier_rows(inputs.obstacles, X, bp, p.activation_distance, p.max_rows)
+        except ValueError as exc:
+            rows_k = np.zeros((0, kern.N_COLUMNS))
+            status, fell_back = f"degenerate: {exc}", True
+        if len(rows_k):
+            coef = rows_k[:, kern.COEF].tolist()
+            b_list = rows_k[:, kern.B].tolist()
+            b_min = min(b_list)
 
         # tank row (Eqs. 41-43) and positivity (Eq. 44)
         alpha = nullspace_alpha(k_n, d_n, terms.inertia, abs(zq), p.tank) if k_n > 0.0 else 0.0
@@ -214,7 +210,7 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         z0 = z1 = 0.0
         active = False
         if not fell_back and (b_T < 0.0 or b_min < 0.0):
-            res = self._solve_reduced(coef, [sc[5] for sc in scal], zq, -v_N, tank_a0, tank_a1, b_T, k_n, d_n)
+            res = self._solve_reduced(coef, b_list, zq, -v_N, tank_a0, tank_a1, b_T, k_n, d_n)
             iterations = res.iterations
             if res.ok:
                 z0, z1 = res.x.tolist()
@@ -236,14 +232,19 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         E_K = 0.5 * (z0 - self.dk_prev) * dq2
         booking = self.tank.book(E_D, E_K)
         self.dk_prev = z0
-        h = np.array(h_list)
+        h = rows_k[:, kern.H].copy()
         A_all = np.outer(coef, [zq, -v_N])  # A'_i (Eq. 34)
-        G_all = -A_all / np.array([sc[1] for sc in scal])[:, None] if scal else A_all
+        G_all = -A_all / rows_k[:, kern.DIST, None]
         rows = tuple(
-            BarrierRow(sc[0], sc[1], sc[2], sc[3], sc[4], G_all[i], A_all[i], sc[5])
-            for i, sc in enumerate(scal)
+            BarrierRow(
+                *(r[c] for c in (kern.H, kern.DIST, kern.CLEAR, kern.V_REL, kern.HDOT)),
+                G_all[i],
+                A_all[i],
+                r[kern.B],
+            )
+            for i, r in enumerate(rows_k.tolist())
         )
-        points = self._link_points(inputs, pts, motion) if k else ()
+        points = self._link_points(inputs, rows_k)
         return NullspaceFilterOutputs(
             tau=tau,
             variation=z,
@@ -252,7 +253,7 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
             h=h,
             h_links=tuple((lp.link, lp.obstacle) for lp in points),
             h_min=float(h.min()) if h.size else float("inf"),
-            surface_distance_min=min(pts.surface_distance, default=float("inf")),
+            surface_distance_min=float(rows_k[:, kern.SURFACE].min()) if len(rows_k) else float("inf"),
             active=active,
             tank=booking,
             qp_status=status,
@@ -335,28 +336,28 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
             return QPResult(res.x, "violation", res.iterations, violation, False)
         return QPResult(res.x, res.status, res.iterations, violation, True)
 
-    def _link_points(
-        self, inputs: NullspaceFilterInputs, pts: PointSet, motion: np.ndarray
-    ) -> tuple[LinkPoint, ...]:
+    def _link_points(self, inputs: NullspaceFilterInputs, rows: np.ndarray) -> tuple[LinkPoint, ...]:
         """The evaluated closest points as :class:`LinkPoint` (reporting only, after the QP)."""
+        if not len(rows):
+            return ()
         links = self.capsules.links
         names = [o.shape.name for o in inputs.obstacles]
-        point = pts.point
-        Jp = self.capsules.point_jacobians(pts.link, point)
-        vel = motion[pts.row, :, 0]
-        drift = motion[pts.row, :, 3]
-        rho_o = point - pts.delta
+        link_idx = rows[:, kern.LINK].astype(int).tolist()
+        point = rows[:, kern.POINT]
+        Jp = self.capsules.point_jacobians(link_idx, point)
+        motion = rows[:, kern.MOTION].reshape(-1, 3, 4)
+        rho_o = point - rows[:, kern.DELTA]
         return tuple(
             LinkPoint(
                 links[li],
-                names[pts.obstacle[i]],
-                point[i],
+                names[int(rows[i, kern.OBSTACLE])],
+                point[i].copy(),
                 rho_o[i],
-                pts.radius[i],
-                pts.surface_distance[i],
+                float(rows[i, kern.RADIUS]),
+                float(rows[i, kern.SURFACE]),
                 Jp[i],
-                drift[i],
-                vel[i],
+                motion[i, :, 3].copy(),
+                motion[i, :, 0].copy(),
             )
-            for i, li in enumerate(pts.link)
+            for i, li in enumerate(link_idx)
         )

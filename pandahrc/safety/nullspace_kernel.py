@@ -1,0 +1,145 @@
+"""Compiled null-space terms and free joint acceleration for the null-space filter (Paper V Eqs. 5-6).
+
+One numba-compiled call replaces :func:`pandahrc.safety.nullspace_coordinates.nullspace_terms_fast`
+(two LAPACK calls for the QR of ``J^T``) plus the Cholesky solve and the filling of the kernel's
+``X`` matrix (:mod:`pandahrc.safety.barrier_kernel`) in :meth:`NullspaceSafetyFilter.compute`:
+
+- ``Z``: Householder QR of ``J^T`` (7 x 6), ``J^T = Q R``; the last column ``q_7`` of ``Q`` spans
+  ``null(J)`` (Eq. 5); with ``det Q = (-1)^6 = 1`` (six reflectors, each of determinant -1),
+  ``det [J^T, q_7] = prod(diag R)``, so ``Z = sign(prod diag R) q_7`` has the sign convention of
+  the signed-minors vector of :func:`~pandahrc.safety.nullspace_coordinates.nullspace_vector`
+  (``det [J^T, Z] > 0``); then ``Z`` is flipped to keep ``Z . Z_previous >= 0``;
+- ``M_N = Z M Z^T``, ``N = Z M / M_N`` (Eq. 6, ``W = M``), ``v_N = N dq``, ``Z dq_err``;
+- ``ddq_free = M^-1 (tau_nom + tau_ext - C dq)`` by a Cholesky factorisation of ``M``;
+- ``X = [[dq, ddq_free, Z^T / M_N, 0], [0, 0, 0, dq]]`` (``M^-1 N^T = Z^T / M_N``).
+
+The singular-Jacobian test is :func:`nullspace_vector`'s: ``|prod(diag R)| < 1e-12``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+#: status codes returned in place of M_N (negative)
+SINGULAR_JACOBIAN = -1.0
+INERTIA_NOT_POSITIVE_DEFINITE = -2.0
+
+
+@numba.njit(cache=True)
+def nullspace_drive(
+    J: np.ndarray,
+    M: np.ndarray,
+    dq: np.ndarray,
+    dq_err: np.ndarray,
+    drive: np.ndarray,
+    previous: np.ndarray,
+    has_previous: bool,
+    Z: np.ndarray,
+    N: np.ndarray,
+    X: np.ndarray,
+) -> tuple[float, float, float]:
+    """Fill ``Z``, ``N`` (7,) and ``X`` (14, 4); return ``(M_N, v_N, Z dq_err)``.
+
+    ``drive = tau_nom + tau_ext - C dq`` [Nm]. On failure ``M_N`` is :data:`SINGULAR_JACOBIAN`
+    or :data:`INERTIA_NOT_POSITIVE_DEFINITE` and the outputs are not to be used.
+    """
+    n, m = 7, 6
+    A = np.empty((n, m))  # J^T, overwritten by the reflectors
+    for i in range(n):
+        for j in range(m):
+            A[i, j] = J[j, i]
+    V = np.zeros((n, m))  # unit Householder vectors
+    det = 1.0
+    for j in range(m):
+        norm = 0.0
+        for i in range(j, n):
+            norm += A[i, j] * A[i, j]
+        norm = math.sqrt(norm)
+        alpha = -norm if A[j, j] >= 0.0 else norm  # R_jj = alpha, no cancellation in v
+        vnorm = 0.0
+        for i in range(j, n):
+            V[i, j] = A[i, j]
+        V[j, j] -= alpha
+        for i in range(j, n):
+            vnorm += V[i, j] * V[i, j]
+        vnorm = math.sqrt(vnorm)
+        if vnorm > 0.0:
+            for i in range(j, n):
+                V[i, j] /= vnorm
+        else:  # column already zero below the diagonal with R_jj = 0: a singular Jacobian
+            det = 0.0
+        for k in range(j, m):  # A <- (I - 2 v v^T) A
+            s = 0.0
+            for i in range(j, n):
+                s += V[i, j] * A[i, k]
+            for i in range(j, n):
+                A[i, k] -= 2.0 * s * V[i, j]
+        det *= A[j, j]
+    if abs(det) < 1e-12:
+        return SINGULAR_JACOBIAN, 0.0, 0.0
+    # q_7 = H_1 ... H_6 e_7
+    for i in range(n):
+        Z[i] = 0.0
+    Z[n - 1] = 1.0
+    for j in range(m - 1, -1, -1):
+        s = 0.0
+        for i in range(j, n):
+            s += V[i, j] * Z[i]
+        for i in range(j, n):
+            Z[i] -= 2.0 * s * V[i, j]
+    flip = det < 0.0
+    if has_previous:
+        dot = 0.0
+        for i in range(n):
+            dot += (-Z[i] if flip else Z[i]) * previous[i]
+        if dot < 0.0:
+            flip = not flip
+    if flip:
+        for i in range(n):
+            Z[i] = -Z[i]
+    # M_N, N, v_N, Z dq_err
+    inertia = 0.0
+    for i in range(n):
+        s = 0.0
+        for k in range(n):
+            s += M[i, k] * Z[k]
+        N[i] = s
+        inertia += s * Z[i]
+    v_n = 0.0
+    z_err = 0.0
+    for i in range(n):
+        N[i] /= inertia
+        v_n += N[i] * dq[i]
+        z_err += Z[i] * dq_err[i]
+    # Cholesky M = L L^T, ddq_free = M^-1 drive
+    L = np.zeros((n, n))
+    for i in range(n):
+        for k in range(i + 1):
+            s = M[i, k]
+            for p in range(k):
+                s -= L[i, p] * L[k, p]
+            if i == k:
+                if s <= 0.0:
+                    return INERTIA_NOT_POSITIVE_DEFINITE, 0.0, 0.0
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, k] = s / L[k, k]
+    y = np.empty(n)
+    for i in range(n):
+        s = drive[i]
+        for p in range(i):
+            s -= L[i, p] * y[p]
+        y[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for p in range(i + 1, n):
+            s -= L[p, i] * X[p, 1]
+        X[i, 1] = s / L[i, i]
+    for i in range(n):
+        X[i, 0] = dq[i]
+        X[i, 2] = Z[i] / inertia
+        X[n + i, 3] = dq[i]
+    return inertia, v_n, z_err
