@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from pandahrc.control.cartesian_impedance import CartesianImpedance, ImpedanceInputs
+from pandahrc.control.orientation import quat_from_matrix
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.mpvi import (
@@ -33,10 +34,11 @@ def model():
     return RobotModel()
 
 
-def test_torque_shell_equals_the_cartesian_impedance_law(model):
+@pytest.mark.parametrize("compiled", [True, False])
+def test_torque_shell_equals_the_cartesian_impedance_law(model, compiled):
     rng = np.random.default_rng(0)
     gains = impedance_gains(MpviParameters())
-    reference, shell = CartesianImpedance(gains), ImpedanceTorque(gains)
+    reference, shell = CartesianImpedance(gains), ImpedanceTorque(gains, compiled=compiled)
     q0 = ee_start_configuration(model, RHO0)
     dyn0 = model.compute(q0, np.zeros(7))
     qd = orientation_of(dyn0)
@@ -52,6 +54,31 @@ def test_torque_shell_equals_the_cartesian_impedance_law(model):
         tau, F = shell.compute(q, dq, dyn.J, dyn.position, dyn.rotation, dyn.coriolis, p_d, v_d, ff)
         np.testing.assert_allclose(F, ref.force, rtol=1e-10, atol=1e-10)
         np.testing.assert_allclose(tau, ref.tau, rtol=1e-10, atol=1e-10)
+
+
+def test_compiled_torque_shell_accepts_any_layout_and_falls_back_near_pi(model):
+    """Fortran-ordered, read-only and strided inputs give the numpy result; an orientation error
+    near pi (1 + tr E <= 0.04) is left to the quaternion path."""
+    gains = impedance_gains(MpviParameters())
+    q0 = ee_start_configuration(model, RHO0)
+    dq = np.linspace(-0.2, 0.3, 7)
+    dyn = model.compute(q0, dq)
+    flipped = dyn.rotation @ np.diag([1.0, -1.0, -1.0])  # rotated by pi about x: 1 + tr E = 0
+    for R_d in (dyn.rotation, flipped):
+        qd = quat_from_matrix(R_d)
+        compiled, plain = ImpedanceTorque(gains), ImpedanceTorque(gains, compiled=False)
+        compiled.reset(q0 - 0.01, qd)
+        plain.reset(q0 - 0.01, qd)
+        J = np.asfortranarray(dyn.J)
+        p_d = np.repeat(dyn.position + 0.01, 2)[::2]  # strided
+        v_d = np.full(3, 0.02)
+        v_d.flags.writeable = False
+        args = (q0, dq, J, dyn.position, np.asfortranarray(dyn.rotation), dyn.coriolis, p_d, v_d, np.ones(3))
+        for _ in range(3):  # the rate limit's history too
+            tau_c, F_c = compiled.compute(*args)
+            tau_p, F_p = plain.compute(*args)
+            np.testing.assert_allclose(F_c, F_p, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(tau_c, tau_p, rtol=1e-12, atol=1e-12)
 
 
 def _double_integrator(correction, n=1000, dt=0.01, k=1.0, gamma=1.5):

@@ -111,3 +111,62 @@ def test_far_from_the_obstacle_the_solver_is_skipped():
     )
     assert sol.status == QpStatus.UNCONSTRAINED and sol.iterations == 0
     np.testing.assert_array_equal(sol.correction, np.zeros(m))
+
+
+@pytest.mark.parametrize("linearize", ["reference", "given"])
+def test_compiled_condensing_equals_the_numpy_path(linearize):
+    """condensing_kernel.condense fills the same X^r, rows and bounds as the numpy code (two
+    obstacles, current-state rows, both linearization choices); the QP then gives the same answer."""
+    rng = np.random.default_rng(7)
+    m = 3
+    compared = 0
+    for _ in range(40):
+        W = _spd(rng, m)
+        centers = np.array([[0.4, 0.0, 0.45], [0.3, 0.1, 0.3]]) + rng.normal(0, 0.02, (2, 3))
+        radii = np.array([0.05, 0.08])
+        direction = rng.normal(size=m)
+        direction /= np.linalg.norm(direction)
+        rho = centers[0] + (radii[0] + rng.uniform(0.005, 0.05)) * direction
+        v = rng.normal(size=m) * 0.05
+        times = T * np.arange(H + 1)
+        ref_v = np.broadcast_to(-direction * 0.05, (H + 1, m)).copy()
+        ref_p = rho - 0.01 * direction + times[:, None] * ref_v
+        Ur = rng.normal(size=(H, m)) * 2.0
+        lin = None if linearize == "reference" else rho + rng.normal(0, 0.01, (H, m))
+        model = modal_model(W, K, D)
+        out = []
+        for compiled in (True, False):
+            problem = MpviProblem(
+                m, H, T, 2, gamma=GAMMA, instant_gain=G0, instant_margin=MARGIN, eps=1e-10, compiled=compiled
+            )
+            sol = problem.solve(model, rho, v, ref_p, ref_v, Ur, centers, radii, lin)
+            out.append((sol, problem._E.copy(), problem._upper.copy(), problem._C.copy()))
+        (a, Ea, ua, Ca), (b, Eb, ub, Cb) = out
+        np.testing.assert_allclose(Ea, Eb, atol=1e-12)
+        assert a.status == b.status
+        if a.status == QpStatus.SOLVED:
+            np.testing.assert_allclose(ua, ub, rtol=1e-10, atol=1e-12)
+            np.testing.assert_allclose(Ca, Cb, atol=1e-12)
+            np.testing.assert_allclose(a.correction, b.correction, atol=1e-6)
+            compared += 1
+        np.testing.assert_allclose(a.reference_positions, b.reference_positions, atol=1e-12)
+    assert compared >= 10  # enough of the cases have an active barrier
+
+
+def test_compiled_build_equals_the_numpy_build():
+    """build_condensed: the same Toeplitz matrices, map, rows and Hessian as the numpy _build."""
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        model = modal_model(_spd(rng, 3), K, D)
+        built = []
+        for compiled in (True, False):
+            problem = MpviProblem(3, H, T, 1, gamma=GAMMA, q_velocity=0.7, r_input=0.2, compiled=compiled)
+            problem._build(model)
+            if not compiled:
+                problem.hessian(problem._pred)
+            built.append(problem)
+        a, b = built
+        for field in ("position", "velocity", "alpha", "beta", "a", "b"):
+            np.testing.assert_allclose(getattr(a._pred, field), getattr(b._pred, field), rtol=1e-12)
+        for name in ("_map", "_neg_St", "_St2", "_VL", "_W_gamma", "_H"):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-12, atol=1e-14)

@@ -52,6 +52,7 @@ from typing import NamedTuple
 import numpy as np
 import proxsuite
 
+from pandahrc.mpvi.condensing_kernel import build_condensed, condense
 from pandahrc.mpvi.impedance_model import ModalModel
 from pandahrc.mpvi.prediction import CondensedPrediction, Prediction
 
@@ -104,8 +105,10 @@ class MpviProblem:
         instant_constraint: bool = True,
         instant_gain: float | None = None,
         instant_margin: float = 0.0,
+        compiled: bool = True,
     ) -> None:
         self.dim, self.horizon, self.step = int(dim), int(horizon), float(step)
+        self.compiled = bool(compiled)  # condensing by condensing_kernel.condense (False: numpy)
         self.n_obstacles = int(n_obstacles)
         self.instant = bool(instant_constraint)
         self.instant_gain = instant_gain  # decay rate of psi allowed by the current-state row; None: gamma
@@ -145,6 +148,7 @@ class MpviProblem:
         self._W_gamma = np.zeros((m, m))  # W / gamma
         self._fref_gains = np.zeros(3)  # [k, d, 1]: F_ref + u^r_0 from [e_p, e_v, u^r_0]
         self._hessian_dirty = True
+        self._hessian_filled = False  # _H already holds the current model's Hessian (compiled build)
         # per-call work arrays
         self._Z = np.zeros((2 + 3 * h, m))
         self._E = np.zeros((2 * h, m))
@@ -165,6 +169,48 @@ class MpviProblem:
         self.last_build_time = 0.0  # wall time of the last model-dependent build [s] (0: cached)
         # set to a list to record (H, C, u) of every solved problem (benchmarks)
         self.recorded: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
+        self._no_lin = np.zeros((h, m))  # placeholder for linearize_at=None (compiled path)
+
+    def _condense(
+        self,
+        rho: np.ndarray,
+        rho_dot: np.ndarray,
+        ref_positions: np.ndarray,
+        ref_velocities: np.ndarray,
+        force_prediction: np.ndarray,
+        centers: np.ndarray,
+        radii: np.ndarray,
+        linearize_at: np.ndarray | None,
+    ) -> float:
+        """:func:`pandahrc.mpvi.condensing_kernel.condense` (fills ``_E``, ``_C``, ``_upper``)."""
+        return condense(
+            self._map,
+            self._Z,
+            rho,
+            rho_dot,
+            ref_positions,
+            ref_velocities,
+            force_prediction,
+            centers,
+            radii,
+            self._no_lin if linearize_at is None else linearize_at,
+            linearize_at is None,
+            self._neg_St,
+            self._St2,
+            self._basis,
+            self._VL,
+            self._W_gamma,
+            self._fref_gains,
+            self.gamma,
+            self.gamma if self.instant_gain is None else float(self.instant_gain),
+            self.instant,
+            self.instant_margin,
+            self._E,
+            self._normals,
+            self._instant_normals,
+            self._C,
+            self._upper,
+        )
 
     def set_weights(self, q_position: float, q_velocity: float, r_input: float, gamma: float) -> None:
         """Cost weights and gamma (same dimensions: no new solver; the next call rebuilds)."""
@@ -185,6 +231,46 @@ class MpviProblem:
         """Everything of Eqs. 47, 50, 55 and 62 that depends on the model only."""
         t0 = time.perf_counter()
         m, h, gamma = self.dim, self.horizon, self.gamma
+        if self.compiled:
+            pred = Prediction(
+                np.empty((m, h, h)),
+                np.empty((m, h, h)),
+                np.empty((m, h + 1)),
+                np.empty((m, h + 1)),
+                model.stiffness * model.mobility,
+                model.damping * model.mobility,
+            )
+            V = np.ascontiguousarray(model.basis, dtype=float)
+            build_condensed(
+                np.ascontiguousarray(model.mobility, dtype=float),
+                V,
+                float(model.stiffness),
+                float(model.damping),
+                gamma,
+                self.step,
+                self.q_position,
+                self.q_velocity,
+                self.r_input,
+                pred.alpha,
+                pred.beta,
+                pred.position,
+                pred.velocity,
+                self._map,
+                self._neg_St,
+                self._St2,
+                self._VL,
+                self._W_gamma,
+                self._H,
+            )
+            self._basis = V
+            self._fref_gains = np.array([model.stiffness, model.damping, 1.0])
+            self._pred = pred
+            self._model = model
+            self._hessian_dirty = True
+            self._hessian_filled = True
+            self.builds += 1
+            self.last_build_time = time.perf_counter() - t0
+            return
         pred = self.prediction.build(model)
         V = model.basis
         al, be = pred.alpha[:, 1:], pred.beta[:, 1:]
@@ -216,6 +302,7 @@ class MpviProblem:
         self._pred = pred
         self._model = model
         self._hessian_dirty = True
+        self._hessian_filled = False
         self.builds += 1
         self.last_build_time = time.perf_counter() - t0
 
@@ -255,6 +342,14 @@ class MpviProblem:
         self.last_build_time = 0.0
         if model is not self._model:
             self._build(model)
+        if self.compiled:
+            min_upper = self._condense(
+                rho, rho_dot, ref_positions, ref_velocities, force_prediction, centers, radii, linearize_at
+            )
+            rho_r = self._E[:h]
+            if self._qp is None or min_upper >= 0.0:
+                return self._skipped(rho_r)
+            return self._solve_qp(rho_r)
         # reference behaviour X^r (Eq. 47) = N_p x_k + M_p U^r: one product with the cached map
         Z, E = self._Z, self._E
         np.subtract(ref_positions[0], rho, out=Z[0])
@@ -307,10 +402,17 @@ class MpviProblem:
                 s = 1.0 / max(math.sqrt(float(row @ row)), 1e-12)
                 self._C[lo + h, 0::h] = row * s
                 upper[lo + h] *= s
+        return self._solve_qp(rho_r)
+
+    def _solve_qp(self, rho_r: np.ndarray) -> MpviSolution:
+        """proxsuite on the filled rows ``C`` and bounds (warm start, one cold retry)."""
+        h, upper, V = self.horizon, self._upper, self._basis
         qp = self._qp
+        assert qp is not None
         new_H = self._hessian_dirty
-        if new_H:
+        if new_H and not self._hessian_filled:
             self.hessian(self._pred)
+        self._hessian_dirty = False
         if self.recorded is not None:
             self.recorded.append((self._H.copy(), self._C.copy(), upper.copy()))
         t0 = time.perf_counter()

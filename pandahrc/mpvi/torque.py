@@ -23,13 +23,15 @@ from scipy.linalg.lapack import dposv
 
 from pandahrc.control.cartesian_impedance import ImpedanceGains
 from pandahrc.control.orientation import matrix_from_quat, orientation_error
+from pandahrc.mpvi.torque_kernel import impedance_torque
 
 
 class ImpedanceTorque:
     """``compute(q, dq, J, p, R, coriolis, p_d, v_d, F_ff) -> (tau, F)``; see the module docstring."""
 
-    def __init__(self, gains: ImpedanceGains, pinv_damping: float = 0.2) -> None:
+    def __init__(self, gains: ImpedanceGains, pinv_damping: float = 0.2, compiled: bool = True) -> None:
         self.pinv_damping = float(pinv_damping)
+        self.compiled = bool(compiled)
         self.set_gains(gains)
         self._tau_prev = np.zeros(7)
         self._q_ns = np.zeros(7)
@@ -67,7 +69,34 @@ class ImpedanceTorque:
         v_d: np.ndarray,
         force_ff: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """``tau`` (7,) [Nm] and ``F = -K e - D (J dq - [v_d, 0]) + [F_ff, 0]`` (6,) [N; Nm]."""
+        """``tau`` (7,) [Nm] and ``F = -K e - D (J dq - [v_d, 0]) + [F_ff, 0]`` (6,) [N; Nm].
+
+        By :func:`pandahrc.mpvi.torque_kernel.impedance_torque` (one compiled call) unless
+        ``compiled`` is off or the kernel declines (orientation error near pi, failed Cholesky);
+        then by :meth:`compute_numpy`."""
+        if self.compiled:
+            tau, F = np.empty(7), np.empty(6)
+            if impedance_torque(
+                q, dq, J, p, R, coriolis, p_d, v_d, force_ff, self._R_d, self._K, self._D,
+                self._kn, self._dn, self._q_ns, self.pinv_damping**2, self._tau_prev, self._step, tau, F,
+            ):  # fmt: skip
+                self._tau_prev = tau
+                return tau, F
+        return self.compute_numpy(q, dq, J, p, R, coriolis, p_d, v_d, force_ff)
+
+    def compute_numpy(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        J: np.ndarray,
+        p: np.ndarray,
+        R: np.ndarray,
+        coriolis: np.ndarray,
+        p_d: np.ndarray,
+        v_d: np.ndarray,
+        force_ff: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`compute` in numpy (the readable version and the tests' oracle)."""
         twist = J @ dq
         E = (R.T @ self._R_d).tolist()
         w2 = 1.0 + E[0][0] + E[1][1] + E[2][2]

@@ -31,6 +31,7 @@ import math
 import numba
 import numpy as np
 
+from pandahrc.kernel_types import F8, I8, IN1, IN2, IN3, INT_IN1, OUT2
 from pandahrc.safety.barrier import ROOT_FLOOR
 
 #: columns of the kernel's output rows (one row per kept point)
@@ -82,7 +83,13 @@ def _segment_segment(p1: np.ndarray, d1: np.ndarray, p2: np.ndarray, d2: np.ndar
     return s, t
 
 
-@numba.njit(cache=True)
+@numba.njit(
+    I8(
+        IN3, IN3, IN1, INT_IN1, I8, IN2, IN2, IN2, INT_IN1, IN2, IN2, IN1, IN2, IN2,
+        F8, F8, F8, I8, F8, I8, OUT2,
+    ),
+    cache=True,
+)  # fmt: skip
 def barrier_rows(
     T: np.ndarray,
     ends: np.ndarray,

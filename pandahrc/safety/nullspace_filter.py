@@ -42,7 +42,6 @@ from typing import NamedTuple
 import numpy as np
 
 from pandahrc.control.base import ControlLaw
-from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import Dynamics
 from pandahrc.safety import barrier_kernel as kern
 from pandahrc.safety.barrier import BarrierRow
@@ -122,21 +121,6 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         self._Z: np.ndarray | None = None
         self._rhs = np.zeros(7)  # u_nom - C dq
         self._X = np.zeros((14, 4))
-        self._warm_up()
-
-    def _warm_up(self) -> None:
-        """Load (or, on the first use after an install, compile: ~8 s) both numba kernels here, at
-        construction (the node's configure), so that the first control cycle does not pay for it.
-        Not real-time safe."""
-        q = 0.5 * (self.capsules.model.lowerPositionLimit + self.capsules.model.upperPositionLimit)
-        zero = np.zeros(7)
-        dyn = self.capsules.robot.compute(q, zero)
-        Z, N = np.empty(7), np.empty(7)
-        nullspace_drive(dyn.J, dyn.M, zero, zero, zero, Z, False, Z, N, self._X)
-        self.capsules.update(q, zero)
-        far = MovingObstacle(Sphere("warm_up", [10.0, 0.0, 0.0], 0.1))
-        self.capsules.barrier_rows((far,), self._X, self.params.barrier, self.params.activation_distance)
-        self._X[:] = 0.0
 
     def reset(self, inputs: NullspaceFilterInputs | None = None) -> None:
         self.dk_prev = 0.0

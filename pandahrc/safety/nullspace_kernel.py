@@ -22,13 +22,16 @@ import math
 
 import numba
 import numpy as np
+from numba import types
+
+from pandahrc.kernel_types import BOOL, F8, IN1, IN2, OUT1, OUT2
 
 #: status codes returned in place of M_N (negative)
 SINGULAR_JACOBIAN = -1.0
 INERTIA_NOT_POSITIVE_DEFINITE = -2.0
 
 
-@numba.njit(cache=True)
+@numba.njit(types.UniTuple(F8, 3)(IN2, IN2, IN1, IN1, IN1, IN1, BOOL, OUT1, OUT1, OUT2), cache=True)
 def nullspace_drive(
     J: np.ndarray,
     M: np.ndarray,
