@@ -24,7 +24,7 @@ import numba
 import numpy as np
 from numba import types
 
-from pandahrc.kernel_types import BOOL, F8, IN1, IN2, IN3, OUT1, OUT2, OUT3
+from pandahrc.compiled.types import BOOL, F8, IN1, IN2, IN3, OUT1, OUT2, OUT3
 
 
 @numba.njit(

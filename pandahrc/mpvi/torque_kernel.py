@@ -20,7 +20,8 @@ import math
 import numba
 import numpy as np
 
-from pandahrc.kernel_types import BOOL, F8, IN1, IN2, OUT1
+from pandahrc.compiled.cholesky import cholesky_solve
+from pandahrc.compiled.types import BOOL, F8, IN1, IN2, OUT1
 
 
 @numba.njit(
@@ -92,30 +93,9 @@ def impedance_torque(
                 s2 += J[r, c] * J[k, c]
             A[r, k] = s2
         A[r, r] += reg
-    L = np.zeros((6, 6))
-    for i in range(6):
-        for k in range(i + 1):
-            s2 = A[i, k]
-            for j in range(k):
-                s2 -= L[i, j] * L[k, j]
-            if i == k:
-                if s2 <= 0.0:
-                    return False
-                L[i, i] = math.sqrt(s2)
-            else:
-                L[i, k] = s2 / L[k, k]
-    z = np.empty(6)
-    for i in range(6):
-        s2 = rhs[i]
-        for j in range(i):
-            s2 -= L[i, j] * z[j]
-        z[i] = s2 / L[i, i]
     x = np.empty(6)
-    for i in range(5, -1, -1):
-        s2 = z[i]
-        for j in range(i + 1, 6):
-            s2 -= L[j, i] * x[j]
-        x[i] = s2 / L[i, i]
+    if not cholesky_solve(A, rhs, x):
+        return False
     for c in range(7):
         t = 0.0
         for r in range(6):

@@ -31,7 +31,7 @@ import math
 import numba
 import numpy as np
 
-from pandahrc.kernel_types import F8, I8, IN1, IN2, IN3, INT_IN1, OUT2
+from pandahrc.compiled.types import F8, I8, IN1, IN2, IN3, INT_IN1, OUT2
 from pandahrc.safety.barrier import ROOT_FLOOR
 
 #: columns of the kernel's output rows (one row per kept point)

@@ -24,7 +24,8 @@ import numba
 import numpy as np
 from numba import types
 
-from pandahrc.kernel_types import BOOL, F8, IN1, IN2, OUT1, OUT2
+from pandahrc.compiled.cholesky import cholesky_solve
+from pandahrc.compiled.types import BOOL, F8, IN1, IN2, OUT1, OUT2
 
 #: status codes returned in place of M_N (negative)
 SINGULAR_JACOBIAN = -1.0
@@ -117,30 +118,9 @@ def nullspace_drive(
         N[i] /= inertia
         v_n += N[i] * dq[i]
         z_err += Z[i] * dq_err[i]
-    # Cholesky M = L L^T, ddq_free = M^-1 drive
-    L = np.zeros((n, n))
-    for i in range(n):
-        for k in range(i + 1):
-            s = M[i, k]
-            for p in range(k):
-                s -= L[i, p] * L[k, p]
-            if i == k:
-                if s <= 0.0:
-                    return INERTIA_NOT_POSITIVE_DEFINITE, 0.0, 0.0
-                L[i, i] = math.sqrt(s)
-            else:
-                L[i, k] = s / L[k, k]
-    y = np.empty(n)
-    for i in range(n):
-        s = drive[i]
-        for p in range(i):
-            s -= L[i, p] * y[p]
-        y[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
-        s = y[i]
-        for p in range(i + 1, n):
-            s -= L[p, i] * X[p, 1]
-        X[i, 1] = s / L[i, i]
+    # ddq_free = M^-1 drive (Cholesky)
+    if not cholesky_solve(M, drive, X[:n, 1]):
+        return INERTIA_NOT_POSITIVE_DEFINITE, 0.0, 0.0
     for i in range(n):
         X[i, 0] = dq[i]
         X[i, 2] = Z[i] / inertia
