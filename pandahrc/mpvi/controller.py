@@ -68,6 +68,7 @@ class MpviOutputs(NamedTuple):
     step_time: float  # whole compute(): model update, condensing, QP, torque [s]
     fallbacks: int  # cycles so far that used the fallback
     law_time: float  # model update + condensing + QP (W, Eqs. 8-11, 41-62, proxsuite) [s]
+    step_cpu_time: float = 0.0  # step_time as thread CPU time (excludes preemption) [s]
 
 
 def impedance_gains(params: MpviParameters) -> ImpedanceGains:
@@ -264,6 +265,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         return corr
 
     def compute(self, inputs: MpviInputs) -> MpviOutputs:
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         dyn = inputs.dynamics
         rho = dyn.position
@@ -324,7 +326,19 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
             ):
                 self.timings.setdefault(key, []).append(value)
         return MpviOutputs(
-            tau, force, force_ref, corr, h, Ur, status, iters, solve_time, t3 - t0, self.fallbacks, t2 - tW
+            tau,
+            force,
+            force_ref,
+            corr,
+            h,
+            Ur,
+            status,
+            iters,
+            solve_time,
+            t3 - t0,
+            self.fallbacks,
+            t2 - tW,
+            time.thread_time() - c0,
         )
 
     def planned_positions(self) -> np.ndarray | None:

@@ -56,6 +56,7 @@ class RobotRun(NamedTuple):
     dynamics_time: np.ndarray  # (n,) RobotModel.compute wall time [s]
     fallbacks: int
     errors: list[str]  # robot errors seen (reflexes)
+    step_cpu_time: np.ndarray  # (n,) law compute thread CPU time (no preemption) [s]
 
 
 def _vec(value: Any, n: int, what: str) -> np.ndarray:
@@ -125,6 +126,7 @@ def run_robot(
     h = np.zeros(n)
     status = np.zeros(n, dtype=int)
     step_time, solve_time, dyn_time = np.zeros(n), np.zeros(n), np.zeros(n)
+    step_cpu_time = np.zeros(n)
     errors: set[str] = set()
     bar = _progress(ctx, n, label)
     import time as _time
@@ -149,6 +151,7 @@ def run_robot(
         h[k] = out.h
         status[k] = int(out.status)
         step_time[k] = out.step_time
+        step_cpu_time[k] = out.step_cpu_time
         solve_time[k] = out.solve_time
         s = plant.step()
         out_arrays["force_applied"][k] = s.gt_applied_wrench[:3]
@@ -173,6 +176,7 @@ def run_robot(
         dyn_time,
         law.fallbacks,
         sorted(errors),
+        step_cpu_time,
     )
 
 
@@ -190,6 +194,7 @@ def _tcp_force(body: str, force: np.ndarray, dyn: Any) -> tuple[str, np.ndarray,
 def _run_summary(run: RobotRun, risk_margin: float, n_eval: int) -> dict[str, Any]:
     solved = run.status == int(QpStatus.SOLVED)
     med, p99 = _stats(run.step_time)
+    cmed, cp99 = _stats(run.step_cpu_time)
     smed, sp99 = _stats(run.solve_time[solved])
     return {
         "min_h": float(np.min(run.h)),
@@ -198,6 +203,8 @@ def _run_summary(run: RobotRun, risk_margin: float, n_eval: int) -> dict[str, An
         "max_correction": float(np.max(np.linalg.norm(run.correction, axis=1))),
         "step_time_median": med,
         "step_time_p99": p99,
+        "step_cpu_time_median": cmed,
+        "step_cpu_time_p99": cp99,
         "solve_time_median": smed,
         "solve_time_p99": sp99,
         "qp_solved_fraction": float(np.mean(solved)),
@@ -233,8 +240,8 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
     dist = np.min(np.linalg.norm(rho_un[:n_eval, None, :] - centers[None], axis=2) - R[None], axis=1)
     bound = float(np.mean(np.maximum(0.0, -dist)))  # pointwise distance of rho_un to the safe set
     per_gamma: dict[str, Any] = {}
-    step_times, mpvi_step_active = [], []
-    min_h = math.inf
+    step_times, mpvi_step_active, step_cpu_times = [], [], []
+    min_h = min_h_all = math.inf  # MPVI's over every gamma; every controller's
     for g in gammas:
         p = base.with_changes(obstacles=obstacles, gamma=g)
         mpvi = run_robot(ctx, MpviController(p), reference, sim_time, start, label=f"mpvi gamma={g:g}")
@@ -254,10 +261,11 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
             "baseline": _run_summary(one, risk, n_eval),
             f"baseline_{other.baseline_realization}": _run_summary(alt, risk, n_eval),
         }
-        min_h = min(min_h, float(alt.h.min()))
+        min_h_all = min(min_h_all, float(alt.h.min()), float(one.h.min()))
         step_times.append(mpvi.step_time)
+        step_cpu_times.append(mpvi.step_cpu_time)
         mpvi_step_active.append(mpvi.step_time[mpvi.status == int(QpStatus.SOLVED)])
-        min_h = min(min_h, float(mpvi.h.min()), float(one.h.min()))
+        min_h = min(min_h, float(mpvi.h.min()))
     key = f"{headline:g}"
     if key not in per_gamma:
         raise ValueError(f"headline_gamma {headline} is not in gammas {gammas}")
@@ -272,6 +280,7 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
     )
     all_steps = np.concatenate(step_times)
     active = np.concatenate(mpvi_step_active)
+    cpu_med, cpu_p99 = _stats(np.concatenate(step_cpu_times))
     med, p99 = _stats(all_steps)
     amed, ap99 = _stats(active)
     dmed, dp99 = _stats(unperturbed.dynamics_time)
@@ -290,7 +299,8 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
         "mae_reduction_bound": 1.0 - bound / head["mae_baseline"] if head["mae_baseline"] > 0 else None,
         "mae_baseline_z3": mae(z3),
         "mae_reduction_vs_z3": 1.0 - head["mae_mpvi"] / mae(z3),
-        "min_h": min(min_h, float(z3.h.min())),
+        "min_h": min_h,  # MPVI, every gamma (the baselines: min_h_baseline*, min_h_all_controllers)
+        "min_h_all_controllers": min(min_h, min_h_all, float(z3.h.min())),
         "min_h_mpvi": head["mpvi"]["min_h"],
         "min_h_baseline": head["baseline"]["min_h"],
         "time_at_risk_mpvi": head["mpvi"]["time_at_risk"],
@@ -298,6 +308,8 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
         "risk_margin": risk,
         "step_time_median": med,
         "step_time_p99": p99,
+        "step_cpu_time_median": cpu_med,  # thread CPU time: the step's own cost, without preemption
+        "step_cpu_time_p99": cpu_p99,
         "step_time_active_median": amed,
         "step_time_active_p99": ap99,
         "active_fraction": float(active.size / all_steps.size),
@@ -385,11 +397,14 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
         "final_distance_baseline": results["baseline"]["final_distance_to_reference"],
         "time_past_obstacle_mpvi": results["mpvi"]["time_past_obstacle"],
         "time_past_obstacle_baseline": results["baseline"]["time_past_obstacle"],
-        "min_h": min(r["min_h"] for r in results.values()),
+        "min_h": results["mpvi"]["min_h"],  # MPVI (the baselines: min_h_baseline*)
+        "min_h_all_controllers": min(r["min_h"] for r in results.values()),
         "min_h_mpvi": results["mpvi"]["min_h"],
         "min_h_baseline": results["baseline"]["min_h"],
         "step_time_median": results["mpvi"]["step_time_median"],
         "step_time_p99": results["mpvi"]["step_time_p99"],
+        "step_cpu_time_median": results["mpvi"]["step_cpu_time_median"],
+        "step_cpu_time_p99": results["mpvi"]["step_cpu_time_p99"],
         "mpvi": results["mpvi"],
         "baseline": results["baseline"],
         f"baseline_{alt_name}": results[f"baseline_{alt_name}"],
