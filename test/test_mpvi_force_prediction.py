@@ -91,3 +91,95 @@ def test_linear_beats_constant_at_short_leads_on_a_guidance_force_and_mae_of_eq7
     keep = ((t >= 1.5) & (t <= 3.5))[:-lag]
     by_hand = np.mean(np.linalg.norm(f[lag:][keep] - f[:-lag][keep], axis=1))
     assert np.isclose(mae["constant"][0], by_hand)
+
+
+def test_eq78_on_a_linear_ramp_constant_error_is_slope_times_lead_and_linear_is_exact():
+    # F(t) = a t: after the N_r block means exist, the linear model predicts exactly and the constant
+    # one is off by |a| j T at lead j (every prediction time, so the mean is exactly that)
+    slope = np.array([3.0, -4.0, 12.0])  # |a| = 13 N/s
+    t = np.arange(0.0, 3.0, 1e-3)
+    f = t[:, None] * slope
+    lin = ForcePredictor("linear", samples=10, sample_period=0.01)
+    slopes = np.zeros_like(f)
+    for k in range(t.size):
+        lin.update(float(t[k]), f[k])
+        slopes[k] = lin.slope
+    warm = t >= 0.11  # 10 closed blocks of 10 ms
+    np.testing.assert_allclose(slopes[warm], np.tile(slope, (int(warm.sum()), 1)), rtol=1e-9)
+    leads = 0.1 * np.arange(1, 11)
+    mae = force_prediction_mae(t, f, slopes, f, 0.1, 10, window=warm)
+    np.testing.assert_allclose(mae["constant"], 13.0 * leads, rtol=1e-9)
+    np.testing.assert_allclose(mae["linear"], np.zeros(10), atol=1e-9)
+    mae_z = force_prediction_mae(t, f, slopes, f, 0.1, 10, window=warm, axis=2)
+    np.testing.assert_allclose(mae_z["constant"], 12.0 * leads, rtol=1e-9)
+    np.testing.assert_allclose(mae_z["linear"], np.zeros(10), atol=1e-9)
+    # the zero model's error is the mean |F| at the targets: |a| (mean t_k + j T) over the k kept
+    kept = [t[: t.size - int(round(100 * j))][warm[: t.size - int(round(100 * j))]] for j in range(1, 11)]
+    np.testing.assert_allclose(
+        mae["zero"], [13.0 * float(np.mean(tk + 0.1 * j)) for j, tk in enumerate(kept, 1)], rtol=1e-9
+    )
+    # before the warm-up the slope is zero, so the linear model is the constant one there
+    early = (t < 0.1) & (t >= 0.0)
+    mae_early = force_prediction_mae(t, f, slopes, f, 0.1, 10, window=early)
+    np.testing.assert_allclose(mae_early["linear"], mae_early["constant"], rtol=1e-12)
+
+
+def test_jerk_model_is_eq77_on_the_acceleration_times_the_effective_mass():
+    # p_ddot(t) = c t (jerk c), mass Lambda: r_k = Lambda c; the force itself plays no part in r_k
+    jerk = np.array([0.5, -2.0, 1.0])
+    mass = np.array([[4.0, 0.3, 0.0], [0.3, 5.0, 0.1], [0.0, 0.1, 6.0]])
+    pred = ForcePredictor("jerk", samples=10, sample_period=0.01)
+    for k in range(400):
+        tk = k * 1e-3
+        pred.update(tk, np.full(3, 7.0), acceleration=jerk * tk, mass=mass)
+    np.testing.assert_allclose(pred.slope, mass @ jerk, rtol=1e-9)
+    np.testing.assert_allclose(pred.predict(np.array([0.5])), [np.full(3, 7.0) + 0.5 * mass @ jerk])
+    scalar = ForcePredictor("jerk", samples=10, sample_period=0.001, effective_mass=2.0)
+    for k in range(40):
+        scalar.update(k * 1e-3, np.zeros(3), acceleration=jerk * k * 1e-3)
+    np.testing.assert_allclose(scalar.slope, 2.0 * jerk, rtol=1e-9)
+    with pytest.raises(ValueError, match="acceleration"):
+        ForcePredictor("jerk").update(0.0, np.zeros(3))
+    with pytest.raises(ValueError, match="effective mass"):
+        ForcePredictor("jerk").update(0.0, np.zeros(3), acceleration=np.zeros(3))
+
+
+def test_jerk_model_is_not_a_controller_predictor():
+    # the controller does not pass the acceleration, so its parameters refuse the jerk model
+    from pandahrc.mpvi.force_prediction import MODELS
+    from pandahrc.mpvi.parameters import MpviParameters
+
+    assert "jerk" in MODELS
+    assert any("predictor" in r for r in MpviParameters(predictor="jerk").validate())
+
+
+@pytest.fixture(scope="module")
+def force_prediction_short():
+    """mpvi_force_prediction shortened to 3 s (+1 s settle): the pull at 0.5 / 1.0 / 1.5 s."""
+    from pandahrc.mpvi.scenarios import force_prediction
+    from pandahrc.scenarios.context import ScenarioContext
+    from pandahrc.scenarios.loader import load_scenario
+
+    spec = load_scenario("mpvi_force_prediction")
+    spec["duration"] = 3.0
+    spec["pull"].update({"engage_time": 0.5, "return_time": 1.0, "release_time": 1.5})
+    return force_prediction(ScenarioContext("mpvi_force_prediction", spec, seed=0, progress=False)).metrics
+
+
+def test_force_prediction_scenario_reports_eq78_per_lead(force_prediction_short):
+    m = force_prediction_short
+    for key in ("force_mae_zero", "force_mae_constant", "force_mae_linear", "force_mae_jerk", "min_h"):
+        assert np.isfinite(m[key]), key
+    per = m["force_mae_per_step"]
+    assert set(per) == {"zero", "constant", "linear", "jerk"}
+    assert all(len(v) == 10 for v in per.values())
+    for model in ("zero", "constant", "linear", "jerk"):
+        assert np.isclose(m[f"force_mae_{model}"], np.mean(per[model]))
+    assert m["linear_beats_constant"] == (np.mean(per["linear"]) < np.mean(per["constant"]))
+    assert m["linear_better_steps"] == [j + 1 for j in range(10) if per["linear"][j] < per["constant"][j]]
+    assert m["offline_linear_matches_law"] is True  # the law's r_k is the evaluated one
+    assert m["axis"] == 2
+    # the operator pulled along -z (force on the robot) and moved the TCP below its reference
+    assert m["peak_pull_force"] > 5.0
+    assert m["peak_offset_from_reference"] > 0.02
+    assert m["min_h"] >= 0.0 and m["fallbacks"] == 0

@@ -151,6 +151,28 @@ def test_wrench_timeline_displacement_mode():
     assert op.release(2.5) is None  # already released
 
 
+def test_displacement_from_a_nominal_path():
+    # the hand follows the nominal path (not the grip point): with the point held still and the
+    # nominal moving at 0.1 m/s along x, after the move F = K_a (x_nom(t) + d - x_p) + D_a v_nom
+    profile = OperatorProfile.from_mapping(BASE)
+    op = HumanOperator(profile, np.random.default_rng(0), "panda_link5", [0.0, 0, 0])
+    pose = static_pose()
+    p0 = pose.position.copy()
+
+    def nominal(t):
+        return p0 + np.array([0.1 * t, 0.0, 0.0]), np.array([0.1, 0.0, 0.0])
+
+    op.engage(0.0, displacement=[0.0, 0.0, -0.05], nominal=nominal)
+    t = np.arange(0.0, 1.2, 1e-3)
+    f = run(op, t, pose)
+    late = t > 0.8
+    expected_x = 400.0 * 0.1 * t[late] + 20.0 * 0.1
+    np.testing.assert_allclose(f[late, 0], expected_x, atol=1e-9)
+    np.testing.assert_allclose(f[late, 2], -400.0 * 0.05, atol=1e-9)
+    with pytest.raises(ValueError, match="only used with displacement"):
+        op.engage(1.0, [0.0, 0.0, 0.0], nominal=nominal)
+
+
 def test_torque_about_body_origin_and_intent_position():
     R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # 90 deg about z
     pose = BodyPose(np.array([0.3, 0.1, 0.5]), R, np.zeros(3), np.zeros(3))

@@ -5,7 +5,16 @@
 - ``zero``: ``F_hat = 0`` (the robot ignores the guidance it feels);
 - ``constant``: ``r_k = 0``, ``F_hat = F_k``;
 - ``linear``: ``r_k`` = least-squares slope (Eq. 77) over the ``N_r`` samples before the current
-  one (``t_{k-i}``, i = 1..N_r, as Eq. 77).
+  one (``t_{k-i}``, i = 1..N_r, as Eq. 77) of the force itself;
+- ``jerk``: Eq. 77 as printed, ``r_k = Lambda x`` (least-squares slope of the Cartesian
+  *acceleration* ``p_ddot`` over the same ``N_r`` samples), i.e. the jerk times an effective mass
+  ``Lambda`` (the text: "the slope r_k ... was chosen proportional to the Cartesian acceleration
+  ... using a least-squares method that considered the previous N_r = 10 values of the Cartesian
+  acceleration"; the factor is not given; ``Lambda`` = the translational Cartesian inertia
+  ``(J_t M^-1 J_t^T)^-1`` passed per update, or a fixed ``effective_mass``). It needs the
+  acceleration in :meth:`ForcePredictor.update`, which :class:`pandahrc.mpvi.MpviController` does
+  not pass, so it is not one of the node's ``predictor`` values (``PREDICTORS``): it is evaluated
+  offline on a run's recorded motion (``pandahrc.mpvi.scenarios``).
 
 Reading of Eq. 77 (documented choice): the paper fits the slope of the recorded signal over the
 last ``N_r = 10`` samples "as a moving average to avoid the detrimental effects of measurement
@@ -21,15 +30,22 @@ import numpy as np
 
 from pandahrc.mpvi.parameters import PREDICTORS
 
+MODELS = (*PREDICTORS, "jerk")  # every model of this class; the controller offers PREDICTORS
+
 
 class ForcePredictor:
     """Keeps the recent force history and extrapolates it with one of the three models."""
 
     def __init__(
-        self, model: str = "linear", samples: int = 10, sample_period: float = 0.01, dim: int = 3
+        self,
+        model: str = "linear",
+        samples: int = 10,
+        sample_period: float = 0.01,
+        dim: int = 3,
+        effective_mass: float | np.ndarray | None = None,
     ) -> None:
-        if model not in PREDICTORS:
-            raise ValueError(f"force predictor must be one of {list(PREDICTORS)}, got {model!r}")
+        if model not in MODELS:
+            raise ValueError(f"force predictor must be one of {list(MODELS)}, got {model!r}")
         if samples < 2:
             raise ValueError(f"the least-squares slope needs >= 2 samples, got {samples}")
         if sample_period <= 0:
@@ -38,6 +54,7 @@ class ForcePredictor:
         self.samples = int(samples)
         self.sample_period = float(sample_period)
         self.dim = dim
+        self.effective_mass = None if effective_mass is None else np.asarray(effective_mass, dtype=float)
         idx = np.arange(self.samples, dtype=float)
         centered = idx - idx.mean()
         # slope = sum w_i f_i for uniformly spaced samples (Eq. 77)
@@ -46,6 +63,9 @@ class ForcePredictor:
 
     def reset(self) -> None:
         self._history = np.zeros((self.samples, self.dim))
+        self._acc_history = np.zeros((self.samples, self.dim))  # jerk model: block means of p_ddot
+        self._acc_sum = np.zeros(self.dim)
+        self._mass: np.ndarray | None = None
         self._count = 0  # block means stored (saturates at ``samples``)
         self._acc = np.zeros(self.dim)
         self._acc_n = 0
@@ -53,27 +73,58 @@ class ForcePredictor:
         self.current = np.zeros(self.dim)
         self.slope = np.zeros(self.dim)
 
-    def update(self, t: float, force: np.ndarray) -> None:
-        """Add the estimate at time ``t`` [s] (force on the robot [N])."""
+    def update(
+        self,
+        t: float,
+        force: np.ndarray,
+        acceleration: np.ndarray | None = None,
+        mass: np.ndarray | None = None,
+    ) -> None:
+        """Add the estimate at time ``t`` [s] (force on the robot [N]).
+
+        The ``jerk`` model also needs the Cartesian ``acceleration`` [m/s^2] at ``t`` and the
+        effective ``mass`` [kg] (scalar or (dim, dim); default: the constructor's ``effective_mass``).
+        """
+        jerk = self.model == "jerk"
+        if jerk:
+            if acceleration is None:
+                raise ValueError("the jerk model (Eq. 77 on p_ddot) needs the Cartesian acceleration")
+            if mass is not None:
+                self._mass = np.asarray(mass, dtype=float)
+            elif self.effective_mass is not None:
+                self._mass = self.effective_mass
+            else:
+                raise ValueError("the jerk model needs an effective mass (constructor or update)")
         self.current = np.asarray(force, dtype=float)
         if self._block_start is not None and t >= self._block_start + self.sample_period - 1e-9:
             # close the block [start, start + period): its mean is one of the N_r samples
             self._history[:-1] = self._history[1:]
             self._history[-1] = self._acc / self._acc_n
+            if jerk:
+                self._acc_history[:-1] = self._acc_history[1:]
+                self._acc_history[-1] = self._acc_sum / self._acc_n
+                self._acc_sum[:] = 0.0
             self._count = min(self._count + 1, self.samples)
             self._acc[:] = 0.0
             self._acc_n = 0
             self._block_start = None
             if self._count == self.samples:
-                self.slope = self._weights @ self._history
+                if jerk:
+                    assert self._mass is not None
+                    jerk_fit = self._weights @ self._acc_history  # Eq. 77 on p_ddot [m/s^3]
+                    self.slope = self._mass @ jerk_fit if self._mass.ndim == 2 else self._mass * jerk_fit
+                else:
+                    self.slope = self._weights @ self._history
         if self._block_start is None:
             self._block_start = t
         self._acc += self.current
+        if jerk:
+            self._acc_sum += np.asarray(acceleration, dtype=float)
         self._acc_n += 1
 
     def slope_now(self) -> np.ndarray:
         """``r_k`` of the selected model [N/s] (zero until ``N_r`` samples exist)."""
-        return self.slope if self.model == "linear" else np.zeros(self.dim)
+        return self.slope if self.model in ("linear", "jerk") else np.zeros(self.dim)
 
     def predict(self, lead_times: np.ndarray, model: str | None = None) -> np.ndarray:
         """``F_hat(t_k + tau | t_k)`` for each lead time ``tau`` [s] -> (len, dim) [N] (Eq. 76)."""
@@ -83,6 +134,6 @@ class ForcePredictor:
             return np.zeros((tau.shape[0], self.dim))
         if model == "constant":
             return np.broadcast_to(self.current, (tau.shape[0], self.dim)).copy()
-        if model == "linear":
+        if model in ("linear", "jerk"):
             return self.current + tau * self.slope
         raise ValueError(f"unknown force model {model!r}")

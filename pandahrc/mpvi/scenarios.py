@@ -56,6 +56,8 @@ class RobotRun(NamedTuple):
     dynamics_time: np.ndarray  # (n,) RobotModel.compute wall time [s]
     fallbacks: int
     errors: list[str]  # robot errors seen (reflexes)
+    velocity: np.ndarray | None = None  # (n, 3) measured EE velocity J_t dq [m/s] (record_motion)
+    mass: np.ndarray | None = None  # (n, 3, 3) (J_t M^-1 J_t^T)^-1, effective TCP mass [kg] (record_motion)
 
 
 def _vec(value: Any, n: int, what: str) -> np.ndarray:
@@ -97,8 +99,13 @@ def run_robot(
     start: np.ndarray,
     disturbance: Disturbance | None = None,
     label: str = "run",
+    record_motion: bool = False,
 ) -> RobotRun:
-    """Closed loop on a fresh plant (seed ``ctx.seed``) for ``sim_time`` s."""
+    """Closed loop on a fresh plant (seed ``ctx.seed``) for ``sim_time`` s.
+
+    ``record_motion`` also keeps the measured EE velocity and the effective mass at the TCP
+    (what the ``jerk`` reading of Eq. 77 needs; outside the law's timed step).
+    """
     model = RobotModel()
     q0 = ee_start_configuration(model, start)
     plant_spec = dict(ctx.get("plant") or {})
@@ -122,6 +129,8 @@ def run_robot(
             "slope",
         )
     }
+    velocity = np.zeros((n, 3)) if record_motion else None
+    mass = np.zeros((n, 3, 3)) if record_motion else None
     h = np.zeros(n)
     status = np.zeros(n, dtype=int)
     step_time, solve_time, dyn_time = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -146,6 +155,10 @@ def run_robot(
         out_arrays["force_reference"][k] = out.force_reference[:3]
         out_arrays["force_estimate"][k] = s.wrench_ext_hat[:3]
         out_arrays["slope"][k] = law.predictor.slope
+        if velocity is not None and mass is not None:
+            jt = dyn.J[:3]
+            velocity[k] = jt @ s.dq
+            mass[k] = np.linalg.inv(jt @ np.linalg.solve(dyn.M, jt.T))
         h[k] = out.h
         status[k] = int(out.status)
         step_time[k] = out.step_time
@@ -173,6 +186,8 @@ def run_robot(
         dyn_time,
         law.fallbacks,
         sorted(errors),
+        velocity,
+        mass,
     )
 
 
@@ -422,16 +437,22 @@ def force_prediction_mae(
     horizon: int,
     window: np.ndarray | None = None,
     slope_gain: float = 1.0,
+    axis: int | None = None,
 ) -> dict[str, list[float]]:
-    """Eq. 78 per lead ``j T_s`` (j = 1..h) for the zero / constant / linear models [N] (Euclidean norm).
+    """Eq. 78 per lead ``j T_s`` (j = 1..h) for the zero / constant / linear models [N].
 
     ``F_hat(t_k + j T | t_k) = F_k + c r_k j T`` (Eq. 76 with ``r_k`` proportional to the fitted slope,
     Eq. 77: ``c = slope_gain``; ``r_k = 0`` constant, ``F_hat = 0`` zero);
     the mean runs over every ``k`` whose target sample ``k + j T f`` exists (and, with ``window``,
-    whose prediction time ``t_k`` is in the window).
+    whose prediction time ``t_k`` is in the window). The error of one prediction is the Euclidean
+    norm of the force error, or with ``axis`` the absolute error of that component (Fig. 9: z).
     """
     dt = float(t[1] - t[0])
     out: dict[str, list[float]] = {"zero": [], "constant": [], "linear": []}
+
+    def err(e: np.ndarray) -> float:
+        return float(np.mean(np.linalg.norm(e, axis=1) if axis is None else np.abs(e[:, axis])))
+
     for j in range(1, horizon + 1):
         lag = int(round(j * step / dt))
         if lag >= t.size:
@@ -443,11 +464,9 @@ def force_prediction_mae(
             target, now, r = target[keep], now[keep], r[keep]
             if target.shape[0] == 0:
                 break
-        out["zero"].append(float(np.mean(np.linalg.norm(target, axis=1))))
-        out["constant"].append(float(np.mean(np.linalg.norm(target - now, axis=1))))
-        out["linear"].append(
-            float(np.mean(np.linalg.norm(target - (now + r * (slope_gain * j * step)), axis=1)))
-        )
+        out["zero"].append(err(target))
+        out["constant"].append(err(target - now))
+        out["linear"].append(err(target - (now + r * (slope_gain * j * step))))
     return out
 
 
@@ -469,6 +488,22 @@ def linear_mae_by_gain(
     }
 
 
+def _operator_profile(op_spec: dict[str, Any]) -> Any:
+    """``operator.profile`` from the shipped profiles with ``operator.overrides`` of its ranges."""
+    from dataclasses import replace as _replace
+
+    from pandahrc.operator import Span, load_profiles
+
+    profile = load_profiles()[str(op_spec.get("profile", "operator_1"))]
+    overrides = dict(op_spec.get("overrides") or {})
+    if overrides:
+        unknown = sorted(k for k in overrides if not isinstance(getattr(profile, k, None), Span))
+        if unknown:
+            raise ValueError(f"operator.overrides: {unknown} are not profile ranges")
+        profile = _replace(profile, **{k: Span(float(v[0]), float(v[1])) for k, v in overrides.items()})
+    return profile
+
+
 def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
     """A simulated operator guides the peg toward a hole past a camera (D_s = 0.2 m), Sec. 6.6.
 
@@ -477,7 +512,7 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
     (engaged at ``engage_time``, released at ``release_time``); the reference is the task's ramp
     ``start -> end``.
     """
-    from pandahrc.operator import HumanOperator, body_pose, load_profiles
+    from pandahrc.operator import HumanOperator, body_pose
 
     start = _vec(ctx.get("start"), 3, "start")
     end = _vec(ctx.get("end"), 3, "end")
@@ -487,17 +522,7 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
     obstacles = _obstacles(ctx)
     params = parameters_from_mapping(ctx.get("params")).with_changes(obstacles=obstacles)
     op_spec = dict(ctx.get("operator") or {})
-    profile = load_profiles()[str(op_spec.get("profile", "operator_1"))]
-    overrides = dict(op_spec.get("overrides") or {})
-    if overrides:
-        from dataclasses import replace as _replace
-
-        from pandahrc.operator import Span
-
-        unknown = sorted(k for k in overrides if not isinstance(getattr(profile, k, None), Span))
-        if unknown:
-            raise ValueError(f"operator.overrides: {unknown} are not profile ranges")
-        profile = _replace(profile, **{k: Span(float(v[0]), float(v[1])) for k, v in overrides.items()})
+    profile = _operator_profile(op_spec)
     t_engage = float(op_spec.get("engage_time", 0.5))
     t_release = op_spec.get("release_time")
     reference = PathReference.linear_ramp(start, end, t_max)
@@ -518,18 +543,18 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
         return operator.body, force, torque
 
     law = MpviController(params)
-    run = run_robot(ctx, law, reference, sim_time, start, hand, label="mpvi assembly")
+    run = run_robot(ctx, law, reference, sim_time, start, hand, label="mpvi assembly", record_motion=True)
     n_eval = int(round(t_max * 1000))
     summary = _run_summary(run, 0.01, n_eval)
     # the three predictors on the same estimate stream (the law ran params.predictor)
-    predictor = ForcePredictor("linear", params.slope_samples, params.slope_sample_period)
-    slopes = np.zeros_like(run.force_estimate)
-    for k in range(run.t.size):
-        predictor.update(float(run.t[k]), run.force_estimate[k])
-        slopes[k] = predictor.slope
+    slopes = predictor_slopes(run, params.slope_samples, params.slope_sample_period, "linear")
     mae = force_prediction_mae(
         run.t, run.force_estimate, slopes, run.force_estimate, params.step, params.horizon
     )
+    jerk_slopes = predictor_slopes(run, params.slope_samples, params.slope_sample_period, "jerk")
+    mae_jerk = force_prediction_mae(
+        run.t, run.force_estimate, jerk_slopes, run.force_estimate, params.step, params.horizon
+    )["linear"]
     mae_gt = force_prediction_mae(
         run.t, run.force_estimate, slopes, run.force_applied, params.step, params.horizon
     )
@@ -551,16 +576,13 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
         "force_mae_zero": float(np.mean(mae["zero"])),
         "force_mae_constant": float(np.mean(mae["constant"])),
         "force_mae_linear": float(np.mean(mae["linear"])),
+        "force_mae_jerk": float(np.mean(mae_jerk)),
         "linear_beats_constant": bool(np.mean(mae["linear"]) < np.mean(mae["constant"])),
-        "linear_better_steps": [
-            j + 1
-            for j, (lin, con) in enumerate(zip(mae["linear"], mae["constant"], strict=True))
-            if lin < con
-        ],
+        "linear_better_steps": _better(mae["linear"], mae["constant"]),
         "force_mae_linear_by_slope_gain": linear_mae_by_gain(
             run.t, run.force_estimate, slopes, run.force_estimate, params.step, params.horizon
         ),
-        "force_mae_per_step": mae,
+        "force_mae_per_step": {**mae, "jerk": mae_jerk},
         "force_mae_per_step_vs_applied": mae_gt,
         "first_correction": onset,
         "final_distance_to_hole": final_distance_to_hole,
@@ -573,6 +595,198 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
         "robot_errors": summary["robot_errors"],
         "predictor_used": params.predictor,
         "slope_sample_period": params.slope_sample_period,
+    }
+    return ScenarioOutcome(metrics=metrics, sim_duration=sim_time)
+
+
+# -- Sec. 6.4 ---------------------------------------------------------------------------
+def predictor_slopes(run: RobotRun, samples: int, sample_period: float, model: str = "linear") -> np.ndarray:
+    """``r_k`` along a run of the ``linear`` model (Eq. 77 on the force estimate) or of the ``jerk``
+    reading (Eq. 77 on the Cartesian acceleration times the effective TCP mass; needs a run with
+    ``record_motion``: the acceleration is the backward difference of the measured velocity)."""
+    predictor = ForcePredictor(model, samples, sample_period)
+    slopes = np.zeros_like(run.force_estimate)
+    if model == "jerk":
+        if run.velocity is None or run.mass is None:
+            raise ValueError("the jerk model needs a run recorded with record_motion=True")
+        dt = float(run.t[1] - run.t[0])
+        acc = np.diff(run.velocity, axis=0, prepend=run.velocity[:1]) / dt
+        for k in range(run.t.size):
+            predictor.update(float(run.t[k]), run.force_estimate[k], acc[k], run.mass[k])
+            slopes[k] = predictor.slope
+        return slopes
+    for k in range(run.t.size):
+        predictor.update(float(run.t[k]), run.force_estimate[k])
+        slopes[k] = predictor.slope
+    return slopes
+
+
+def _prediction_report(
+    run: RobotRun,
+    slopes: dict[str, np.ndarray],
+    step: float,
+    horizon: int,
+    window: np.ndarray,
+    axis: int | None,
+    actual: np.ndarray | None = None,
+) -> dict[str, list[float]]:
+    """Eq. 78 per lead for zero, constant and every slope model (``linear``, ``jerk``, ...)."""
+    target = run.force_estimate if actual is None else actual
+    out: dict[str, list[float]] = {}
+    for name, r in slopes.items():
+        mae = force_prediction_mae(run.t, run.force_estimate, r, target, step, horizon, window, axis=axis)
+        out.setdefault("zero", mae["zero"])
+        out.setdefault("constant", mae["constant"])
+        out[name] = mae["linear"]
+    return out
+
+
+def _better(a: list[float], b: list[float]) -> list[int]:
+    """Leads j (1-based) where ``a`` has the lower MAE than ``b``."""
+    return [j + 1 for j, (x, y) in enumerate(zip(a, b, strict=True)) if x < y]
+
+
+def _means(per_step: dict[str, list[float]]) -> dict[str, float]:
+    return {m: float(np.mean(v)) for m, v in per_step.items()}
+
+
+def force_prediction(ctx: ScenarioContext) -> ScenarioOutcome:
+    """External-force prediction while an operator pulls the robot off its nominal path (Sec. 6.4).
+
+    The reference is the Sec. 6.2 ramp (Eq. 74, ``start -> start + displacement`` over ``t_max``)
+    with its obstacle; the MPVI law runs with its defaults. A simulated operator
+    (:class:`pandahrc.operator.HumanOperator`, hand at the TCP) decides at ``pull.engage_time`` to
+    hold the TCP ``pull.distance`` along ``pull.direction`` away from the nominal path (its hand
+    follows the reference, ``engage(displacement=..., nominal=reference)``, so the force grows with
+    the displacement through the robot's impedance K), at ``pull.return_time`` to bring it back to
+    the path (``null``: no return) and at ``pull.release_time`` to let go. Eq. 78 per lead j = 1..h_p
+    for the zero / constant / linear models (and the ``jerk`` reading of Eq. 77), along the pull
+    axis (Fig. 9) and as the Euclidean norm, over the ``N = f t_max`` prediction times.
+    """
+    from pandahrc.operator import HumanOperator, body_pose
+
+    start = _vec(ctx.get("start"), 3, "start")
+    end = start + _vec(ctx.get("displacement"), 3, "displacement")
+    t_max = float(ctx.get("duration", 10.0))
+    obstacles = _obstacles(ctx)
+    params = parameters_from_mapping(ctx.get("params")).with_changes(obstacles=obstacles)
+    sim_time = t_max + float(ctx.get("settle", params.horizon * params.step))
+    profile = _operator_profile(dict(ctx.get("operator") or {}))
+    pull = dict(ctx.get("pull") or {})
+    direction = _vec(pull.get("direction", [0.0, 0.0, -1.0]), 3, "pull.direction")
+    direction = direction / np.linalg.norm(direction)
+    distance = float(pull.get("distance", 0.2))
+    t_engage = float(pull.get("engage_time", 6.0))
+    t_return = pull.get("return_time", 6.75)
+    t_release = pull.get("release_time", 7.5)
+    axis_spec = pull.get("axis", int(np.argmax(np.abs(direction))))
+    axis = int(axis_spec)
+    reference = PathReference.linear_ramp(start, end, t_max)
+    rng = np.random.default_rng(int(ctx.seed))
+    model = RobotModel()
+    operator = HumanOperator(profile, rng, body="panda_hand", point_in_body=[0.0, 0.0, TCP_OFFSET])
+    done: set[str] = set()
+    anchor: dict[str, Any] = {}
+
+    def nominal(t: float) -> tuple[np.ndarray, np.ndarray]:
+        # where the TCP would be without the person: where it was at the grip onset, moved on by the
+        # reference since then (no jump at the onset from the impedance lag D v / K or an avoidance)
+        p, v = reference.at(t)
+        return anchor["x"] + p - anchor["p"], v
+
+    def hand(t: float, s: Any, dyn: Any) -> tuple[str, np.ndarray, np.ndarray]:
+        if "engage" not in done and t >= t_engage:
+            operator.engage(t, displacement=distance * direction, nominal=nominal)
+            done.add("engage")
+        if "x" not in anchor and operator.grip_onset is not None and t >= operator.grip_onset - 1e-9:
+            lag = operator.draw.tracking_lag if operator.draw is not None else 0.0
+            anchor["x"] = dyn.position.copy()  # the TCP (= the grip point) at the onset
+            anchor["p"] = reference.at(t - lag)[0]
+        if t_return is not None and "return" not in done and t >= float(t_return):
+            operator.engage(t, displacement=np.zeros(3), nominal=nominal)
+            done.add("return")
+        if t_release is not None and "release" not in done and t >= float(t_release):
+            operator.release(t)
+            done.add("release")
+        pose = body_pose(model, s.q, s.dq, operator.body)
+        force, torque = operator.wrench(t, s, pose)
+        return operator.body, force, torque
+
+    law = MpviController(params)
+    run = run_robot(ctx, law, reference, sim_time, start, hand, label="mpvi pull", record_motion=True)
+    n_eval = int(round(t_max * 1000))
+    summary = _run_summary(run, 0.01, n_eval)
+    slopes = {
+        "linear": predictor_slopes(run, params.slope_samples, params.slope_sample_period, "linear"),
+        "jerk": predictor_slopes(run, params.slope_samples, params.slope_sample_period, "jerk"),
+    }
+    # the controller ran params.predictor on the same stream: with "linear" its r_k is the offline one
+    same_as_law = bool(np.allclose(slopes["linear"], run.slope)) if params.predictor == "linear" else None
+    window = run.t < t_max - 1e-9  # k = 0..N-1, N = f t_max (Eq. 78)
+    h, T = params.horizon, params.step
+    per_step = _prediction_report(run, slopes, T, h, window, axis)
+    per_step_norm = _prediction_report(run, slopes, T, h, window, None)
+    per_step_applied = _prediction_report(run, slopes, T, h, window, axis, run.force_applied)
+    grip_on = operator.grip_onset if operator.grip_onset is not None else t_engage
+    grip_off = operator.release_end if operator.release_end is not None else t_max
+    event = window & (run.t >= grip_on) & (run.t <= grip_off)
+    per_step_event = _prediction_report(run, slopes, T, h, event, axis)
+    means = _means(per_step)
+    ref_p, _ = reference.sample(run.t)
+    offset = (run.position - ref_p) @ direction
+    pulled = run.force_estimate @ direction
+    metrics = {
+        "min_h": summary["min_h"],
+        "axis": axis,
+        "force_mae_zero": means["zero"],
+        "force_mae_constant": means["constant"],
+        "force_mae_linear": means["linear"],
+        "force_mae_jerk": means["jerk"],
+        "linear_beats_constant": bool(means["linear"] < means["constant"]),
+        "jerk_beats_constant": bool(means["jerk"] < means["constant"]),
+        "linear_better_steps": _better(per_step["linear"], per_step["constant"]),
+        "zero_better_than_constant_steps": _better(per_step["zero"], per_step["constant"]),
+        "force_mae_per_step": per_step,
+        "force_mae_norm": _means(per_step_norm),
+        "linear_beats_constant_norm": bool(
+            np.mean(per_step_norm["linear"]) < np.mean(per_step_norm["constant"])
+        ),
+        "force_mae_per_step_norm": per_step_norm,
+        "force_mae_vs_applied": _means(per_step_applied),
+        "force_mae_event": _means(per_step_event),
+        "force_mae_per_step_event": per_step_event,
+        "event_window": [float(grip_on), float(grip_off)],
+        "force_mae_linear_by_slope_gain": {
+            f"{c:g}": float(
+                np.mean(
+                    force_prediction_mae(
+                        run.t, run.force_estimate, slopes["linear"], run.force_estimate, T, h, window, c, axis
+                    )["linear"]
+                )
+            )
+            for c in SLOPE_GAINS
+        },
+        "peak_pull_force": float(np.max(pulled)),
+        "peak_operator_force": float(np.max(np.linalg.norm(run.force_applied, axis=1))),
+        "operator_force_max": float(profile.force_max),
+        "force_capped_time": float(
+            np.sum(np.linalg.norm(run.force_applied, axis=1) >= profile.force_max - 1e-6) * 1e-3
+        ),
+        "peak_offset_from_reference": float(np.max(offset)),
+        "effective_mass_median": float(np.median(run.mass[:, axis, axis])) if run.mass is not None else None,
+        "time_modified": summary["time_modified"],
+        "time_modified_during_pull": float(
+            np.sum(event & (np.linalg.norm(run.correction, axis=1) > 0.1)) * 1e-3
+        ),
+        "step_time_median": summary["step_time_median"],
+        "step_time_p99": summary["step_time_p99"],
+        "fallbacks": summary["fallbacks"],
+        "robot_errors": summary["robot_errors"],
+        "predictor_used": params.predictor,
+        "slope_sample_period": params.slope_sample_period,
+        "offline_linear_matches_law": same_as_law,
+        "operator_profile": profile.name,
+        "pull_distance": distance,
     }
     return ScenarioOutcome(metrics=metrics, sim_duration=sim_time)
 

@@ -13,7 +13,11 @@ Model of one engagement (all draws from the profile with the operator's seeded g
     grip point with the tracking lag, ``x_c(t) = x_p(t - tau_l)`` (a person guiding a robot
     that is executing its own trajectory, wanting it ``d*`` away from where it would go); with
     ``engage(t, intent_position=x*)`` the carrier is the grip point at ``t_g`` and
-    ``d* = x* - x_p(t_g)`` (a person moving the point to a place);
+    ``d* = x* - x_p(t_g)`` (a person moving the point to a place); with
+    ``engage(t, displacement=d*, nominal=f)`` the carrier is the robot's nominal path,
+    ``x_c(t) = f(t - tau_l)`` (a person who knows where the robot is meant to go and holds it
+    ``d*`` away from there, so the force grows with the displacement through the robot's
+    impedance: Paper VI Sec. 6.4);
 
 - the hand is coupled to the grip point through the arm impedance, scaled by the grip level
   ``c(t)`` (raised-cosine ramps: 0 -> 1 in ``T_on`` from ``t_g``; to 0 in ``T_off`` from the
@@ -31,6 +35,7 @@ Model of one engagement (all draws from the profile with the operator's seeded g
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -95,6 +100,7 @@ class HumanOperator:
         self._target: np.ndarray | None = None  # x*, with an intent position
         self._tracking = True
         self._carrier: np.ndarray | None = None  # fixed carrier (intent-position mode)
+        self._nominal: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None
         self._segments: list[tuple[float, np.ndarray, np.ndarray, float]] = []
         self._grasp_dir = np.zeros(3)
         self._trail: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
@@ -103,15 +109,27 @@ class HumanOperator:
         self.last = OperatorWrench(np.zeros(3), np.zeros(3), 0.0, np.zeros(3), np.zeros(3))
 
     # -- decisions -------------------------------------------------------------------------
-    def engage(self, t: float, intent_position: Any = None, *, displacement: Any = None) -> float:
+    def engage(
+        self,
+        t: float,
+        intent_position: Any = None,
+        *,
+        displacement: Any = None,
+        nominal: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None,
+    ) -> float:
         """Decide at ``t`` [s] to grab and guide; returns ``t_g``, when the hand starts acting.
 
         Give either ``intent_position`` (world, m: move the grip point there) or ``displacement``
         (world, m: move the grip point that far from where the robot would otherwise be, the hand
-        following the moving point). Engaging again while engaged re-targets the hand.
+        following the moving point). With ``displacement``, ``nominal(t) -> (x, v)`` (world, m and
+        m/s) is where the grip point is meant to be without the person; the hand then follows it
+        (lagged by the tracking lag) instead of the grip point. Engaging again while engaged
+        re-targets the hand.
         """
         if (intent_position is None) == (displacement is None):
             raise ValueError("engage needs exactly one of intent_position or displacement")
+        if nominal is not None and displacement is None:
+            raise ValueError("nominal is only used with displacement")
         goal = np.asarray(intent_position if displacement is None else displacement, dtype=float).reshape(3)
         if not np.all(np.isfinite(goal)):
             raise ValueError("intent must be finite")
@@ -119,6 +137,7 @@ class HumanOperator:
         start = t + draw.reaction_delay
         retarget = self.engaged_at(t) and self.draw is not None and bool(self._segments)
         self._tracking = displacement is not None
+        self._nominal = nominal
         self._push = goal if self._tracking else None
         self._target = None if self._tracking else goal
         if retarget:
@@ -193,6 +212,9 @@ class HumanOperator:
             return self._carrier, np.zeros(3)
         assert self.draw is not None
         when = t - self.draw.tracking_lag
+        if self._nominal is not None:
+            x, v = self._nominal(when)
+            return np.asarray(x, dtype=float), np.asarray(v, dtype=float)
         while len(self._trail) > 1 and self._trail[1][0] <= when:
             self._trail.popleft()
         _, x, v = self._trail[0]
