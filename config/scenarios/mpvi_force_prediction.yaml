@@ -1,16 +1,19 @@
 description: >
   Paper VI Sec. 6.4 (Figs. 9-10). A simulated operator (pandahrc.operator.HumanOperator,
-  operator_1, hand at the TCP) pulls the robot away from its nominal trajectory along -z while
-  the MPVI controller (defaults, gamma = 5) follows the Sec. 6.2 reference ramp (Eq. 74, the
-  paper does not say which reference Sec. 6.4 used; Sec. 6.2's is the free-motion one) with its
-  obstacle. The hand follows the reference and holds the TCP 0.2 m below it (0.2 m = 30 N / 150
-  N/m: the Eq. 79 force, "made to resemble" Fig. 10, is 30 N; through the arm's own compliance the
-  robot gets ~70 % of it), then brings it back and lets go: decisions at 2.0 / 2.75 / 3.5 s, the
-  start / peak / end of Eq. 79's half sine. Metrics: Eq. 78 MAE per lead j = 1..10 along z and as
-  the norm for zero, constant, linear (Eq. 77 on the force) and jerk (Eq. 77 as printed: slope of
-  the Cartesian acceleration times the effective TCP mass) predictions, their means over the
-  horizon, linear_beats_constant, min h. Paper (Fig. 9, no numbers printed): linear slightly
-  better than constant; both clearly better than zero except at the last leads.
+  operator_1 as shipped, seeded, hand at the TCP) pulls the robot away from its nominal trajectory
+  along -z while the MPVI controller (defaults, gamma = 5) follows the Sec. 6.2 reference ramp
+  (Eq. 74) with its obstacle (the paper does not say which reference Sec. 6.4 used). The hand
+  follows the reference and wants the TCP 0.2 m below it (0.2 m = 30 N / 150 N/m: the Eq. 79
+  force, made "to resemble" Fig. 10, has 30 N amplitude; the arm's own stiffness, 300-500 N/m in
+  series, leaves the robot 67-77 % of it at rest), then brings it back and lets go. Decision times
+  6.0 / 6.75 / 7.5 s are the start / peak / end of Eq. 79's half sine (2.0 / 2.75 / 3.5 s) moved
+  4 s later, past the Sec. 6.2 avoidance (MPVI corrects until ~5 s; Sec. 6.4 names no obstacle).
+  Metrics: Eq. 78 MAE per lead j = 1..10 along z (Fig. 9) and as the norm for the zero,
+  constant, linear (Eq. 77 on the force) and jerk (Eq. 77 as printed: least-squares slope of the
+  Cartesian acceleration times the effective TCP mass) models, their means over the horizon,
+  linear_beats_constant (mean over j), the force's 10-90 % rise time (Eq. 79: 0.49 s), min h.
+  Paper (Fig. 9, no numbers printed): linear slightly better than constant; both clearly better
+  than zero except at the last leads.
 kind: pandahrc.mpvi.scenarios:force_prediction
 duration: 10.0             # t_max [s]: the reference ramp and the N = f t_max prediction times of Eq. 78
 settle: 1.0                # h_p T_s: so every lead of every prediction time has its measured target

@@ -735,6 +735,13 @@ def force_prediction(ctx: ScenarioContext) -> ScenarioOutcome:
     ref_p, _ = reference.sample(run.t)
     offset = (run.position - ref_p) @ direction
     pulled = run.force_estimate @ direction
+    peak_k = int(np.argmax(pulled))
+    rising = pulled[: peak_k + 1]
+    below10 = np.nonzero(rising < 0.1 * pulled[peak_k])[0]
+    below90 = np.nonzero(rising < 0.9 * pulled[peak_k])[0]
+    rise_time = (
+        float(run.t[below90[-1] + 1] - run.t[below10[-1] + 1]) if below10.size and below90.size else None
+    )
     metrics = {
         "min_h": summary["min_h"],
         "axis": axis,
@@ -767,6 +774,7 @@ def force_prediction(ctx: ScenarioContext) -> ScenarioOutcome:
             for c in SLOPE_GAINS
         },
         "peak_pull_force": float(np.max(pulled)),
+        "pull_force_rise_time": rise_time,  # 10 % -> 90 % of the peak (Eq. 79's half sine: 0.49 s)
         "peak_operator_force": float(np.max(np.linalg.norm(run.force_applied, axis=1))),
         "operator_force_max": float(profile.force_max),
         "force_capped_time": float(
