@@ -183,3 +183,23 @@ def test_force_prediction_scenario_reports_eq78_per_lead(force_prediction_short)
     assert m["peak_pull_force"] > 5.0
     assert m["peak_offset_from_reference"] > 0.02
     assert m["min_h"] >= 0.0 and m["fallbacks"] == 0
+
+
+@pytest.mark.parametrize(("period", "linear_wins"), [(3.0, False), (12.0, True)])
+def test_linear_beats_constant_over_the_horizon_only_on_slow_force_events(period, linear_wins):
+    # Eq. 78 over N = f t_max, noise-free half sine of 30 N starting at 2 s: on Eq. 79's (3 s period,
+    # 1.5 s event) the 1 s extrapolation overshoots and linear loses the mean over j = 1..10 (it wins
+    # the first leads only); on a 4x slower event it wins at every lead
+    t = np.arange(0.0, 11.0, 1e-3)
+    f = np.zeros((t.size, 3))
+    on = (t >= 2.0) & (t <= 2.0 + period / 2)
+    f[on, 2] = -30.0 * np.sin(2 * np.pi / period * (t[on] - 2.0))
+    lin = ForcePredictor("linear", samples=10, sample_period=0.01)
+    slopes = np.zeros_like(f)
+    for k in range(t.size):
+        lin.update(float(t[k]), f[k])
+        slopes[k] = lin.slope
+    mae = force_prediction_mae(t, f, slopes, f, 0.1, 10, window=t < 10.0, axis=2)
+    assert bool(np.mean(mae["linear"]) < np.mean(mae["constant"])) is linear_wins
+    assert mae["linear"][0] < mae["constant"][0]  # the first lead: linear better in both
+    assert all(a < b for a, b in zip(mae["linear"], mae["constant"], strict=True)) is linear_wins
