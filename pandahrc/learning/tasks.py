@@ -34,6 +34,7 @@ import yaml
 
 from pandahrc.control.cartesian_impedance import ImpedanceGains
 from pandahrc.control.orientation import matrix_from_quat
+from pandahrc.geometry.vectors import cross3
 from pandahrc.learning.irlc import IrlcGains
 from pandahrc.plant.robot_state import RobotMode, RobotState
 from pandahrc.plant.simulated_panda import PlantConfig
@@ -54,10 +55,6 @@ def task_dir() -> Path:
 
 def list_tasks() -> list[str]:
     return sorted(p.stem for p in task_dir().glob("*.yaml"))
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 class Wrench(NamedTuple):
@@ -243,7 +240,7 @@ class SnapFitFixture(PegInHoleFixture):
             return None
         force = -f * z  # against the insertion direction (z_hand points into the slot)
         hand_origin = state.ee_position - HAND_TCP_OFFSET * z
-        return Wrench(force, _cross(tip - hand_origin, force))
+        return Wrench(force, cross3(tip - hand_origin, force))
 
     def result(self) -> TaskResult:
         inserted, depth, lateral = self._base()

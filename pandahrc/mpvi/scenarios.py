@@ -22,6 +22,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from pandahrc.geometry import Sphere
+from pandahrc.geometry.vectors import cross3
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.mpvi.barrier import safety_radius
 from pandahrc.mpvi.controller import MpviController, MpviInputs, OneStepController, orientation_of
@@ -203,7 +204,7 @@ def _other_realization(name: str) -> str:
 def _tcp_force(body: str, force: np.ndarray, dyn: Any) -> tuple[str, np.ndarray, np.ndarray]:
     """A force applied at the TCP, as ``apply_wrench`` wants it on ``panda_hand`` (torque about its origin)"""
     arm = dyn.rotation[:, 2] * TCP_OFFSET
-    return body, force, np.cross(arm, force)
+    return body, force, cross3(arm, force)
 
 
 def _run_summary(run: RobotRun, risk_margin: float, n_eval: int) -> dict[str, Any]:

@@ -7,6 +7,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from pandahrc.geometry.vectors import cross3
 from pandahrc.model.dynamics import RobotModel
 
 
@@ -21,7 +22,7 @@ class BodyPose(NamedTuple):
     def point(self, point_in_body: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World position ``o + R p`` and velocity ``v + w x (R p)`` of a point fixed in the body."""
         r = self.rotation @ np.asarray(point_in_body, dtype=float)
-        return self.position + r, self.linear_velocity + np.cross(self.angular_velocity, r)
+        return self.position + r, self.linear_velocity + cross3(self.angular_velocity, r)
 
 
 def body_pose(model: RobotModel, q: np.ndarray, dq: np.ndarray, body: str) -> BodyPose:

@@ -40,6 +40,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from pandahrc.geometry.vectors import cross3
 from pandahrc.operator.body_pose import BodyPose
 from pandahrc.operator.minimum_jerk import minimum_jerk
 from pandahrc.operator.profile import ArmDraw, OperatorProfile
@@ -63,9 +64,9 @@ def _rotate(vector: np.ndarray, angle: float, rng: np.random.Generator) -> np.nd
     a = rng.normal(size=3)
     a -= (a @ u) * u
     if np.linalg.norm(a) < 1e-9:
-        a = np.cross(u, [1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.cross(u, [0.0, 1.0, 0.0])
+        a = cross3(u, (1.0, 0.0, 0.0)) if abs(u[0]) < 0.9 else cross3(u, (0.0, 1.0, 0.0))
     a /= np.linalg.norm(a)
-    return n * (np.cos(angle) * u + np.sin(angle) * np.cross(a, u))
+    return n * (np.cos(angle) * u + np.sin(angle) * cross3(a, u))
 
 
 class OperatorWrench(NamedTuple):
@@ -253,6 +254,6 @@ class HumanOperator:
         norm = float(np.linalg.norm(force))
         if norm > self.profile.force_max:
             force *= self.profile.force_max / norm
-        torque = np.cross(x_p - body_pose.position, force)
+        torque = cross3(x_p - body_pose.position, force)
         self.last = OperatorWrench(force, torque, grip, x_h, x_p)
         return force, torque

@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from pandahrc.control.orientation import quat_from_matrix
+from pandahrc.geometry.vectors import cross3
 from pandahrc.model.dynamics import Payload, RobotModel
 from pandahrc.model.limits import PANDA_LIMITS, Q_READY
 from pandahrc.plant.friction import FrictionCompensation, FrictionParameters, JointFriction
@@ -323,7 +324,7 @@ class SimulatedPanda:
         d.qfrc_applied[self._dof] = tau_c + smooth
         d.xfrc_applied[:] = 0.0
         for bid, (f, t) in self._wrenches.items():
-            torque_com = t + np.cross(d.xpos[bid] - d.xipos[bid], f)
+            torque_com = t + cross3(d.xpos[bid] - d.xipos[bid], f)
             d.xfrc_applied[bid, :3] = f
             d.xfrc_applied[bid, 3:] = torque_com
         mujoco.mj_step(m, d)
@@ -445,7 +446,7 @@ class SimulatedPanda:
         p_ee = dyn.position
         for bid, (f, t) in self._wrenches.items():
             applied[:3] += f
-            applied[3:] += t + np.cross(d.xpos[bid] - p_ee, f)
+            applied[3:] += t + cross3(d.xpos[bid] - p_ee, f)
         history = self._fresh_history
         rate = (sum(history) / len(history)) if history else 0.0
         return RobotState(

@@ -54,11 +54,6 @@ _SKEW[2, 1], _SKEW[1, 2], _SKEW[2, 3] = -1.0, 1.0, 1.0
 _SKEW[0, 5], _SKEW[1, 6], _SKEW[0, 7] = -1.0, -1.0, 1.0
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """3-vector cross product (``np.cross`` costs ~20 us per call in its generic path)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 def _rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
     return pin.rpy.rpyToMatrix(r, p, y)
 

@@ -27,8 +27,9 @@ import proxsuite
 from scipy.linalg.lapack import dposv, dsyev
 
 from pandahrc.geometry import Sphere
+from pandahrc.geometry.vectors import cross3
 from pandahrc.safety.barrier import ROOT_FLOOR, BarrierRow, kappa
-from pandahrc.safety.capsules import LinkPoint, RobotCapsules, _cross
+from pandahrc.safety.capsules import LinkPoint, RobotCapsules
 from pandahrc.safety.cartesian_filter import (
     CartesianFilterInputs,
     CartesianFilterOutputs,
@@ -271,7 +272,7 @@ class ReferenceCapsules(RobotCapsules):
         acc = pin.getFrameClassicalAcceleration(m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         vel = pin.getFrameVelocity(m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         w = vel.angular
-        drift = acc.linear + _cross(acc.angular, r) + _cross(w, _cross(w, r))
+        drift = acc.linear + cross3(acc.angular, r) + cross3(w, cross3(w, r))
         return J, drift
 
     def closest_points(

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pandahrc.geometry.vectors import cross3
+
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:
     """Axis-angle vector of a rotation matrix [rad]."""
@@ -79,7 +81,7 @@ class HandGuidance:
     def wrench_about(force: np.ndarray, torque_at_point: np.ndarray, point: np.ndarray,
                      origin: np.ndarray) -> np.ndarray:
         """Torque about ``origin`` of a wrench given at ``point``: ``tau + (point - origin) x F``."""
-        return torque_at_point + np.cross(point - origin, force)
+        return torque_at_point + cross3(point - origin, force)
 
 
 @dataclass(frozen=True)
