@@ -3,7 +3,8 @@
 Simulates ``--episodes`` episodes offline (:mod:`pandahrc.contact.campaign`: collisions and
 cooperations across the operator profiles of ``--profiles``, in free motion and while the peg
 is collided, operators holding links from the hand to link 3), tunes the thresholds on the
-tuning split (28 collisions + 28 cooperations of one profile; ``--no-tune`` keeps the scenario's
+tuning split (28 collisions + 28 cooperations of one profile, :func:`pandahrc.contact.tuning.tune`:
+``F_th`` from the free-motion amplitude, then gamma / stop_rate; ``--no-tune`` keeps the scenario's
 values), and reports on the evaluation episodes. Both classification modes are always evaluated
 (they only replay the recorded signals); ``--method`` chooses which one fills the top-level keys.
 
@@ -12,8 +13,8 @@ JSON (fractions, seconds): ``accuracy``, ``specificity``, ``sensitivity``, ``det
 ``confusion_matrix`` (rows: truth; columns: label or missed), ``per_profile_sensitivity``,
 ``step_time_median`` / ``step_time_p99`` (one :meth:`ContactDetector.step` with the sliding DFT)
 and ``step_time_median_naive`` (the same with a full FFT of the window each step), the tuned
-parameters, the tuning-split metrics, ``methods`` (both modes), ``targets`` (issue #4) and
-``wall_time`` / ``sim_time`` of the simulation.
+parameters, the tuning-split metrics and free-motion ``F_w`` maximum, the step-2 tuning table,
+``methods`` (both modes), ``targets`` (issue #4) and ``wall_time`` / ``sim_time`` of the simulation.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from pandahrc.contact.detector import ContactDetector
 from pandahrc.contact.episode import EpisodeRecord
 from pandahrc.contact.evaluation import record_spectrum, replay, score_episode
 from pandahrc.contact.parameters import MODES, ContactParameters
-from pandahrc.contact.tuning import evaluate, tune
+from pandahrc.contact.tuning import NOISE_MARGIN, evaluate, free_motion_amplitude, tune
 from pandahrc.operator.profile import DEFAULT_PROFILES, load_profiles
 
 TARGETS = {
@@ -111,6 +112,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         result["parameters"] = params.as_dict()
         result["tuning_split"] = evaluate(records, spectra, params, tuning)
         result["tuning_grid_size"] = len(grid)
+        result["tuning_grid"] = grid
+        result["tuning_free_motion_F_w_max"] = free_motion_amplitude(records, spectra, tuning)
+        result["noise_margin"] = NOISE_MARGIN
         result["targets"] = targets(result)
         methods[mode] = result
 
@@ -158,7 +162,8 @@ def _print(summary: dict[str, Any]) -> None:
         p = m["parameters"]
         tuned = f"gamma={p['gamma']}" if mode == "paper" else (
             f"stop_rate={p['stop_rate']} cos_collision={p['cos_collision']}")
-        print(f"[{mode}] F_th={p['F_th']} {tuned}  events {m['events']}")
+        print(f"[{mode}] F_th={p['F_th']} {tuned}  events {m['events']}  (tuning split free-motion F_w max "
+              f"{m['tuning_free_motion_F_w_max']:.4f} N, noise margin {m['noise_margin']})")
         print(f"  accuracy {m['accuracy']:.3f}  specificity {m['specificity']:.3f}  sensitivity "
               f"{m['sensitivity']:.3f}  detection rate {m['detection_rate']:.3f}  false detections "
               f"{m['false_detections']}")

@@ -130,12 +130,31 @@ def _event_ends(record: EpisodeRecord, merge_gap: int = 500) -> list[float]:
     return ends
 
 
+#: How long after a truth event's end a detection still belongs to it [s] (the window N h).
+TAIL = 0.5
+#: How early before a truth event's onset a detection already belongs to it [s].
+LEAD = 0.005
+
+
+def free_motion_mask(record: EpisodeRecord, tail: float = TAIL) -> np.ndarray:
+    """(T,) bool: samples in free motion, where :func:`score_episode` counts a detection as false.
+
+    That is outside every truth event's ``[onset - LEAD, end + tail]`` (grazes included: a
+    detection there is not false either).
+    """
+    t = record.time
+    free = np.ones(len(t), dtype=bool)
+    for ev, end in zip(record.truth, _event_ends(record), strict=True):
+        free &= ~((t >= ev.time - LEAD) & (t <= end + tail))
+    return free
+
+
 def score_episode(
     index: int,
     record: EpisodeRecord,
     events: Iterable[ContactEvent],
     min_force: float = 1.0,
-    tail: float = 0.5,
+    tail: float = TAIL,
 ) -> EpisodeScore:
     """Attribute detections to truth events (module doc)."""
     ends = _event_ends(record)
@@ -148,7 +167,7 @@ def score_episode(
         assert e.classification is not None
         t_d = e.detection_time_ns * 1e-9
         label = LABELS[e.classification.label]
-        owners = [s for s in scored if s.truth.time - 0.005 <= t_d <= s.end + tail]
+        owners = [s for s in scored if s.truth.time - LEAD <= t_d <= s.end + tail]
         if not owners:
             false.append((t_d, label))
             continue

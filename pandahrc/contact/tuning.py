@@ -1,20 +1,36 @@
 """Threshold tuning on a tuning split (Paper II Sec. 4: 28 collisions + 28 cooperations, one operator).
 
-The paper fixes N and the band and tunes ``F_th`` (all contacts detected, no false positive)
-and ``gamma`` ("chosen conservatively high, since it is preferred to misclassify human
-cooperation events than accidental collisions"). Here a grid search over the recorded tuning
-episodes keeps the grid points that are best lexicographically in (no false detection in free
-motion, accuracy, specificity) and picks among them the one deepest inside that optimal set (the
-largest Chebyshev distance, in grid steps, to a grid point outside it; beyond the grid counts as
-outside): with 28 + 28 events the optimum is usually a plateau, and its edge is the choice least
-likely to generalise. Remaining ties go to the more collision-favouring classifier threshold
-(larger ``gamma``; smaller ``stop_rate`` in robust mode), then the larger ``F_th``. Only
-replays: the spectra do not depend on the tuned values.
+The paper fixes N and the band and chooses its two thresholds one after the other. ``F_th`` is a
+*detection* threshold: "This value of the force-detection threshold allowed that all contacts
+recorded in the evaluation experiments were detected, and that no contact-detection false
+positive was detected"; Sec. 5 adds the trade-off: "if shorter detection times are desired, more
+false positives in the contact detection will occur since F_th would be smaller". So ``F_th`` is
+as low as possible while free motion gives no false positive. ``gamma`` is then the
+*classification* threshold, "chosen conservatively high, since it is preferred to misclassify
+human cooperation events than accidental collisions".
 
-The grid's second axis is the classifier threshold that decides most labels: ``gamma`` (Eq. 6) in
-paper mode; in robust mode ``stop_rate`` (the stop test, :mod:`pandahrc.contact.evidence`), with
-``cos_collision`` and the re-arm thresholds kept at the scenario's values (on development
-campaigns the angle test changed no label once the stop test was there).
+:func:`tune` follows that order in both modes (the detector, Algorithm 1, is the same in both):
+
+1. ``F_th`` (:func:`detection_threshold`): the lowest value of :data:`F_TH_GRID` that is at
+   least :data:`NOISE_MARGIN` times the largest band amplitude ``F_w`` (Eq. 4's left side, any
+   axis) seen in free motion on the tuning split (:func:`free_motion_amplitude`). The paper
+   states the criterion (no false positive) but no margin; the factor is our choice: the tuning
+   split is 42 episodes of one operator, and its free-motion maximum is a sample maximum that the
+   evaluation episodes (other operators, free-motion-only runs) can exceed, so the threshold keeps
+   a factor 2 over it. Tuning-split accuracy is not used for ``F_th``: it is flat over a wide
+   range of ``F_th`` (28 + 28 events), and choosing inside that plateau put ``F_th`` at 0.14-0.2 N
+   although lower values were better on every evaluation set (issue #4).
+2. The classifier threshold on that ``F_th``: ``gamma`` (Eq. 6) in paper mode, ``stop_rate``
+   (the stop test, :mod:`pandahrc.contact.evidence`) in robust mode, with ``cos_collision`` and the
+   re-arm thresholds kept at the scenario's values. A grid search over the recorded tuning
+   episodes keeps the values that are best lexicographically in (no false detection in free
+   motion, accuracy, specificity) and picks the one deepest inside that optimal set (the largest
+   distance, in grid steps, to a value outside it; beyond the grid counts as outside): with
+   28 + 28 events the optimum is usually a plateau and its edge is the choice least likely to
+   generalise. Remaining ties go to the more collision-favouring value (larger ``gamma``, the
+   paper's "conservatively high"; smaller ``stop_rate``).
+
+Only replays: the spectra do not depend on the tuned values.
 """
 
 from __future__ import annotations
@@ -25,12 +41,15 @@ from typing import Any
 import numpy as np
 
 from pandahrc.contact.episode import EpisodeRecord
-from pandahrc.contact.evaluation import replay, score_episode, summarize
+from pandahrc.contact.evaluation import TAIL, free_motion_mask, replay, score_episode, summarize
 from pandahrc.contact.parameters import ContactParameters
 
 F_TH_GRID = (0.04, 0.06, 0.08, 0.1, 0.14, 0.2, 0.28, 0.4, 0.57, 0.85, 1.2)
 GAMMA_GRID = (1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.2, 8.0, 10.0, 13.0, 16.0, 20.0, 30.0)
 STOP_GRID = (3.0, 5.0, 7.0, 10.0, 14.0, 20.0, 28.0, 40.0)
+#: ``F_th`` >= NOISE_MARGIN x the largest free-motion ``F_w`` of the tuning split (our margin; the
+#: paper only requires no false positive, see the module doc).
+NOISE_MARGIN = 2.0
 
 
 def evaluate(
@@ -45,36 +64,69 @@ def evaluate(
     return summarize(scores)
 
 
+def free_motion_amplitude(
+    records: Sequence[EpisodeRecord],
+    spectra: Sequence[np.ndarray],
+    indices: Sequence[int],
+    tail: float = TAIL,
+) -> float:
+    """Largest ``F_w`` (any axis) of the episodes ``indices`` in free motion [N].
+
+    Free motion is what :func:`pandahrc.contact.evaluation.score_episode` scores a detection in
+    as a false detection: outside every truth event's ``[onset - 5 ms, end + tail]``.
+    """
+    peak = 0.0
+    for i in indices:
+        mask = free_motion_mask(records[i], tail)
+        if mask.any():
+            peak = max(peak, float(np.max(spectra[i][mask])))
+    return peak
+
+
+def detection_threshold(free_amplitude: float, noise_margin: float = NOISE_MARGIN) -> float:
+    """Step 1 of :func:`tune`: the lowest grid ``F_th`` >= ``noise_margin`` x ``free_amplitude``.
+
+    When no grid value is high enough, the largest one (the tuning split then shows false
+    detections, which the second step's ranking sees).
+    """
+    bound = noise_margin * free_amplitude
+    return next((f for f in F_TH_GRID if f >= bound), F_TH_GRID[-1])
+
+
 def tune(
     records: Sequence[EpisodeRecord],
     spectra: Sequence[np.ndarray],
     base: ContactParameters,
     indices: Sequence[int],
+    noise_margin: float = NOISE_MARGIN,
 ) -> tuple[ContactParameters, list[dict[str, Any]]]:
-    """Best parameters for ``base.mode`` on the tuning episodes ``indices``, and the whole grid."""
+    """Best parameters for ``base.mode`` on the tuning episodes ``indices`` (module doc, steps 1-2).
+
+    Returns them and the table of step 2 (one row per classifier-threshold value, each with the
+    chosen ``F_th`` and the free-motion amplitude it came from).
+    """
     robust = base.mode == "robust"
     second = STOP_GRID if robust else GAMMA_GRID
     name = "stop_rate" if robust else "gamma"
+    amplitude = free_motion_amplitude(records, spectra, indices)
+    f_th = detection_threshold(amplitude, noise_margin)
     table: list[dict[str, Any]] = []
-    keys: dict[tuple[int, int], tuple[float, ...]] = {}
-    for i, f_th in enumerate(F_TH_GRID):
-        for j, value in enumerate(second):
-            params = base.with_values(F_th=f_th, **{name: value}).checked()
-            m = evaluate(records, spectra, params, indices)
-            table.append({"F_th": f_th, name: value, "accuracy": m["accuracy"],
-                          "specificity": m["specificity"], "sensitivity": m["sensitivity"],
-                          "false_detections": m["false_detections"]})
-            keys[(i, j)] = (-float(m["false_detections"]), m["accuracy"] or 0.0, m["specificity"] or 0.0)
-    best_key = max(keys.values())
-    optimal = {cell for cell, key in keys.items() if key == best_key}
-    outside = [(i, j) for i in range(-1, len(F_TH_GRID) + 1) for j in range(-1, len(second) + 1)
-               if (i, j) not in optimal]
+    keys: list[tuple[float, ...]] = []
+    for value in second:
+        params = base.with_values(F_th=f_th, **{name: value}).checked()
+        m = evaluate(records, spectra, params, indices)
+        table.append({"F_th": f_th, "free_motion_F_w_max": amplitude, name: value,
+                      "accuracy": m["accuracy"], "specificity": m["specificity"],
+                      "sensitivity": m["sensitivity"], "false_detections": m["false_detections"]})
+        keys.append((-float(m["false_detections"]), m["accuracy"] or 0.0, m["specificity"] or 0.0))
+    best_key = max(keys)
+    optimal = [j for j, key in enumerate(keys) if key == best_key]
+    outside = [j for j in range(-1, len(second) + 1) if j not in optimal]
 
-    def rank(cell: tuple[int, int]) -> tuple[float, ...]:
-        margin = min(max(abs(cell[0] - o[0]), abs(cell[1] - o[1])) for o in outside)
-        bias = -cell[1] if robust else cell[1]
-        return (margin, bias, cell[0])
+    def rank(j: int) -> tuple[int, int]:
+        margin = min(abs(j - o) for o in outside)
+        return (margin, -j if robust else j)
 
-    i, j = max(optimal, key=rank)
-    best = base.with_values(F_th=F_TH_GRID[i], **{name: second[j]}).checked()
+    j = max(optimal, key=rank)
+    best = base.with_values(F_th=f_th, **{name: second[j]}).checked()
     return best, table
