@@ -269,20 +269,15 @@ def test_robust_tuning_picks_a_stop_rate_between_the_classes():
     assert m["sensitivity"] == 0.0
 
 
-def test_free_motion_mask_is_where_a_detection_counts_as_false():
-    from pandahrc.contact.evaluation import TAIL, free_motion_mask, replay, score_episode
+def test_untouched_mask_is_free_motion_before_the_first_contact():
+    from pandahrc.contact.evaluation import LEAD, untouched_mask
 
     rec = _record("coop_free")
-    rec.grip[rec.time > 1.2] = 0.0  # the cooperation ends at 1.2 s: free again after 1.2 + TAIL
-    free = free_motion_mask(rec)
+    mask = untouched_mask(rec)
     t = rec.time
-    assert free[t < 0.995 - 1e-9].all() and not free[(t >= 0.995 - 1e-9) & (t <= 1.2 + TAIL)].any()
-    assert free[t > 1.2 + TAIL + 1e-9].all()
-    # the same boundaries as score_episode's: a detection at a masked-out sample is not false
-    detection = next(e for e in replay(_record("collision"), ROBUST) if e.is_detection)
-    for k in (990, 995, 1700, 1701):
-        moved = detection._replace(detection_time_ns=int(rec.time_ns[k]))
-        assert bool(score_episode(0, rec, [moved]).false_detections) == bool(free[k]), k
+    assert mask[t < 1.0 - LEAD - 1e-9].all() and not mask[t >= 1.0 - LEAD - 1e-9].any()
+    rec.truth = []
+    assert untouched_mask(rec).all()
 
 
 def test_detection_threshold_is_the_lowest_grid_value_over_the_noise_margin():
@@ -299,32 +294,55 @@ def test_detection_threshold_is_the_lowest_grid_value_over_the_noise_margin():
     assert detection_threshold(5.0) == F_TH_GRID[-1]  # nothing high enough: the largest value
 
 
+def _released(kind: str):
+    """A constructed episode whose contact ends at 1.2 s (free again after 1.2 + TAIL = 1.7 s)."""
+    rec = _record(kind)
+    rec.grip[rec.time > 1.2] = 0.0
+    rec.contact[rec.time > 1.2] = False
+    return rec
+
+
 @pytest.mark.parametrize("mode", ["robust", "paper"])
 def test_tuning_takes_f_th_from_the_free_motion_amplitude(mode):
-    from pandahrc.contact.evaluation import free_motion_mask, record_spectrum
+    from pandahrc.contact.evaluation import record_spectrum
     from pandahrc.contact.tuning import evaluate, free_motion_amplitude, tune
 
     records = [_record("collision"), _record("coop_free")]
-    records[1].grip[records[1].time > 1.2] = 0.0
     base = ContactParameters(mode=mode, cos_collision=0.5)
     spectra = [record_spectrum(r, base) for r in records]
     # the constructed free motion is noise-free: the lowest grid value
     assert free_motion_amplitude(records, spectra, [0, 1]) < 0.01
     assert tune(records, spectra, base, [0, 1])[0].F_th == 0.04
-    # known free-motion peaks: 0.045 N before the collision (free), 0.3 N inside the cooperation's
-    # tail and 0.035 N after it (free)
-    t = records[0].time
-    spectra[0][t == 0.5, 1] = 0.045
-    spectra[1][np.isclose(records[1].time, 1.5), 0] = 0.3
-    spectra[1][np.isclose(records[1].time, 1.9), 2] = 0.035
-    assert not free_motion_mask(records[1])[np.isclose(records[1].time, 1.5)].any()
+    # known free-motion peaks before the first contact: 0.045 N (collision episode), 0.035 N (cooperation)
+    spectra[0][np.isclose(records[0].time, 0.5), 1] = 0.045
+    spectra[1][np.isclose(records[1].time, 0.7), 2] = 0.035
     assert free_motion_amplitude(records, spectra, [0, 1]) == pytest.approx(0.045)
     best, table = tune(records, spectra, base, [0, 1])
     assert best.F_th == 0.1  # lowest grid value >= 2 x 0.045
     assert {row["F_th"] for row in table} == {0.1}
     assert all(row["free_motion_F_w_max"] == pytest.approx(0.045) for row in table)
-    # only the tuning indices count: the collision episode alone has no free-motion peak over 0.045
-    assert tune(records, spectra, base, [1])[0].F_th == 0.08  # 2 x 0.035 = 0.07
-    # and what the rule guards against: at the grid value below, the 0.045 N peak is a false detection
+    # only the tuning indices count: the cooperation episode alone peaks at 0.035 N, 2 x 0.035 = 0.07
+    assert tune(records, spectra, base, [1])[0].F_th == 0.08
+    # what the margin guards against: at the grid value below 0.09 N the 0.045 N peak is a false detection
     assert evaluate(records, spectra, best.with_values(F_th=0.04), [0])["false_detections"] == 1
+    assert evaluate(records, spectra, best, [0, 1])["false_detections"] == 0
+
+
+@pytest.mark.parametrize("mode", ["robust", "paper"])
+def test_tuning_raises_f_th_until_the_tuning_split_has_no_false_detection(mode):
+    from pandahrc.contact.evaluation import record_spectrum
+    from pandahrc.contact.tuning import evaluate, free_motion_amplitude, tune
+
+    records = [_released("collision"), _record("coop_free")]
+    base = ContactParameters(mode=mode, cos_collision=0.5)
+    spectra = [record_spectrum(r, base) for r in records]
+    t = records[0].time
+    spectra[0][t > 1.3] = 0.01  # the collision is over, the window is quiet again ...
+    spectra[0][np.isclose(t, 1.9), 0] = 0.07  # ... but for an after-effect at 1.9 s, in free motion
+    # not noise before a contact: the amplitude does not see it, step 1 gives the lowest grid value
+    assert free_motion_amplitude(records, spectra, [0, 1]) < 0.01
+    assert evaluate(records, spectra, base.with_values(F_th=0.06), [0])["false_detections"] == 1
+    best, table = tune(records, spectra, base, [0, 1])
+    assert best.F_th == 0.08  # 0.04 and 0.06 detect the 0.07 N after-effect: the next value
+    assert [row["F_th"] for row in table][0] == 0.04 and {row["F_th"] for row in table} == {0.04, 0.06, 0.08}
     assert evaluate(records, spectra, best, [0, 1])["false_detections"] == 0

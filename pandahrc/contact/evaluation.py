@@ -136,17 +136,16 @@ TAIL = 0.5
 LEAD = 0.005
 
 
-def free_motion_mask(record: EpisodeRecord, tail: float = TAIL) -> np.ndarray:
-    """(T,) bool: samples in free motion, where :func:`score_episode` counts a detection as false.
+def untouched_mask(record: EpisodeRecord) -> np.ndarray:
+    """(T,) bool: free motion before the episode's first contact (before its first truth onset - LEAD).
 
-    That is outside every truth event's ``[onset - LEAD, end + tail]`` (grazes included: a
-    detection there is not false either).
+    The robot's own-motion noise floor of ``F_w``: nothing has touched it yet. Later free-motion
+    stretches (after an event's end + tail) still hold the contact's after-effects (a bounce's
+    rebound, the spring-back after a release), which Algorithm 1 meets in COLL or COOP.
     """
     t = record.time
-    free = np.ones(len(t), dtype=bool)
-    for ev, end in zip(record.truth, _event_ends(record), strict=True):
-        free &= ~((t >= ev.time - LEAD) & (t <= end + tail))
-    return free
+    first = min((ev.time for ev in record.truth), default=np.inf)
+    return t < first - LEAD
 
 
 def score_episode(

@@ -5,7 +5,7 @@ The paper fixes N and the band and chooses its two thresholds one after the othe
 recorded in the evaluation experiments were detected, and that no contact-detection false
 positive was detected"; Sec. 5 adds the trade-off: "if shorter detection times are desired, more
 false positives in the contact detection will occur since F_th would be smaller". So ``F_th`` is
-as low as possible while free motion gives no false positive. ``gamma`` is then the
+as low as the free-motion noise allows with no false positive. ``gamma`` is then the
 *classification* threshold, "chosen conservatively high, since it is preferred to misclassify
 human cooperation events than accidental collisions".
 
@@ -13,13 +13,16 @@ human cooperation events than accidental collisions".
 
 1. ``F_th`` (:func:`detection_threshold`): the lowest value of :data:`F_TH_GRID` that is at
    least :data:`NOISE_MARGIN` times the largest band amplitude ``F_w`` (Eq. 4's left side, any
-   axis) seen in free motion on the tuning split (:func:`free_motion_amplitude`). The paper
-   states the criterion (no false positive) but no margin; the factor is our choice: the tuning
-   split is 42 episodes of one operator, and its free-motion maximum is a sample maximum that the
-   evaluation episodes (other operators, free-motion-only runs) can exceed, so the threshold keeps
-   a factor 2 over it. Tuning-split accuracy is not used for ``F_th``: it is flat over a wide
-   range of ``F_th`` (28 + 28 events), and choosing inside that plateau put ``F_th`` at 0.14-0.2 N
-   although lower values were better on every evaluation set (issue #4).
+   axis) of the tuning episodes in free motion before their first contact
+   (:func:`free_motion_amplitude`). The paper states the criterion (no false positive) but no
+   margin; the factor 2 is our choice: the tuning split is 42 episodes of one operator, and its
+   free-motion maximum is a sample maximum that evaluation episodes (other operators,
+   free-motion-only runs) can exceed. If the tuning split still shows a false detection at that
+   ``F_th`` with the classifier threshold of step 2 (e.g. a contact's after-effect once its
+   event has ended), the next grid value is taken, until there is none: "no false positive".
+   Tuning-split accuracy does not choose ``F_th``: with 28 + 28 events it is flat over a wide
+   range of ``F_th``, and choosing inside that plateau put ``F_th`` at 0.14-0.2 N although lower
+   values were better on every evaluation set (issue #4).
 2. The classifier threshold on that ``F_th``: ``gamma`` (Eq. 6) in paper mode, ``stop_rate``
    (the stop test, :mod:`pandahrc.contact.evidence`) in robust mode, with ``cos_collision`` and the
    re-arm thresholds kept at the scenario's values. A grid search over the recorded tuning
@@ -41,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from pandahrc.contact.episode import EpisodeRecord
-from pandahrc.contact.evaluation import TAIL, free_motion_mask, replay, score_episode, summarize
+from pandahrc.contact.evaluation import replay, score_episode, summarize, untouched_mask
 from pandahrc.contact.parameters import ContactParameters
 
 F_TH_GRID = (0.04, 0.06, 0.08, 0.1, 0.14, 0.2, 0.28, 0.4, 0.57, 0.85, 1.2)
@@ -65,51 +68,39 @@ def evaluate(
 
 
 def free_motion_amplitude(
-    records: Sequence[EpisodeRecord],
-    spectra: Sequence[np.ndarray],
-    indices: Sequence[int],
-    tail: float = TAIL,
+    records: Sequence[EpisodeRecord], spectra: Sequence[np.ndarray], indices: Sequence[int]
 ) -> float:
-    """Largest ``F_w`` (any axis) of the episodes ``indices`` in free motion [N].
+    """Largest ``F_w`` (any axis) of the episodes ``indices`` before their first contact [N].
 
-    Free motion is what :func:`pandahrc.contact.evaluation.score_episode` scores a detection in
-    as a false detection: outside every truth event's ``[onset - 5 ms, end + tail]``.
+    (:func:`pandahrc.contact.evaluation.untouched_mask`: free motion nothing has touched yet.)
     """
     peak = 0.0
     for i in indices:
-        mask = free_motion_mask(records[i], tail)
+        mask = untouched_mask(records[i])
         if mask.any():
             peak = max(peak, float(np.max(spectra[i][mask])))
     return peak
 
 
 def detection_threshold(free_amplitude: float, noise_margin: float = NOISE_MARGIN) -> float:
-    """Step 1 of :func:`tune`: the lowest grid ``F_th`` >= ``noise_margin`` x ``free_amplitude``.
-
-    When no grid value is high enough, the largest one (the tuning split then shows false
-    detections, which the second step's ranking sees).
-    """
+    """Step 1 of :func:`tune` before the false-detection check: the lowest grid ``F_th`` >=
+    ``noise_margin`` x ``free_amplitude``; the largest grid value when none is high enough."""
     bound = noise_margin * free_amplitude
     return next((f for f in F_TH_GRID if f >= bound), F_TH_GRID[-1])
 
 
-def tune(
+def _classifier_threshold(
     records: Sequence[EpisodeRecord],
     spectra: Sequence[np.ndarray],
     base: ContactParameters,
     indices: Sequence[int],
-    noise_margin: float = NOISE_MARGIN,
-) -> tuple[ContactParameters, list[dict[str, Any]]]:
-    """Best parameters for ``base.mode`` on the tuning episodes ``indices`` (module doc, steps 1-2).
-
-    Returns them and the table of step 2 (one row per classifier-threshold value, each with the
-    chosen ``F_th`` and the free-motion amplitude it came from).
-    """
+    f_th: float,
+    amplitude: float,
+) -> tuple[ContactParameters, int, list[dict[str, Any]]]:
+    """Step 2 of :func:`tune` on ``f_th``: the parameters, the tuning split's false detections, the table."""
     robust = base.mode == "robust"
     second = STOP_GRID if robust else GAMMA_GRID
     name = "stop_rate" if robust else "gamma"
-    amplitude = free_motion_amplitude(records, spectra, indices)
-    f_th = detection_threshold(amplitude, noise_margin)
     table: list[dict[str, Any]] = []
     keys: list[tuple[float, ...]] = []
     for value in second:
@@ -129,4 +120,27 @@ def tune(
 
     j = max(optimal, key=rank)
     best = base.with_values(F_th=f_th, **{name: second[j]}).checked()
+    return best, int(table[j]["false_detections"]), table
+
+
+def tune(
+    records: Sequence[EpisodeRecord],
+    spectra: Sequence[np.ndarray],
+    base: ContactParameters,
+    indices: Sequence[int],
+    noise_margin: float = NOISE_MARGIN,
+) -> tuple[ContactParameters, list[dict[str, Any]]]:
+    """Best parameters for ``base.mode`` on the tuning episodes ``indices`` (module doc, steps 1-2).
+
+    Returns them and the step-2 tables of every ``F_th`` tried (the last one is the chosen
+    ``F_th``'s; each row holds ``F_th`` and the free-motion amplitude it came from).
+    """
+    amplitude = free_motion_amplitude(records, spectra, indices)
+    start = F_TH_GRID.index(detection_threshold(amplitude, noise_margin))
+    table: list[dict[str, Any]] = []
+    for f_th in F_TH_GRID[start:]:
+        best, false_detections, rows = _classifier_threshold(records, spectra, base, indices, f_th, amplitude)
+        table += rows
+        if false_detections == 0:
+            break
     return best, table
