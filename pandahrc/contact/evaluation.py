@@ -130,12 +130,30 @@ def _event_ends(record: EpisodeRecord, merge_gap: int = 500) -> list[float]:
     return ends
 
 
+#: How long after a truth event's end a detection still belongs to it [s] (the window N h).
+TAIL = 0.5
+#: How early before a truth event's onset a detection already belongs to it [s].
+LEAD = 0.005
+
+
+def untouched_mask(record: EpisodeRecord) -> np.ndarray:
+    """(T,) bool: free motion before the episode's first contact (before its first truth onset - LEAD).
+
+    The robot's own-motion noise floor of ``F_w``: nothing has touched it yet. Later free-motion
+    stretches (after an event's end + tail) still hold the contact's after-effects (a bounce's
+    rebound, the spring-back after a release), which Algorithm 1 meets in COLL or COOP.
+    """
+    t = record.time
+    first = min((ev.time for ev in record.truth), default=np.inf)
+    return t < first - LEAD
+
+
 def score_episode(
     index: int,
     record: EpisodeRecord,
     events: Iterable[ContactEvent],
     min_force: float = 1.0,
-    tail: float = 0.5,
+    tail: float = TAIL,
 ) -> EpisodeScore:
     """Attribute detections to truth events (module doc)."""
     ends = _event_ends(record)
@@ -148,7 +166,7 @@ def score_episode(
         assert e.classification is not None
         t_d = e.detection_time_ns * 1e-9
         label = LABELS[e.classification.label]
-        owners = [s for s in scored if s.truth.time - 0.005 <= t_d <= s.end + tail]
+        owners = [s for s in scored if s.truth.time - LEAD <= t_d <= s.end + tail]
         if not owners:
             false.append((t_d, label))
             continue
