@@ -58,6 +58,7 @@ class RobotRun(NamedTuple):
     fallbacks: int
     errors: list[str]  # robot errors seen (reflexes)
     step_cpu_time: np.ndarray  # (n,) law compute thread CPU time (no preemption) [s]
+    law_time: np.ndarray  # (n,) model update + condensing + QP wall time (MpviOutputs.law_time) [s]
     velocity: np.ndarray | None = None  # (n, 3) measured EE velocity J_t dq [m/s] (record_motion)
     mass: np.ndarray | None = None  # (n, 3, 3) (J_t M^-1 J_t^T)^-1, effective TCP mass [kg] (record_motion)
 
@@ -136,7 +137,7 @@ def run_robot(
     h = np.zeros(n)
     status = np.zeros(n, dtype=int)
     step_time, solve_time, dyn_time = np.zeros(n), np.zeros(n), np.zeros(n)
-    step_cpu_time = np.zeros(n)
+    step_cpu_time, law_time = np.zeros(n), np.zeros(n)
     errors: set[str] = set()
     bar = _progress(ctx, n, label)
     import time as _time
@@ -166,6 +167,7 @@ def run_robot(
         status[k] = int(out.status)
         step_time[k] = out.step_time
         step_cpu_time[k] = out.step_cpu_time
+        law_time[k] = out.law_time
         solve_time[k] = out.solve_time
         s = plant.step()
         out_arrays["force_applied"][k] = s.gt_applied_wrench[:3]
@@ -191,9 +193,14 @@ def run_robot(
         law.fallbacks,
         sorted(errors),
         step_cpu_time,
+        law_time,
         velocity,
         mass,
     )
+
+
+#: per-run timing figures passed on to a scenario's top-level metrics (see _run_summary)
+_TIMING_DETAIL = ("step_cpu_time_median", "step_cpu_time_p99", "law_time_median", "law_time_p99")
 
 
 def _other_realization(name: str) -> str:
@@ -211,6 +218,7 @@ def _run_summary(run: RobotRun, risk_margin: float, n_eval: int) -> dict[str, An
     solved = run.status == int(QpStatus.SOLVED)
     med, p99 = _stats(run.step_time)
     cmed, cp99 = _stats(run.step_cpu_time)
+    lmed, lp99 = _stats(run.law_time)
     smed, sp99 = _stats(run.solve_time[solved])
     return {
         "min_h": float(np.min(run.h)),
@@ -221,6 +229,8 @@ def _run_summary(run: RobotRun, risk_margin: float, n_eval: int) -> dict[str, An
         "step_time_p99": p99,
         "step_cpu_time_median": cmed,
         "step_cpu_time_p99": cp99,
+        "law_time_median": lmed,  # model update, condensing, QP only (the torque shell excluded)
+        "law_time_p99": lp99,
         "solve_time_median": smed,
         "solve_time_p99": sp99,
         "qp_solved_fraction": float(np.mean(solved)),
@@ -256,7 +266,7 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
     dist = np.min(np.linalg.norm(rho_un[:n_eval, None, :] - centers[None], axis=2) - R[None], axis=1)
     bound = float(np.mean(np.maximum(0.0, -dist)))  # pointwise distance of rho_un to the safe set
     per_gamma: dict[str, Any] = {}
-    step_times, mpvi_step_active, step_cpu_times = [], [], []
+    step_times, mpvi_step_active, step_cpu_times, law_times = [], [], [], []
     min_h = min_h_all = math.inf  # MPVI's over every gamma; every controller's
     for g in gammas:
         p = base.with_changes(obstacles=obstacles, gamma=g)
@@ -280,6 +290,7 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
         min_h_all = min(min_h_all, float(alt.h.min()), float(one.h.min()))
         step_times.append(mpvi.step_time)
         step_cpu_times.append(mpvi.step_cpu_time)
+        law_times.append(mpvi.law_time)
         mpvi_step_active.append(mpvi.step_time[mpvi.status == int(QpStatus.SOLVED)])
         min_h = min(min_h, float(mpvi.h.min()))
     key = f"{headline:g}"
@@ -297,6 +308,7 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
     all_steps = np.concatenate(step_times)
     active = np.concatenate(mpvi_step_active)
     cpu_med, cpu_p99 = _stats(np.concatenate(step_cpu_times))
+    law_med, law_p99 = _stats(np.concatenate(law_times))
     med, p99 = _stats(all_steps)
     amed, ap99 = _stats(active)
     dmed, dp99 = _stats(unperturbed.dynamics_time)
@@ -326,6 +338,8 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
         "step_time_p99": p99,
         "step_cpu_time_median": cpu_med,  # thread CPU time: the step's own cost, without preemption
         "step_cpu_time_p99": cpu_p99,
+        "law_time_median": law_med,  # model update, condensing, QP only (the torque shell excluded)
+        "law_time_p99": law_p99,
         "step_time_active_median": amed,
         "step_time_active_p99": ap99,
         "active_fraction": float(active.size / all_steps.size),
@@ -421,6 +435,8 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
         "step_time_p99": results["mpvi"]["step_time_p99"],
         "step_cpu_time_median": results["mpvi"]["step_cpu_time_median"],
         "step_cpu_time_p99": results["mpvi"]["step_cpu_time_p99"],
+        "law_time_median": results["mpvi"]["law_time_median"],
+        "law_time_p99": results["mpvi"]["law_time_p99"],
         "mpvi": results["mpvi"],
         "baseline": results["baseline"],
         f"baseline_{alt_name}": results[f"baseline_{alt_name}"],
@@ -607,6 +623,7 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
         "time_modified": summary["time_modified"],
         "step_time_median": summary["step_time_median"],
         "step_time_p99": summary["step_time_p99"],
+        **{k: summary[k] for k in _TIMING_DETAIL},
         "fallbacks": summary["fallbacks"],
         "robot_errors": summary["robot_errors"],
         "predictor_used": params.predictor,
@@ -804,6 +821,7 @@ def force_prediction(ctx: ScenarioContext) -> ScenarioOutcome:
         ),
         "step_time_median": summary["step_time_median"],
         "step_time_p99": summary["step_time_p99"],
+        **{k: summary[k] for k in _TIMING_DETAIL},
         "fallbacks": summary["fallbacks"],
         "robot_errors": summary["robot_errors"],
         "predictor_used": params.predictor,
