@@ -108,7 +108,7 @@ class MpviProblem:
         compiled: bool = True,
     ) -> None:
         self.dim, self.horizon, self.step = int(dim), int(horizon), float(step)
-        self.compiled = bool(compiled)  # condensing by condensing_kernel.condense (False: numpy)
+        self.compiled = bool(compiled)  # condensing_kernel.build_condensed and condense (False: numpy)
         self.n_obstacles = int(n_obstacles)
         self.instant = bool(instant_constraint)
         self.instant_gain = instant_gain  # decay rate of psi allowed by the current-state row; None: gamma

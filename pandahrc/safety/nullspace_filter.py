@@ -151,9 +151,7 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         X = self._X  # [[dq, ddq_free, M^-1 N^T, 0], [0, 0, 0, dq]] (RobotCapsules.stacked)
         previous = self._Z
         inertia, v_N, zq = nullspace_drive(
-            np.ascontiguousarray(dyn.J),
-            np.ascontiguousarray(dyn.M),
-            dq, dq_err, rhs, Z if previous is None else previous, previous is not None, Z, N, X
+            dyn.J, dyn.M, dq, dq_err, rhs, Z if previous is None else previous, previous is not None, Z, N, X
         )
         if inertia == SINGULAR_JACOBIAN:
             raise ValueError("Jacobian is singular: the null space is not one-dimensional")
