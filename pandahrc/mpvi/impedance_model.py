@@ -31,7 +31,9 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
-from scipy.linalg.lapack import dposv, dsyev
+from scipy.linalg.lapack import dsyev
+
+from pandahrc.mpvi.mobility_kernel import translational_mobility_kernel
 
 
 class ModalModel(NamedTuple):
@@ -44,12 +46,14 @@ class ModalModel(NamedTuple):
 
 
 def translational_mobility(M: np.ndarray, J: np.ndarray) -> np.ndarray:
-    """``W = J_t M^-1 J_t^T`` (3x3, [1/kg]): translational block of ``M_xi^-1`` (Eq. 3, Paper IV Eq. 19)."""
+    """``W = J_t M^-1 J_t^T`` (3x3, [1/kg]): translational block of ``M_xi^-1`` (Eq. 3, Paper IV Eq. 19).
+
+    One compiled call (:mod:`pandahrc.mpvi.mobility_kernel`); numpy's solve if the Cholesky fails."""
+    W = np.empty((3, 3))
+    if translational_mobility_kernel(M, J, W):
+        return W
     Jt = J[:3]
-    x, info = dposv(M, Jt.T)[1:]  # Cholesky solve (M is symmetric positive definite)
-    if info != 0:
-        return Jt @ np.linalg.solve(M, Jt.T)
-    return Jt @ x
+    return Jt @ np.linalg.solve(M, Jt.T)
 
 
 def modal_model(W: np.ndarray, stiffness: float, damping: float) -> ModalModel:
