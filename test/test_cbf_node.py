@@ -137,7 +137,10 @@ def test_moving_obstacle_topic_is_honoured_and_bad_parameters_refused(chain):
     assert spin_until(
         ex, lambda: rec["state"] and rec["state"][-1][STATE_LABELS.index("active")] == 1.0, 10.0
     )
-    assert spin_until(ex, lambda: hw.plant.time_ns >= t_move + 100_000_000, 20.0)
+    # 100 ms of simulated time from when the constraint is seen acting (the lockstep plant may
+    # have run on while the marker was on its way: measuring from t_move raced with that)
+    t_active = hw.plant.time_ns
+    assert spin_until(ex, lambda: hw.plant.time_ns >= t_active + 100_000_000, 20.0)
     changed = [
         k
         for k in set(rec["nominal"]) & set(rec["filtered"])
