@@ -27,7 +27,7 @@ from pandahrc.model.dynamics import RobotModel
 from pandahrc.mpvi.barrier import safety_radius
 from pandahrc.mpvi.controller import MpviController, MpviInputs, OneStepController, orientation_of
 from pandahrc.mpvi.force_prediction import ForcePredictor
-from pandahrc.mpvi.impedance_model import modal_model
+from pandahrc.mpvi.impedance_model import modal_model, translational_mobility
 from pandahrc.mpvi.inverse_kinematics import ee_start_configuration
 from pandahrc.mpvi.parameters import parameters_from_mapping
 from pandahrc.mpvi.problem import MpviProblem, QpStatus
@@ -160,9 +160,8 @@ def run_robot(
         out_arrays["force_estimate"][k] = s.wrench_ext_hat[:3]
         out_arrays["slope"][k] = law.predictor.slope
         if velocity is not None and mass is not None:
-            jt = dyn.J[:3]
-            velocity[k] = jt @ s.dq
-            mass[k] = np.linalg.inv(jt @ np.linalg.solve(dyn.M, jt.T))
+            velocity[k] = dyn.J[:3] @ s.dq
+            mass[k] = np.linalg.inv(translational_mobility(dyn.M, dyn.J))
         h[k] = out.h
         status[k] = int(out.status)
         step_time[k] = out.step_time
@@ -405,11 +404,7 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
         results[name] = summary
     # Sec. 6.4 on the Eq. 79 force: the three predictors on the MPVI run's estimate stream
     run = runs["mpvi"]
-    predictor = ForcePredictor("linear", params.slope_samples, params.slope_sample_period)
-    slopes = np.zeros_like(run.force_estimate)
-    for k in range(run.t.size):
-        predictor.update(float(run.t[k]), run.force_estimate[k])
-        slopes[k] = predictor.slope
+    slopes = predictor_slopes(run, params.slope_samples, params.slope_sample_period)
     window = (run.t >= t_on) & (run.t <= t_off)
     mae_all = force_prediction_mae(
         run.t, run.force_estimate, slopes, run.force_estimate, params.step, params.horizon
@@ -580,13 +575,10 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
     summary = _run_summary(run, 0.01, n_eval)
     # the three predictors on the same estimate stream (the law ran params.predictor)
     slopes = predictor_slopes(run, params.slope_samples, params.slope_sample_period, "linear")
-    mae = force_prediction_mae(
-        run.t, run.force_estimate, slopes, run.force_estimate, params.step, params.horizon
-    )
     jerk_slopes = predictor_slopes(run, params.slope_samples, params.slope_sample_period, "jerk")
-    mae_jerk = force_prediction_mae(
-        run.t, run.force_estimate, jerk_slopes, run.force_estimate, params.step, params.horizon
-    )["linear"]
+    mae = _prediction_report(
+        run, {"linear": slopes, "jerk": jerk_slopes}, params.step, params.horizon, None, None
+    )
     mae_gt = force_prediction_mae(
         run.t, run.force_estimate, slopes, run.force_applied, params.step, params.horizon
     )
@@ -608,13 +600,13 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
         "force_mae_zero": float(np.mean(mae["zero"])),
         "force_mae_constant": float(np.mean(mae["constant"])),
         "force_mae_linear": float(np.mean(mae["linear"])),
-        "force_mae_jerk": float(np.mean(mae_jerk)),
+        "force_mae_jerk": float(np.mean(mae["jerk"])),
         "linear_beats_constant": bool(np.mean(mae["linear"]) < np.mean(mae["constant"])),
         "linear_better_steps": _better(mae["linear"], mae["constant"]),
         "force_mae_linear_by_slope_gain": linear_mae_by_gain(
             run.t, run.force_estimate, slopes, run.force_estimate, params.step, params.horizon
         ),
-        "force_mae_per_step": {**mae, "jerk": mae_jerk},
+        "force_mae_per_step": mae,
         "force_mae_per_step_vs_applied": mae_gt,
         "first_correction": onset,
         "final_distance_to_hole": final_distance_to_hole,
@@ -639,17 +631,19 @@ def predictor_slopes(run: RobotRun, samples: int, sample_period: float, model: s
     ``record_motion``: the acceleration is the backward difference of the measured velocity)."""
     predictor = ForcePredictor(model, samples, sample_period)
     slopes = np.zeros_like(run.force_estimate)
+    acc = mass = None
     if model == "jerk":
         if run.velocity is None or run.mass is None:
             raise ValueError("the jerk model needs a run recorded with record_motion=True")
         dt = float(run.t[1] - run.t[0])
-        acc = np.diff(run.velocity, axis=0, prepend=run.velocity[:1]) / dt
-        for k in range(run.t.size):
-            predictor.update(float(run.t[k]), run.force_estimate[k], acc[k], run.mass[k])
-            slopes[k] = predictor.slope
-        return slopes
+        acc, mass = np.diff(run.velocity, axis=0, prepend=run.velocity[:1]) / dt, run.mass
     for k in range(run.t.size):
-        predictor.update(float(run.t[k]), run.force_estimate[k])
+        predictor.update(
+            float(run.t[k]),
+            run.force_estimate[k],
+            None if acc is None else acc[k],
+            None if mass is None else mass[k],
+        )
         slopes[k] = predictor.slope
     return slopes
 
@@ -659,7 +653,7 @@ def _prediction_report(
     slopes: dict[str, np.ndarray],
     step: float,
     horizon: int,
-    window: np.ndarray,
+    window: np.ndarray | None,
     axis: int | None,
     actual: np.ndarray | None = None,
 ) -> dict[str, list[float]]:
