@@ -1,5 +1,6 @@
 """The pandahrc CLI against running nodes: param set/get/list, topic list/hz, one-process layouts."""
 
+import json
 import os
 import re
 import signal
@@ -150,3 +151,31 @@ def test_output_folder_refuses_an_existing_bag(tmp_path):
     (tmp_path / "bag").mkdir()
     r = _cli("scenario", "run", "impedance_push", "--output", str(tmp_path), "--quiet")
     assert r.returncode == 2 and "exists" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_offline_scenario_with_output_writes_its_summary_and_says_there_is_no_bag(tmp_path):
+    """An MPVI scenario runs its law offline: --output keeps the numbers and says why no bag exists."""
+    out = tmp_path / "out"
+    r = _cli("scenario", "run", "mpvi_double_integrator", "--output", str(out), "--quiet", timeout=180)
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr and "records no bag" in r.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["record"] is None and summary["metrics"]["min_h"] >= 0.0
+    assert not (out / "bag").exists() and not (out / "report").exists()
+
+
+def test_offline_scenario_refuses_an_explicit_record_after_writing_its_summary(tmp_path):
+    bag, summary_file = tmp_path / "bag", tmp_path / "s.json"
+    r = _cli(
+        "scenario",
+        "run",
+        "mpvi_double_integrator",
+        "--record",
+        str(bag),
+        "--json",
+        str(summary_file),
+        "--quiet",
+        timeout=180,
+    )
+    assert r.returncode == 2 and "records no bag" in r.stderr and "Traceback" not in r.stderr
+    assert json.loads(summary_file.read_text())["record"] is None and not bag.exists()

@@ -40,15 +40,19 @@ def print_summary(summary: dict[str, Any]) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     from pandahrc.scenarios.runner import run_scenario, write_summary
 
+    implied_record = False  # the bag only because --output asked for "everything"
     if args.output:  # one folder: bag/, report/, summary.json (and what the scenario adds)
         out = Path(args.output)
         if args.record is None and not args.no_record:
             args.record = str(out / "bag")
+            implied_record = True
         if args.record and Path(args.record).exists():
             raise CliError(f"{args.record} exists: remove it or choose another --output folder")
         args.report = args.report or (str(out / "report") if args.record else None)
         args.json = args.json or str(out / "summary.json")
         out.mkdir(parents=True, exist_ok=True)
+    if args.report and not args.record:
+        raise CliError("--report needs --record PATH (the report is made from the bag)")
     try:
         summary = run_scenario(
             args.name,
@@ -61,15 +65,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     except ScenarioError as exc:
         raise CliError(str(exc)) from None
+    recorded = bool(args.record) and Path(args.record).exists()
+    if args.record and not recorded:
+        # a scenario that runs its control law offline (no ROS graph) has no topics to record
+        summary["record"] = None
+        args.report = None
+    if args.json:  # before the report: a failing figure never costs the run's numbers
+        write_summary(summary, args.json)
     if args.report:
-        if not args.record:
-            raise CliError("--report needs --record PATH (the report is made from the bag)")
         from pandahrc.report import make_report  # type: ignore[attr-defined]
 
         make_report(args.record, args.report)
         summary["report"] = args.report
-    if args.json:
-        write_summary(summary, args.json)
+        if args.json:
+            write_summary(summary, args.json)
     if summary.get("headline"):  # a scenario's own short summary (teach_session)
         print("\n".join(summary["headline"]))
     else:
@@ -78,6 +87,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"outputs in {args.output}/: " + ", ".join(_outputs(Path(args.output))))
     elif args.json:
         print(f"summary written to {args.json}")
+    if args.record and not recorded:
+        message = (
+            f"scenario {args.name} runs its control law offline (no ROS nodes, no topics): "
+            "it records no bag and makes no report"
+        )
+        if not implied_record:  # asked for by name: not done, so not a success
+            raise CliError(f"--record {args.record}: {message}")
+        print(f"note: {message}")
     return 0
 
 
