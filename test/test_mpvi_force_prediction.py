@@ -155,15 +155,16 @@ def test_jerk_model_is_not_a_controller_predictor():
 
 @pytest.fixture(scope="module")
 def force_prediction_short():
-    """mpvi_force_prediction shortened to 3 s (+1 s settle): the pull at 0.5 / 1.0 / 1.5 s."""
+    """mpvi_force_prediction_pull shortened to 3 s (+1 s settle): the pull at 0.5 / 1.0 / 1.5 s."""
     from pandahrc.mpvi.scenarios import force_prediction
     from pandahrc.scenarios.context import ScenarioContext
     from pandahrc.scenarios.loader import load_scenario
 
-    spec = load_scenario("mpvi_force_prediction")
+    spec = load_scenario("mpvi_force_prediction_pull")
     spec["duration"] = 3.0
     spec["pull"].update({"engage_time": 0.5, "return_time": 1.0, "release_time": 1.5})
-    return force_prediction(ScenarioContext("mpvi_force_prediction", spec, seed=0, progress=False)).metrics
+    ctx = ScenarioContext("mpvi_force_prediction_pull", spec, seed=0, progress=False)
+    return force_prediction(ctx).metrics
 
 
 def test_force_prediction_scenario_reports_eq78_per_lead(force_prediction_short):
@@ -203,3 +204,27 @@ def test_linear_beats_constant_over_the_horizon_only_on_slow_force_events(period
     assert bool(np.mean(mae["linear"]) < np.mean(mae["constant"])) is linear_wins
     assert mae["linear"][0] < mae["constant"][0]  # the first lead: linear better in both
     assert all(a < b for a, b in zip(mae["linear"], mae["constant"], strict=True)) is linear_wins
+
+
+def test_slow_drift_away_from_the_path_lets_linear_beat_constant_at_every_lead():
+    """mpvi_force_prediction (the paper's drift: a 3 s hand move away, held) shortened to 4 s.
+
+    The grip at 0.5 s overlaps the shortened ramp's avoidance, unlike the full run; the force still
+    rises with the displacement through K, so the 1 s extrapolation of its slope beats holding it
+    at every lead, and the zero model is the worst at every lead (Fig. 9's ordering).
+    """
+    from pandahrc.mpvi.scenarios import force_prediction
+    from pandahrc.scenarios.context import ScenarioContext
+    from pandahrc.scenarios.loader import load_scenario
+
+    spec = load_scenario("mpvi_force_prediction")
+    assert spec["operator"]["overrides"]["move_duration"] == [3.0, 3.0]
+    assert spec["pull"]["return_time"] is None and spec["pull"]["release_time"] is None
+    spec["duration"] = 4.0
+    spec["pull"]["engage_time"] = 0.5
+    m = force_prediction(ScenarioContext("mpvi_force_prediction", spec, seed=0, progress=False)).metrics
+    per = m["force_mae_per_step"]
+    assert m["linear_beats_constant"] and m["linear_better_steps"] == list(range(1, 11))
+    assert m["zero_better_than_constant_steps"] == []
+    assert all(z > c for z, c in zip(per["zero"], per["constant"], strict=True))
+    assert m["force_capped_time"] == 0.0 and m["min_h"] >= 0.0 and m["fallbacks"] == 0

@@ -1,5 +1,6 @@
 description: >
-  Paper VI Sec. 6.4 (Figs. 9-10). A simulated operator (pandahrc.operator.HumanOperator,
+  Paper VI Sec. 6.4 (Figs. 9-10), a fast pull timed as Eq. 79 (the drift the paper describes is
+  mpvi_force_prediction). A simulated operator (pandahrc.operator.HumanOperator,
   operator_1 as shipped, seeded, hand at the TCP) pulls the robot away from its nominal trajectory
   along -z while the MPVI controller (defaults, gamma = 5) follows the Sec. 6.2 reference ramp
   (Eq. 74) with its obstacle (the paper does not say which reference Sec. 6.4 used). The hand

@@ -12,6 +12,7 @@ BENCH_MODULES = (
     "pandahrc.bench.cbf_qp",
     "pandahrc.bench.cbf_step",
     "pandahrc.bench.mpvi_qp",
+    "pandahrc.bench.mpvi_predictor",
 )
 
 
