@@ -179,3 +179,16 @@ def test_offline_scenario_refuses_an_explicit_record_after_writing_its_summary(t
     )
     assert r.returncode == 2 and "records no bag" in r.stderr and "Traceback" not in r.stderr
     assert json.loads(summary_file.read_text())["record"] is None and not bag.exists()
+
+
+@pytest.mark.parametrize(
+    ("override", "reason"),
+    [
+        ("params.gamma=-1", "gamma must be > 0"),
+        ("params.r_input=0", "R > 0"),
+        ("params.gamma=abc", "could not convert"),
+    ],
+)
+def test_offline_scenario_parameters_are_refused_in_one_line(override, reason):
+    r = _cli("scenario", "run", "mpvi_double_integrator", "--set", override, "--quiet")
+    assert r.returncode == 2 and reason in r.stderr and "Traceback" not in r.stderr

@@ -170,3 +170,28 @@ def test_compiled_build_equals_the_numpy_build():
             np.testing.assert_allclose(getattr(a._pred, field), getattr(b._pred, field), rtol=1e-12)
         for name in ("_map", "_neg_St", "_St2", "_VL", "_W_gamma", "_H"):
             np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("weights", "match"),
+    [
+        ({"r_input": 0.0}, "R > 0"),
+        ({"gamma": -1.0}, "gamma > 0"),
+        ({"q_position": -1.0}, "Q >= 0"),
+        ({"q_velocity": float("nan")}, "Q >= 0"),
+    ],
+)
+def test_weights_that_break_eq62_or_eq28_are_refused(weights, match):
+    with pytest.raises(ValueError, match=match):
+        MpviProblem(3, 10, 0.1, 1, **weights)
+    problem = MpviProblem(3, 10, 0.1, 1)
+    with pytest.raises(ValueError, match=match):
+        problem.set_weights(**{"q_position": 1.0, "q_velocity": 1.0, "r_input": 0.1, "gamma": 5.0, **weights})
+    assert (problem.q_position, problem.q_velocity, problem.r_input, problem.gamma) == (1.0, 1.0, 0.1, 5.0)
+
+
+def test_sizes_are_checked():
+    with pytest.raises(ValueError, match="horizon >= 1"):
+        MpviProblem(3, 0, 0.1, 1)
+    with pytest.raises(ValueError, match="step > 0"):
+        MpviProblem(3, 10, 0.0, 1)

@@ -44,3 +44,9 @@ def test_summary_json_is_strict(tmp_path):
 
     write_summary({"a": math.inf, "b": [np.float64(1.5), math.nan], "c": np.arange(2)}, tmp_path / "s.json")
     assert json.loads((tmp_path / "s.json").read_text()) == {"a": None, "b": [1.5, None], "c": [0, 1]}
+
+
+def test_set_reads_exponent_floats_as_ros_does():
+    spec = apply_overrides(load_scenario("mpvi_force_prediction"), ["params.solver_eps=1e-6", "duration=5e0"])
+    assert spec["params"]["solver_eps"] == 1e-6 and isinstance(spec["params"]["solver_eps"], float)
+    assert spec["duration"] == 5.0

@@ -14,6 +14,7 @@ from rclpy.parameter_client import AsyncParameterClient
 
 from pandahrc.cli.errors import CliError
 from pandahrc.cli.ros_context import cli_node
+from pandahrc.ros.yaml_values import load_yaml
 
 
 def _wait(node: Any, future: Any, timeout: float) -> Any:
@@ -73,7 +74,7 @@ def _coerce(value: Any, declared_type: int) -> Any:
 
 def cmd_set(args: argparse.Namespace) -> int:
     try:
-        value = yaml.safe_load(args.value)
+        value = load_yaml(args.value)
     except yaml.YAMLError:
         value = args.value
     with cli_node() as node:

@@ -24,11 +24,10 @@ import subprocess
 import sys
 from typing import Any
 
-import yaml
-
 from pandahrc.cli.errors import CliError
 from pandahrc.nodes.composition import ros_args_for
 from pandahrc.nodes.registry import NODE_TYPES, node_class, node_main
+from pandahrc.ros.yaml_values import load_yaml
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -43,7 +42,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def _load_launch(path: str) -> list[dict[str, Any]]:
     try:
         with open(path) as f:
-            data = yaml.safe_load(f) or {}
+            data = load_yaml(f) or {}
     except OSError as exc:
         raise CliError(f"cannot read launch file: {exc}") from None
     nodes = data.get("nodes")

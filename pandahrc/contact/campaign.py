@@ -18,11 +18,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from pandahrc.contact.episode import EpisodeRecord, EpisodeSpec, EpisodeWorld, run_episode
 from pandahrc.contact.peg_in_hole import PegInHoleTask
 from pandahrc.operator.profile import OperatorProfile
+from pandahrc.ros.yaml_values import load_yaml
 
 DEFAULT_SETUP = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "contact_peg_collision.yaml"
 DURATION = {"collision": 3.2, "coop_free": 3.5, "coop_collision": 5.0, "free": 3.0}
@@ -44,7 +44,7 @@ class PlannedEpisode:
 def load_setup(path: str | Path | None = None) -> dict[str, Any]:
     """The ``task``, ``scene``, ``plant``, ``impedance`` and ``params`` blocks of a scenario YAML."""
     file = Path(path) if path is not None else DEFAULT_SETUP
-    data = yaml.safe_load(file.read_text()) or {}
+    data = load_yaml(file.read_text()) or {}
     missing = [k for k in ("task", "scene") if k not in data]
     if missing:
         raise ValueError(f"{file}: needs {missing} blocks")

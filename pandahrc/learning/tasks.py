@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-import yaml
 
 from pandahrc.control.cartesian_impedance import ImpedanceGains
 from pandahrc.control.orientation import matrix_from_quat
@@ -38,6 +37,7 @@ from pandahrc.geometry.vectors import cross3
 from pandahrc.learning.irlc import IrlcGains
 from pandahrc.plant.robot_state import RobotMode, RobotState
 from pandahrc.plant.simulated_panda import PlantConfig
+from pandahrc.ros.yaml_values import load_yaml
 
 HAND_TCP_OFFSET = 0.1034  # m, panda_hand origin -> panda_hand_tcp along the hand z axis
 
@@ -369,7 +369,7 @@ def _read_spec(name_or_path: str | Path, seen: tuple[str, ...] = ()) -> tuple[Pa
     if not path.is_file():
         raise TaskError(f"no task {str(name_or_path)!r} (known: {', '.join(list_tasks()) or 'none'})")
     with open(path) as f:
-        spec = yaml.safe_load(f)
+        spec = load_yaml(f)
     if not isinstance(spec, dict):
         raise TaskError(f"{path}: a task must be a YAML mapping")
     parent = spec.pop("extends", None)

@@ -107,6 +107,16 @@ class MpviProblem:
         instant_margin: float = 0.0,
         compiled: bool = True,
     ) -> None:
+        if (
+            int(dim) < 1
+            or int(horizon) < 1
+            or not (math.isfinite(step) and step > 0.0)
+            or int(n_obstacles) < 0
+        ):
+            raise ValueError(
+                f"MpviProblem needs dim >= 1, horizon >= 1, step > 0 s and n_obstacles >= 0, "
+                f"got {dim}, {horizon}, {step}, {n_obstacles}"
+            )
         self.dim, self.horizon, self.step = int(dim), int(horizon), float(step)
         self.compiled = bool(compiled)  # condensing_kernel.build_condensed and condense (False: numpy)
         self.n_obstacles = int(n_obstacles)
@@ -215,6 +225,11 @@ class MpviProblem:
     def set_weights(self, q_position: float, q_velocity: float, r_input: float, gamma: float) -> None:
         """Cost weights and gamma (same dimensions: no new solver; the next call rebuilds)."""
         new = (float(q_position), float(q_velocity), float(r_input), float(gamma))
+        if not all(math.isfinite(v) for v in new) or min(new[:2]) < 0.0 or new[2] <= 0.0 or new[3] <= 0.0:
+            # R > 0 keeps the Hessian of Eq. 62 positive definite; gamma > 0 is Eq. 28's rate
+            raise ValueError(
+                f"MPVI weights need Q >= 0, R > 0 and gamma > 0, got Q {new[:2]}, R {new[2]}, gamma {new[3]}"
+            )
         if new != (self.q_position, self.q_velocity, self.r_input, self.gamma):
             self.q_position, self.q_velocity, self.r_input, self.gamma = new
             self._model = None

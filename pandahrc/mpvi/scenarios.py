@@ -29,11 +29,12 @@ from pandahrc.mpvi.controller import MpviController, MpviInputs, OneStepControll
 from pandahrc.mpvi.force_prediction import ForcePredictor
 from pandahrc.mpvi.impedance_model import modal_model, translational_mobility
 from pandahrc.mpvi.inverse_kinematics import ee_start_configuration
-from pandahrc.mpvi.parameters import parameters_from_mapping
+from pandahrc.mpvi.parameters import MpviParameters, parameters_from_mapping
 from pandahrc.mpvi.problem import MpviProblem, QpStatus
 from pandahrc.mpvi.reference import PathReference
 from pandahrc.plant.simulated_panda import PlantConfig, SimulatedPanda
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
+from pandahrc.scenarios.loader import ScenarioError
 
 TCP_OFFSET = 0.1034  # panda_hand origin -> TCP along the hand z axis [m]
 Disturbance = Callable[[float, Any, Any], tuple[str, np.ndarray, np.ndarray] | None]
@@ -66,7 +67,7 @@ class RobotRun(NamedTuple):
 def _vec(value: Any, n: int, what: str) -> np.ndarray:
     v = np.asarray(value, dtype=float).reshape(-1)
     if v.shape != (n,) or not np.all(np.isfinite(v)):
-        raise ValueError(f"{what} must be {n} finite numbers, got {value!r}")
+        raise ScenarioError(f"{what} must be {n} finite numbers, got {value!r}")
     return v
 
 
@@ -202,6 +203,14 @@ def run_robot(
 _TIMING_DETAIL = ("step_cpu_time_median", "step_cpu_time_p99", "law_time_median", "law_time_p99")
 
 
+def _parameters(ctx: ScenarioContext) -> MpviParameters:
+    """The scenario's ``params`` block as :class:`MpviParameters`; a refused value is a ScenarioError."""
+    try:
+        return parameters_from_mapping(ctx.get("params"))
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{ctx.name}: params: {exc}") from None
+
+
 def _other_realization(name: str) -> str:
     """The 1-step realization not configured (both are run and reported)."""
     return "force" if name == "compliance" else "compliance"
@@ -246,7 +255,7 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
     t_max = float(ctx.get("duration", 10.0))
     sim_time = t_max + float(ctx.get("settle", 0.0))
     obstacles = _obstacles(ctx)
-    base = parameters_from_mapping(ctx.get("params"))
+    base = _parameters(ctx)
     gammas = [float(g) for g in ctx.get("gammas", [base.gamma])]
     headline = float(ctx.get("headline_gamma", base.gamma))
     risk = float(ctx.get("risk_margin", 0.01))
@@ -294,7 +303,7 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
         min_h = min(min_h, float(mpvi.h.min()))
     key = f"{headline:g}"
     if key not in per_gamma:
-        raise ValueError(f"headline_gamma {headline} is not in gammas {gammas}")
+        raise ScenarioError(f"headline_gamma {headline} is not in gammas {gammas}")
     head = per_gamma[key]
     z3 = run_robot(
         ctx,
@@ -358,8 +367,8 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
     sim_time = t_max + float(ctx.get("settle", 2.0))
     obstacles = _obstacles(ctx)
     if len(obstacles) != 1:
-        raise ValueError("mpvi_guidance needs exactly one obstacle")
-    params = parameters_from_mapping(ctx.get("params")).with_changes(obstacles=obstacles)
+        raise ScenarioError("mpvi_guidance needs exactly one obstacle")
+    params = _parameters(ctx).with_changes(obstacles=obstacles)
     force_spec = dict(ctx.get("force") or {})
     amp = float(force_spec.get("amplitude", 30.0))
     period = float(force_spec.get("period", 3.0))
@@ -521,12 +530,16 @@ def _operator_profile(op_spec: dict[str, Any]) -> Any:
 
     from pandahrc.operator import Span, load_profiles
 
-    profile = load_profiles()[str(op_spec.get("profile", "operator_1"))]
+    profiles = load_profiles()
+    name = str(op_spec.get("profile", "operator_1"))
+    if name not in profiles:
+        raise ScenarioError(f"operator.profile {name!r} is not a profile (known: {', '.join(profiles)})")
+    profile = profiles[name]
     overrides = dict(op_spec.get("overrides") or {})
     if overrides:
         unknown = sorted(k for k in overrides if not isinstance(getattr(profile, k, None), Span))
         if unknown:
-            raise ValueError(f"operator.overrides: {unknown} are not profile ranges")
+            raise ScenarioError(f"operator.overrides: {unknown} are not profile ranges")
         profile = _replace(profile, **{k: Span(float(v[0]), float(v[1])) for k, v in overrides.items()})
     return profile
 
@@ -547,7 +560,7 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
     t_max = float(ctx.get("duration", 10.0))
     sim_time = t_max + float(ctx.get("settle", 0.0))
     obstacles = _obstacles(ctx)
-    params = parameters_from_mapping(ctx.get("params")).with_changes(obstacles=obstacles)
+    params = _parameters(ctx).with_changes(obstacles=obstacles)
     op_spec = dict(ctx.get("operator") or {})
     profile = _operator_profile(op_spec)
     t_engage = float(op_spec.get("engage_time", 0.5))
@@ -696,7 +709,7 @@ def force_prediction(ctx: ScenarioContext) -> ScenarioOutcome:
     end = start + _vec(ctx.get("displacement"), 3, "displacement")
     t_max = float(ctx.get("duration", 10.0))
     obstacles = _obstacles(ctx)
-    params = parameters_from_mapping(ctx.get("params")).with_changes(obstacles=obstacles)
+    params = _parameters(ctx).with_changes(obstacles=obstacles)
     sim_time = t_max + float(ctx.get("settle", params.horizon * params.step))
     profile = _operator_profile(dict(ctx.get("operator") or {}))
     pull = dict(ctx.get("pull") or {})
@@ -835,31 +848,53 @@ def double_integrator(ctx: ScenarioContext) -> ScenarioOutcome:
     (Eq. 71 with the reference velocity fed forward, see :mod:`pandahrc.mpvi.impedance_model`),
     integrated exactly (constant input over each control period); ``W = I`` (unit mass).
     """
-    p = dict(ctx.get("params") or {})
-    gamma = float(p.get("gamma", 1.5))
-    k = float(p.get("stiffness", 1.0))
-    d = float(p.get("damping", 1.0 / gamma))
-    horizon = int(p.get("horizon", 10))
-    step = float(p.get("step", 0.1))
-    dt = float(ctx.get("control_period", 0.01))
-    t_max = float(ctx.get("duration", 10.0))
-    velocity = _vec(ctx.get("velocity", [0.4, 0.4]), 2, "velocity")
-    start = _vec(ctx.get("start", [0.0, 0.0]), 2, "start")
-    c = _vec(ctx.get("obstacle", [2.0, 1.5]), 2, "obstacle")
-    R = float(ctx.get("safety_distance", 0.5))
-    problem = MpviProblem(
-        2,
-        horizon,
-        step,
-        1,
-        q_position=float(p.get("q_position", 1.0)),
-        q_velocity=float(p.get("q_velocity", 1.0)),
-        r_input=float(p.get("r_input", 0.1)),
-        gamma=gamma,
-        instant_constraint=bool(p.get("instant_constraint", True)),
-        instant_gain=p.get("instant_gain", 100.0),
-        instant_margin=float(p.get("instant_margin", 0.001)),
-    )
+    try:
+        p = dict(ctx.get("params") or {})
+        gamma = float(p.get("gamma", 1.5))
+        k = float(p.get("stiffness", 1.0))
+        d = float(p.get("damping", 1.0 / gamma if gamma > 0.0 else math.nan))
+        horizon = int(p.get("horizon", 10))
+        step = float(p.get("step", 0.1))
+        dt = float(ctx.get("control_period", 0.01))
+        t_max = float(ctx.get("duration", 10.0))
+        velocity = _vec(ctx.get("velocity", [0.4, 0.4]), 2, "velocity")
+        start = _vec(ctx.get("start", [0.0, 0.0]), 2, "start")
+        c = _vec(ctx.get("obstacle", [2.0, 1.5]), 2, "obstacle")
+        R = float(ctx.get("safety_distance", 0.5))
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{ctx.name}: {exc}") from None
+    refused = [
+        f"{name} must be > 0, got {value}"
+        for name, value in (
+            ("gamma", gamma),
+            ("stiffness", k),
+            ("step", step),
+            ("control_period", dt),
+            ("duration", t_max),
+            ("safety_distance", R),
+        )
+        if not (math.isfinite(value) and value > 0.0)
+    ]
+    if not (math.isfinite(d) and d >= 0.0) and (gamma > 0.0 or "damping" in p):
+        refused.append(f"damping must be >= 0, got {d}")
+    if refused:
+        raise ScenarioError(f"{ctx.name}: " + "; ".join(refused))
+    try:
+        problem = MpviProblem(
+            2,
+            horizon,
+            step,
+            1,
+            q_position=float(p.get("q_position", 1.0)),
+            q_velocity=float(p.get("q_velocity", 1.0)),
+            r_input=float(p.get("r_input", 0.1)),
+            gamma=gamma,
+            instant_constraint=bool(p.get("instant_constraint", True)),
+            instant_gain=p.get("instant_gain", 100.0),
+            instant_margin=float(p.get("instant_margin", 0.001)),
+        )
+    except ValueError as exc:
+        raise ScenarioError(f"{ctx.name}: {exc}") from None
     model = modal_model(np.eye(2), k, d)
     reference = PathReference.linear_ramp(start, start + velocity * t_max, t_max)
     lead = step * np.arange(horizon + 1)

@@ -24,7 +24,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import yaml
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
@@ -40,6 +39,7 @@ from pandahrc.nodes.hardware_node import STATE_QOS
 from pandahrc.ros import topics
 from pandahrc.ros.conventions import MessageRejected, ns_to_stamp, pose_vectors, stamp_to_ns
 from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_array
+from pandahrc.ros.yaml_values import load_yaml
 from pandahrc.session.log import SessionLog
 from pandahrc.session.script import Action, TeachScript, TeachScriptSettings
 
@@ -68,7 +68,7 @@ class TeachSupervisorNode(Node):
         if not v["script"]:
             raise ValueError("parameter 'script' (the session script YAML) is required")
         settings = TeachScriptSettings.from_mapping(
-            yaml.safe_load(v["script"]), v["hole_axis"], float(v["tip_offset"])
+            load_yaml(v["script"]), v["hole_axis"], float(v["tip_offset"])
         )
         self.script = TeachScript(settings)
         self.log = SessionLog()

@@ -34,7 +34,8 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-import yaml
+
+from pandahrc.ros.yaml_values import load_yaml
 
 DEFAULT_PROFILES = Path(__file__).resolve().parents[2] / "config" / "operators" / "profiles.yaml"
 
@@ -172,7 +173,7 @@ def load_profiles(path: str | Path | None = None) -> dict[str, OperatorProfile]:
     """Profiles by name, in file order, from ``path`` (default ``config/operators/profiles.yaml``)."""
     file = Path(path) if path is not None else DEFAULT_PROFILES
     try:
-        data = yaml.safe_load(file.read_text())
+        data = load_yaml(file.read_text())
     except OSError as exc:
         raise ProfileError(f"cannot read operator profiles {file}: {exc}") from None
     entries = (data or {}).get("profiles") if isinstance(data, dict) else None

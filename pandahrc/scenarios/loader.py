@@ -15,6 +15,8 @@ from typing import Any
 
 import yaml
 
+from pandahrc.ros.yaml_values import load_yaml
+
 OPEN_SECTIONS = ("params", "plant", "scene", "hardware")
 
 
@@ -47,7 +49,7 @@ def list_scenarios() -> dict[str, str]:
     out = {}
     for path in sorted(scenario_dir().glob("*.yaml")):
         with open(path) as f:
-            data = yaml.safe_load(f) or {}
+            data = load_yaml(f) or {}
         out[path.stem] = (
             str(data.get("description", "")).strip().splitlines()[0] if data.get("description") else ""
         )
@@ -62,7 +64,7 @@ def load_scenario(name_or_path: str) -> dict[str, Any]:
         known = ", ".join(list_scenarios())
         raise ScenarioError(f"no scenario {name_or_path!r} (known: {known})")
     with open(path) as f:
-        data = yaml.safe_load(f)
+        data = load_yaml(f)
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: a scenario must be a YAML mapping")
     data.setdefault("name", path.stem)
@@ -80,7 +82,7 @@ def apply_overrides(spec: dict[str, Any], assignments: list[str]) -> dict[str, A
         if not parts:
             raise ScenarioError(f"--set needs a key, got {item!r}")
         try:
-            value = yaml.safe_load(raw)
+            value = load_yaml(raw)
         except yaml.YAMLError as exc:
             raise ScenarioError(f"--set {key}: value {raw!r} is not valid YAML ({exc})") from None
         node: Any = out
