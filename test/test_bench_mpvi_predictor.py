@@ -51,3 +51,15 @@ def test_sweep_of_a_fast_and_a_slow_hand_writes_json_and_figure(tmp_path):
     assert slow["linear_better_leads_every_seed"] == list(range(1, 11))
     assert 0.5 < result["crossover_duration"] < 3.0
     assert png.stat().st_size > 10_000 and "crossover" in r.stdout
+
+
+@pytest.mark.parametrize("durations", [["0"], ["-1", "2"], ["nan"], ["1", "1"]])
+def test_bad_durations_are_refused_in_one_line(durations):
+    r = subprocess.run(
+        [sys.executable, "-m", "pandahrc.cli.main", "bench", "mpvi-predictor", "--durations", *durations],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=os.environ.copy(),
+    )
+    assert r.returncode == 2 and "--durations" in r.stderr and "Traceback" not in r.stderr

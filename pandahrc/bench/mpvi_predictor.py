@@ -57,6 +57,11 @@ def crossover(durations: list[float], ratios: list[float]) -> float | None:
     return float(durations[0]) if ratios and ratios[0] < 1.0 else None
 
 
+def _mean_or_none(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return float(np.mean(known)) if known else None
+
+
 def sweep(durations: list[float], seeds: list[int], progress: bool = True) -> dict[str, Any]:
     bar = None
     if progress:
@@ -85,9 +90,7 @@ def sweep(durations: list[float], seeds: list[int], progress: bool = True) -> di
                 "ratio_linear_to_constant_max": float(np.max(ratios)),
                 "linear_better_on_every_seed": bool(max(ratios) < 1.0),
                 "linear_better_leads_every_seed": wins,
-                "rise_time_mean": float(
-                    np.mean([r["rise_time"] for r in runs.values() if r["rise_time"] is not None])
-                ),
+                "rise_time_mean": _mean_or_none([r["rise_time"] for r in runs.values()]),
                 "runs": runs,
             }
         )
@@ -132,6 +135,13 @@ def figure(result: dict[str, Any], path: Path) -> Path:
 
 
 def handler(args: argparse.Namespace) -> int:
+    from pandahrc.cli.errors import CliError
+
+    bad = [d for d in args.durations if not (np.isfinite(d) and d > 0.0)]
+    if bad:
+        raise CliError(f"--durations must be > 0 s, got {bad}")
+    if len(set(args.durations)) != len(args.durations):
+        raise CliError(f"--durations has repeated values: {args.durations}")
     info = machine_info()
     t0 = time.perf_counter()
     result = sweep(sorted(args.durations), args.seeds, progress=not args.no_progress)
@@ -148,7 +158,7 @@ def handler(args: argparse.Namespace) -> int:
     print(f"  {'move [s]':>8s} {'rise [s]':>8s} {header}  lin/const  leads lin better")
     for r in result["rows"]:
         print(
-            f"  {r['move_duration']:8.2f} {r['rise_time_mean']:8.2f} "
+            f"  {r['move_duration']:8.2f} {r['rise_time_mean'] or float('nan'):8.2f} "
             + " ".join(f"{r['mae_mean'][m]:8.2f}" for m in MODELS)
             + f"  {r['ratio_linear_to_constant_mean']:9.2f}  {r['linear_better_leads_every_seed']}"
         )
@@ -166,7 +176,13 @@ def register(bench_subparsers: Any) -> None:
     p = bench_subparsers.add_parser(
         "mpvi-predictor", help="MPVI force prediction: linear vs constant against the hand's move duration"
     )
-    p.add_argument("--durations", type=float, nargs="+", default=[0.7, 1.0, 1.5, 2.0, 3.0, 4.0])
+    p.add_argument(
+        "--durations",
+        type=float,
+        nargs="+",
+        default=[0.5, 0.7, 0.9, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0],
+        help="hand move durations to sweep [s]",
+    )
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--figure", metavar="PNG")
