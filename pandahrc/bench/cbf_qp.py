@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from pandahrc.cli.argument_types import output_file, positive_float, positive_int
 from pandahrc.safety.qp_solver import RecordedProblem, WarmStartedQP
 from pandahrc.scenarios.runner import write_summary
 
@@ -207,10 +208,10 @@ def register(bench_subparsers: Any) -> None:
         "cbf-qp", help="Paper IV QP: proxsuite vs osqp, quadprog, daqp on recorded problems"
     )
     p.add_argument(
-        "--duration", type=float, default=6.0, help="simulated seconds of cbf_egg_guidance to record"
+        "--duration", type=positive_float, default=6.0, help="simulated seconds of cbf_egg_guidance to record"
     )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--repeats", type=int, default=3, help="passes over the recorded problems")
-    p.add_argument("--json", default=None, help="write the figures to this JSON file")
+    p.add_argument("--repeats", type=positive_int, default=3, help="passes over the recorded problems")
+    p.add_argument("--json", type=output_file, default=None, help="write the figures to this JSON file")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=handler)

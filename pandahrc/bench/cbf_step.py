@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from pandahrc.cli.argument_types import output_file, positive_float
 from pandahrc.scenarios.runner import write_summary
 
 
@@ -229,9 +230,11 @@ def register(bench_subparsers: Any) -> None:
     p = bench_subparsers.add_parser(
         "cbf-step", help="SCBF filters (Papers IV, V): per-step solve + assembly time, before / after"
     )
-    p.add_argument("--egg-duration", type=float, default=6.0, help="simulated s of cbf_egg_guidance")
-    p.add_argument("--head-duration", type=float, default=5.0, help="simulated s of cbf_head_nullspace")
+    p.add_argument("--egg-duration", type=positive_float, default=6.0, help="simulated s of cbf_egg_guidance")
+    p.add_argument(
+        "--head-duration", type=positive_float, default=5.0, help="simulated s of cbf_head_nullspace"
+    )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", default=None, help="write the figures to this JSON file")
+    p.add_argument("--json", type=output_file, default=None, help="write the figures to this JSON file")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=handler)

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from pandahrc.cli.argument_types import output_file, positive_int
 from pandahrc.contact.campaign import DEFAULT_SETUP, load_setup, plan_campaign, simulate
 from pandahrc.contact.detector import ContactDetector
 from pandahrc.contact.episode import EpisodeRecord
@@ -196,7 +197,7 @@ def handler(args: argparse.Namespace) -> int:
 
 def register(bench_subparsers: Any) -> None:
     p = bench_subparsers.add_parser("contact", help="Paper II contact detection/classification campaign")
-    p.add_argument("--episodes", type=int, default=200, help="number of simulated episodes")
+    p.add_argument("--episodes", type=positive_int, default=200, help="number of simulated episodes")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--profiles", default=None, help=f"operator profiles YAML (default {DEFAULT_PROFILES})")
     p.add_argument("--tuning-profile", default=None, help="profile of the tuning split (default: the first)")
@@ -204,9 +205,13 @@ def register(bench_subparsers: Any) -> None:
     p.add_argument("--scenario", default=None,
                    help=f"scenario YAML with task/scene/plant/params (default {DEFAULT_SETUP})")
     p.add_argument("--no-tune", action="store_true", help="keep the scenario's F_th/gamma/stop_rate")
-    p.add_argument("--jobs", type=int, default=1, help="simulation worker processes")
-    p.add_argument("--timing-samples", type=int, default=10000, help="detector steps timed per variant")
-    p.add_argument("--episodes-json", default=None, help="also write per-episode specs and truth here")
+    p.add_argument("--jobs", type=positive_int, default=1, help="simulation worker processes")
+    p.add_argument(
+        "--timing-samples", type=positive_int, default=10000, help="detector steps timed per variant"
+    )
+    p.add_argument(
+        "--episodes-json", type=output_file, default=None, help="also write per-episode specs and truth here"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--json", required=True, help="output JSON file")
+    p.add_argument("--json", type=output_file, required=True, help="output JSON file")
     p.set_defaults(func=handler)

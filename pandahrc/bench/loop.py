@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from pandahrc.bench.machine import machine_info
+from pandahrc.cli.argument_types import output_file, positive_float
 
 
 def _stats(times: list[float]) -> dict[str, float | None]:
@@ -172,8 +173,10 @@ def handler(args: argparse.Namespace) -> int:
 
 def register(bench_subparsers: Any) -> None:
     p = bench_subparsers.add_parser("loop", help="1 kHz loop: real-time factor, success rate, step times")
-    p.add_argument("--json", metavar="FILE")
-    p.add_argument("--lockstep-time", type=float, default=10.0, help="simulated seconds per lockstep run")
-    p.add_argument("--realtime-time", type=float, default=30.0, help="seconds per real-time run")
+    p.add_argument("--json", type=output_file, metavar="FILE")
+    p.add_argument(
+        "--lockstep-time", type=positive_float, default=10.0, help="simulated seconds per lockstep run"
+    )
+    p.add_argument("--realtime-time", type=positive_float, default=30.0, help="seconds per real-time run")
     p.add_argument("--layout", choices=("composed", "processes", "both"), default="both")
     p.set_defaults(func=handler)

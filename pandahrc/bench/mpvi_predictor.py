@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from pandahrc.bench.machine import machine_info
+from pandahrc.cli.argument_types import output_file, positive_float
 
 MODELS = ("zero", "constant", "linear", "jerk")
 SCENARIO = "mpvi_force_prediction"
@@ -137,9 +138,6 @@ def figure(result: dict[str, Any], path: Path) -> Path:
 def handler(args: argparse.Namespace) -> int:
     from pandahrc.cli.errors import CliError
 
-    bad = [d for d in args.durations if not (np.isfinite(d) and d > 0.0)]
-    if bad:
-        raise CliError(f"--durations must be > 0 s, got {bad}")
     if len(set(args.durations)) != len(args.durations):
         raise CliError(f"--durations has repeated values: {args.durations}")
     info = machine_info()
@@ -178,13 +176,13 @@ def register(bench_subparsers: Any) -> None:
     )
     p.add_argument(
         "--durations",
-        type=float,
+        type=positive_float,
         nargs="+",
         default=[0.5, 0.7, 0.9, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0],
         help="hand move durations to sweep [s]",
     )
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    p.add_argument("--json", metavar="FILE")
-    p.add_argument("--figure", metavar="PNG")
+    p.add_argument("--json", type=output_file, metavar="FILE")
+    p.add_argument("--figure", type=output_file, metavar="PNG")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=handler)

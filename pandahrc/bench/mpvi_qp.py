@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from pandahrc.bench.machine import machine_info
+from pandahrc.cli.argument_types import output_file, positive_float
 
 _INF = 1e20
 
@@ -287,8 +288,10 @@ def register(bench_subparsers: Any) -> None:
     p = bench_subparsers.add_parser(
         "mpvi-qp", help="MPVI QP: proxsuite vs osqp/quadprog/daqp; step breakdown"
     )
-    p.add_argument("--json", metavar="FILE")
-    p.add_argument("--sim-time", type=float, default=4.0, help="simulated seconds of the recording run")
+    p.add_argument("--json", type=output_file, metavar="FILE")
+    p.add_argument(
+        "--sim-time", type=positive_float, default=4.0, help="simulated seconds of the recording run"
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=handler)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from pandahrc.cli.errors import CliError, fail
@@ -37,6 +38,12 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except CliError as exc:
         return fail(str(exc), exc.code)
+    except (ValueError, OSError) as exc:
+        # a value or a file the library refused, with its reason (every validation raises
+        # ValueError); the traceback is for developers
+        if os.environ.get("PANDAHRC_TRACEBACK"):
+            raise
+        return fail(f"{exc} (PANDAHRC_TRACEBACK=1 shows where)")
     except KeyboardInterrupt:
         return 130
 

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from pandahrc.cli.argument_types import output_file
 from pandahrc.cli.errors import CliError
 from pandahrc.scenarios.loader import ScenarioError, list_scenarios
 
@@ -124,7 +125,7 @@ def register(subparsers: Any) -> None:
         metavar="KEY=VALUE",
         help="override a scenario value (dotted path; value as YAML); repeatable",
     )
-    sp.add_argument("--json", metavar="FILE", help="write the summary JSON here")
+    sp.add_argument("--json", type=output_file, metavar="FILE", help="write the summary JSON here")
     sp.add_argument("--record", metavar="PATH", help="record every topic to an MCAP bag (directory)")
     sp.add_argument("--report", metavar="DIR", help="with --record: write report figures here")
     sp.add_argument(

@@ -203,6 +203,15 @@ def run_robot(
 _TIMING_DETAIL = ("step_cpu_time_median", "step_cpu_time_p99", "law_time_median", "law_time_p99")
 
 
+def _unit(value: Any, what: str) -> np.ndarray:
+    """A direction from the spec, normalized; a zero or non-finite one is refused."""
+    v = _vec(value, 3, what)
+    norm = float(np.linalg.norm(v))
+    if norm < 1e-9:
+        raise ScenarioError(f"{what} must be a non-zero vector, got {value!r}")
+    return v / norm
+
+
 def _parameters(ctx: ScenarioContext) -> MpviParameters:
     """The scenario's ``params`` block as :class:`MpviParameters`; a refused value is a ScenarioError."""
     try:
@@ -373,8 +382,11 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
     amp = float(force_spec.get("amplitude", 30.0))
     period = float(force_spec.get("period", 3.0))
     t_on, t_off = float(force_spec.get("start", 2.0)), float(force_spec.get("end", 3.5))
-    direction = _vec(force_spec.get("direction", [0.0, 0.0, -1.0]), 3, "force.direction")
-    direction = direction / np.linalg.norm(direction)
+    direction = _unit(force_spec.get("direction", [0.0, 0.0, -1.0]), "force.direction")
+    if not (math.isfinite(period) and period > 0.0 and math.isfinite(amp) and t_off >= t_on):
+        raise ScenarioError(
+            f"force: period must be > 0 s, amplitude finite and end >= start, got {force_spec}"
+        )
     reference = PathReference.linear_ramp(start, end, t_max)
     R = safety_radius(obstacles[0], params.safety_distance)
     c = obstacles[0].center
@@ -713,9 +725,10 @@ def force_prediction(ctx: ScenarioContext) -> ScenarioOutcome:
     sim_time = t_max + float(ctx.get("settle", params.horizon * params.step))
     profile = _operator_profile(dict(ctx.get("operator") or {}))
     pull = dict(ctx.get("pull") or {})
-    direction = _vec(pull.get("direction", [0.0, 0.0, -1.0]), 3, "pull.direction")
-    direction = direction / np.linalg.norm(direction)
+    direction = _unit(pull.get("direction", [0.0, 0.0, -1.0]), "pull.direction")
     distance = float(pull.get("distance", 0.2))
+    if not (math.isfinite(distance) and distance >= 0.0):
+        raise ScenarioError(f"pull.distance must be a finite distance >= 0 m, got {distance}")
     t_engage = float(pull.get("engage_time", 6.0))
     t_return = pull.get("return_time", 6.75)
     t_release = pull.get("release_time", 7.5)
