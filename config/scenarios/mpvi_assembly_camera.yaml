@@ -12,7 +12,7 @@ end: [0.087, 0.34, 0.155]
 hole: [0.45, 0.25, 0.15]
 obstacles:
   - {name: camera, center: [0.38, 0.0, 0.33], radius: 0.0}
-operator: {profile: operator_1, engage_time: 0.5, release_time: 7.0}
+operator: {profile: operator_1, engage_time: 0.5, release_time: 7.0, overrides: {}}   # overrides: profile ranges, e.g. move_duration: [a, b]
 params:
   safety_distance: 0.2
   gamma: 5.0
