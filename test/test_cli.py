@@ -185,7 +185,7 @@ def test_offline_scenario_refuses_an_explicit_record_after_writing_its_summary(t
     ("override", "reason"),
     [
         ("params.gamma=-1", "gamma must be > 0"),
-        ("params.r_input=0", "R > 0"),
+        ("params.r_input=-1", "R >= 0"),
         ("params.gamma=abc", "could not convert"),
     ],
 )

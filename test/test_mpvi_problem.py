@@ -175,10 +175,11 @@ def test_compiled_build_equals_the_numpy_build():
 @pytest.mark.parametrize(
     ("weights", "match"),
     [
-        ({"r_input": 0.0}, "R > 0"),
+        ({"r_input": -0.1}, "R >= 0"),
+        ({"q_position": 0.0, "q_velocity": 0.0, "r_input": 0.0}, "not all 0"),
         ({"gamma": -1.0}, "gamma > 0"),
-        ({"q_position": -1.0}, "Q >= 0"),
-        ({"q_velocity": float("nan")}, "Q >= 0"),
+        ({"q_position": -1.0}, "Q, R >= 0"),
+        ({"q_velocity": float("nan")}, "Q, R >= 0"),
     ],
 )
 def test_weights_that_break_eq62_or_eq28_are_refused(weights, match):
@@ -188,6 +189,14 @@ def test_weights_that_break_eq62_or_eq28_are_refused(weights, match):
     with pytest.raises(ValueError, match=match):
         problem.set_weights(**{"q_position": 1.0, "q_velocity": 1.0, "r_input": 0.1, "gamma": 5.0, **weights})
     assert (problem.q_position, problem.q_velocity, problem.r_input, problem.gamma) == (1.0, 1.0, 0.1, 5.0)
+
+
+def test_the_weights_mpviparameters_accepts_are_accepted():
+    from pandahrc.mpvi.parameters import MpviParameters
+
+    assert not MpviParameters(r_input=0.0).validate()
+    problem = MpviProblem(3, 10, 0.1, 1, r_input=0.0)  # Q > 0 alone makes the Hessian definite
+    assert problem.r_input == 0.0
 
 
 def test_sizes_are_checked():

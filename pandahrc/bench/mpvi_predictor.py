@@ -19,7 +19,6 @@ longest duration.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 from typing import Any
@@ -165,7 +164,9 @@ def handler(args: argparse.Namespace) -> int:
     if args.figure:
         print(f"  figure: {figure(result, Path(args.figure))}")
     if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+        from pandahrc.scenarios.runner import write_summary
+
+        write_summary(out, args.json)  # strict JSON (no NaN), written atomically
         print(f"  JSON: {args.json}")
     return 0
 

@@ -225,10 +225,13 @@ class MpviProblem:
     def set_weights(self, q_position: float, q_velocity: float, r_input: float, gamma: float) -> None:
         """Cost weights and gamma (same dimensions: no new solver; the next call rebuilds)."""
         new = (float(q_position), float(q_velocity), float(r_input), float(gamma))
-        if not all(math.isfinite(v) for v in new) or min(new[:2]) < 0.0 or new[2] <= 0.0 or new[3] <= 0.0:
-            # R > 0 keeps the Hessian of Eq. 62 positive definite; gamma > 0 is Eq. 28's rate
+        weights = new[:3]
+        finite = all(math.isfinite(v) for v in new)
+        if not (finite and min(weights) >= 0.0 and max(weights) > 0.0 and new[3] > 0.0):
+            # as MpviParameters.validate: weights >= 0 and not all 0 (a cost), gamma > 0 (Eq. 28)
             raise ValueError(
-                f"MPVI weights need Q >= 0, R > 0 and gamma > 0, got Q {new[:2]}, R {new[2]}, gamma {new[3]}"
+                f"MPVI weights need Q, R >= 0, not all 0, and gamma > 0, "
+                f"got Q {new[:2]}, R {new[2]}, gamma {new[3]}"
             )
         if new != (self.q_position, self.q_velocity, self.r_input, self.gamma):
             self.q_position, self.q_velocity, self.r_input, self.gamma = new
