@@ -13,6 +13,7 @@ BENCH_MODULES = (
     "pandahrc.bench.cbf_step",
     "pandahrc.bench.mpvi_qp",
     "pandahrc.bench.mpvi_predictor",
+    "pandahrc.bench.irlc_ilc",
 )
 
 

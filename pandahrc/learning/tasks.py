@@ -35,6 +35,7 @@ from pandahrc.control.cartesian_impedance import ImpedanceGains
 from pandahrc.control.orientation import matrix_from_quat
 from pandahrc.geometry.vectors import cross3
 from pandahrc.learning.irlc import IrlcGains
+from pandahrc.learning.pose_trajectory import SAMPLE_PERIOD
 from pandahrc.plant.robot_state import RobotMode, RobotState
 from pandahrc.plant.simulated_panda import PlantConfig
 from pandahrc.ros.yaml_values import load_yaml
@@ -277,6 +278,13 @@ class Task:
     def hole(self) -> HoleGeometry:
         return HoleGeometry.from_mapping(self.spec.get("hole") or {})
 
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Task:
+        """A copy with ``overrides`` merged into the spec (as ``extends`` does), checked like a file."""
+        task = Task(name=self.name, kind=self.kind, spec=_merged(self.spec, overrides), dof=self.dof)
+        task.hole  # noqa: B018 - validate as load_task does
+        task.ilc_options  # noqa: B018
+        return task
+
     def fixture(self) -> PegInHoleFixture:
         if self.kind == "snap_fit":
             return SnapFitFixture(self.hole, DetentParameters.from_mapping(self.spec.get("latch") or {}))
@@ -329,11 +337,15 @@ class Task:
                     f"task {self.name!r}: ilc.models maps translation/rotation to fit or impedance, "
                     f"got {group}: {source}"
                 )
-        return {
-            "q_cutoff_hz": float(ilc.get("q_cutoff_hz", 50.0)),
-            "h_cutoff_hz": float(ilc.get("h_cutoff_hz", 1.0)),
-            "models": models,
-        }
+        defaults = (("q_cutoff_hz", 50.0), ("h_cutoff_hz", 1.0))
+        cutoffs = {key: float(ilc.get(key, default)) for key, default in defaults}
+        nyquist = 0.5 / SAMPLE_PERIOD
+        for key, value in cutoffs.items():
+            if not 0.0 < value < nyquist:
+                raise TaskError(
+                    f"task {self.name!r}: ilc.{key} must be in (0, {nyquist:g}) Hz, got {value:g}"
+                )
+        return {**cutoffs, "models": models}
 
     @property
     def initial_reference_task(self) -> str | None:
