@@ -52,6 +52,10 @@ def test_round_trip_keeps_poses_and_timing(tmp_path: Path) -> None:
         p, q = demo.pose(k)
         np.testing.assert_allclose(p, pos[k // 4], atol=1e-12)
         assert abs(np.dot(q, quat[k // 4])) == pytest.approx(1.0, abs=1e-12)
+    head = demo.first(0.5)
+    assert len(head) == 501 and head.t0 == demo.t0  # samples 0..500 ms, same grid
+    np.testing.assert_array_equal(head.xi, demo.xi[:501])
+    assert len(demo.first(60.0)) == len(demo)
 
 
 def test_missing_pose_topic_is_a_clear_error(tmp_path: Path) -> None:

@@ -68,8 +68,7 @@ def run_campaign(
         task = task.with_overrides({"ilc": {"h_cutoff_hz": float(h_cutoff)}})
     trajectory = load_demonstration(demo)
     if duration is not None:
-        n = min(len(trajectory), int(round(duration / 1e-3)) + 1)
-        trajectory = trajectory.with_values(trajectory.xi[:n])
+        trajectory = trajectory.first(duration)
     t0 = time.perf_counter()
     camp = LearningCampaign(task, trajectory, method, seed=seed)
     reports = camp.run(iterations, stop_when_completed=False)

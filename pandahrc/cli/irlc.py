@@ -153,8 +153,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         if args.duration <= 0.1:
             raise CliError("--duration must be > 0.1 s", EXIT_BAD_INPUT)
-        n = min(len(demo), int(round(args.duration / 1e-3)) + 1)
-        demo = demo.with_values(demo.xi[:n])
+        demo = demo.first(args.duration)
     progress = not args.no_progress
     initial_info: dict[str, Any] | None = None
     initial = None

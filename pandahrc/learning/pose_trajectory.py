@@ -118,6 +118,11 @@ class PoseTrajectory:
         """The same time grid and chart with other values."""
         return PoseTrajectory(self.chart, np.asarray(xi, dtype=float).copy(), self.t0)
 
+    def first(self, duration: float) -> PoseTrajectory:
+        """The samples of the first ``duration`` seconds (all of them if it is longer)."""
+        n = min(len(self), int(round(duration / SAMPLE_PERIOD)) + 1)
+        return self.with_values(self.xi[:n])
+
     @classmethod
     def from_samples(
         cls,
