@@ -290,7 +290,7 @@ def handler(args: argparse.Namespace) -> int:
         cutoffs: list[float | None] = list(args.h_cutoff) or [None]
         for f in cutoffs:
             if f is not None:
-                task.with_overrides({"ilc": {"h_cutoff_hz": f}}).ilc_options  # noqa: B018
+                task.with_overrides({"ilc": {"h_cutoff_hz": f}})  # refuses a cut-off out of range
         info = machine_info()
         t0 = time.perf_counter()
         runs = campaign(
