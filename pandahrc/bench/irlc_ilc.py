@@ -26,12 +26,15 @@ import argparse
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from pandahrc.bench.machine import machine_info
 from pandahrc.cli.argument_types import output_file, positive_float, positive_int
+
+if TYPE_CHECKING:
+    from pandahrc.learning.tasks import Task
 
 PAPER = {
     "irlc_first_completion": 2,
@@ -171,12 +174,11 @@ def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
     return {"configs": per_config, "comparisons": comparisons}
 
 
-def default_demo(task_name: str) -> Path:
+def default_demo(task: Task) -> Path:
     """``bags/demo_<task>`` next to the configuration folder (the shipped demonstrations)."""
-    from pandahrc.learning.tasks import load_task
     from pandahrc.scenarios.loader import config_dir
 
-    return config_dir().parent / "bags" / f"demo_{load_task(task_name).demonstration_task}"
+    return config_dir().parent / "bags" / f"demo_{task.demonstration_task}"
 
 
 def campaign(
@@ -275,7 +277,7 @@ def handler(args: argparse.Namespace) -> int:
 
     try:
         task = load_task(args.task)
-        demo = Path(args.demo) if args.demo else default_demo(args.task)
+        demo = Path(args.demo) if args.demo else default_demo(task)
         if task.initial_reference_task:
             raise CliError(
                 f"task {task.name!r} starts from the reference learned on {task.initial_reference_task!r}; "

@@ -599,11 +599,9 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
     n_eval = int(round(t_max * 1000))
     summary = _run_summary(run, 0.01, n_eval)
     # the three predictors on the same estimate stream (the law ran params.predictor)
-    slopes = predictor_slopes(run, params.slope_samples, params.slope_sample_period, "linear")
-    jerk_slopes = predictor_slopes(run, params.slope_samples, params.slope_sample_period, "jerk")
-    mae = _prediction_report(
-        run, {"linear": slopes, "jerk": jerk_slopes}, params.step, params.horizon, None, None
-    )
+    model_slopes = slopes_of_models(run, params)
+    slopes = model_slopes["linear"]
+    mae = _prediction_report(run, model_slopes, params.step, params.horizon, None, None)
     mae_gt = force_prediction_mae(
         run.t, run.force_estimate, slopes, run.force_applied, params.step, params.horizon
     )
@@ -671,6 +669,14 @@ def predictor_slopes(run: RobotRun, samples: int, sample_period: float, model: s
         )
         slopes[k] = predictor.slope
     return slopes
+
+
+def slopes_of_models(run: RobotRun, params: MpviParameters) -> dict[str, np.ndarray]:
+    """:func:`predictor_slopes` of the ``linear`` and ``jerk`` models with the law's sampling."""
+    return {
+        model: predictor_slopes(run, params.slope_samples, params.slope_sample_period, model)
+        for model in ("linear", "jerk")
+    }
 
 
 def _prediction_report(
@@ -769,10 +775,7 @@ def force_prediction(ctx: ScenarioContext) -> ScenarioOutcome:
     run = run_robot(ctx, law, reference, sim_time, start, hand, label="mpvi pull", record_motion=True)
     n_eval = int(round(t_max * 1000))
     summary = _run_summary(run, 0.01, n_eval)
-    slopes = {
-        "linear": predictor_slopes(run, params.slope_samples, params.slope_sample_period, "linear"),
-        "jerk": predictor_slopes(run, params.slope_samples, params.slope_sample_period, "jerk"),
-    }
+    slopes = slopes_of_models(run, params)
     # the controller ran params.predictor on the same stream: with "linear" its r_k is the offline one
     same_as_law = bool(np.allclose(slopes["linear"], run.slope)) if params.predictor == "linear" else None
     window = run.t < t_max - 1e-9  # k = 0..N-1, N = f t_max (Eq. 78)
