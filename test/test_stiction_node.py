@@ -12,7 +12,7 @@ from std_msgs.msg import UInt8
 from pandahrc.nodes.composition import make_executor
 from pandahrc.nodes.hardware_node import HardwareNode
 from pandahrc.nodes.stiction_nullspace_controller import StictionNullspaceControllerNode
-from pandahrc.trajectory.dual_mode import Mode
+from pandahrc.stiction.dual_mode import Mode
 
 Q0 = [0.0, -0.79, 0.0, -2.36, 0.0, 1.57, 0.79]
 GOAL = [0.0, -0.35, 0.0, -1.85, 0.0, 1.50, 0.79]

@@ -1,8 +1,8 @@
 """``stiction_nullspace_controller``: Paper I's dual-mode controller as a node.
 
-Core: :class:`pandahrc.trajectory.dual_mode.DualModeController` (MPC point-to-point trajectory
+Core: :class:`pandahrc.stiction.dual_mode.DualModeController` (MPC point-to-point trajectory
 with null-space motion against joint stiction, Eqs. 2-19; lead-through ``tau = tau_ext``,
-Eq. 21; Algorithm 1). MPC re-solves run in a :class:`~pandahrc.trajectory.solver_worker.SolverWorker`
+Eq. 21; Algorithm 1). MPC re-solves run in a :class:`~pandahrc.stiction.solver_worker.SolverWorker`
 thread, never in the state callback; a finished plan is handed over at its start time.
 
 Subscribes
@@ -61,8 +61,8 @@ from pandahrc.ros.parameters import (
 )
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
 from pandahrc.stages.stiction_nullspace import SOLVERS, StictionInput, StictionNullspaceStage
-from pandahrc.trajectory.dual_mode import Mode
-from pandahrc.trajectory.inverse_kinematics import solve_ik
+from pandahrc.stiction.dual_mode import Mode
+from pandahrc.stiction.inverse_kinematics import solve_ik
 
 COOP_STATE = 2  # pandahrc.contact.state_machine.ContactState.COOP
 

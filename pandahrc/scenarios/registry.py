@@ -28,11 +28,11 @@ EXPERIMENTS: dict[str, str] = {
     "mpvi_guidance": "pandahrc.mpvi.scenarios:guidance",
     "mpvi_force_prediction": "pandahrc.mpvi.scenarios:force_prediction",
     "mpvi_assembly_camera": "pandahrc.mpvi.scenarios:assembly_camera",
-    "stiction_nullspace_drift": "pandahrc.trajectory.scenarios:stiction_nullspace_drift",
-    "stiction_cl_ol": "pandahrc.trajectory.scenarios:stiction_cl_ol",
-    "stiction_static_joint": "pandahrc.trajectory.scenarios:stiction_static_joint",
-    "stiction_friction_dispersion": "pandahrc.trajectory.scenarios:stiction_friction_dispersion",
-    "stiction_guidance_effort": "pandahrc.trajectory.scenarios:stiction_guidance_effort",
+    "stiction_nullspace_drift": "pandahrc.experiments.stiction.trajectories:stiction_nullspace_drift",
+    "stiction_cl_ol": "pandahrc.experiments.stiction.trajectories:stiction_cl_ol",
+    "stiction_static_joint": "pandahrc.experiments.stiction.trajectories:stiction_static_joint",
+    "stiction_friction_dispersion": "pandahrc.experiments.stiction.guidance:stiction_friction_dispersion",
+    "stiction_guidance_effort": "pandahrc.experiments.stiction.guidance:stiction_guidance_effort",
     "teach_session": "pandahrc.session.teach_session:run_teach_session",
 }
 

@@ -27,7 +27,7 @@ from pandahrc.control.equilibrium import smoothed_equilibrium
 from pandahrc.control.orientation import quat_from_matrix
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.stages.base import Stage
-from pandahrc.trajectory.nullspace import NullSpaceMotion, NullSpaceSettings
+from pandahrc.stiction.nullspace import NullSpaceMotion, NullSpaceSettings
 
 
 class JointStateInput(NamedTuple):

@@ -3,7 +3,7 @@
 Per joint state (stamp ``t``, ``q``, ``dq``, ``tau_J``) with the external torque on the robot
 and the applied torque ``tau_J_d`` (``tau_J - g(q)`` without it): a pending goal starts a
 motion to be reached ``duration`` s later; finished MPC solutions are offered to the
-controller (installed at their start time); :class:`~pandahrc.trajectory.dual_mode.DualModeController`
+controller (installed at their start time); :class:`~pandahrc.stiction.dual_mode.DualModeController`
 gives the command (Eq. 19 velocity in trajectory mode, Eq. 21 torque in lead-through,
 Algorithm 1) and maybe a re-solve request, handed to the solver. ``solver = "worker"`` solves in
 a background thread (the node's default: the 1 kHz stream never waits); ``"inline"`` solves at
@@ -19,12 +19,12 @@ import numpy as np
 
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.stages.base import Stage
-from pandahrc.trajectory.bounds import JointBounds
-from pandahrc.trajectory.dual_mode import DualModeController, DualModeInputs, DualModeSettings, Mode
-from pandahrc.trajectory.initial_state import InitialState
-from pandahrc.trajectory.mpc import MpcSettings
-from pandahrc.trajectory.nullspace import NullSpaceSettings
-from pandahrc.trajectory.solver_worker import InlineSolver, SolverWorker
+from pandahrc.stiction.bounds import JointBounds
+from pandahrc.stiction.dual_mode import DualModeController, DualModeInputs, DualModeSettings, Mode
+from pandahrc.stiction.initial_state import InitialState
+from pandahrc.stiction.mpc import MpcSettings
+from pandahrc.stiction.nullspace import NullSpaceSettings
+from pandahrc.stiction.solver_worker import InlineSolver, SolverWorker
 
 SOLVERS = ("worker", "inline")
 

@@ -19,7 +19,7 @@ from sensor_msgs.msg import JointState
 
 from pandahrc.plant.robot_state import RobotState
 from pandahrc.ros import topics
-from pandahrc.trajectory.dual_mode import ControllerStats, Mode
+from pandahrc.stiction.dual_mode import ControllerStats, Mode
 
 NODE = "stiction_nullspace_controller"
 

@@ -4,7 +4,7 @@ A plan starts at ``t0`` with state ``x_0`` and holds the jerk nodes ``u_0 .. u_H
 apart (``t0 + H h = T_F``). Between nodes the jerk is linearly interpolated (the predictive
 first-order hold of Paper I Eq. 5: "a linear interpolation of the calculated input sequence is
 used to provide references at the sampling rate of the robot"), so the state at any instant
-is exact (:func:`pandahrc.trajectory.foh.state_within`). After ``T_F`` the plan holds the goal
+is exact (:func:`pandahrc.stiction.foh.state_within`). After ``T_F`` the plan holds the goal
 at rest. ``velocity_linear`` offers the cruder alternative (node velocities linearly
 interpolated) for comparison.
 """
@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pandahrc.trajectory.foh import foh_model, foh_step, state_within
+from pandahrc.stiction.foh import foh_model, foh_step, state_within
 
 
 class PlanSample(NamedTuple):

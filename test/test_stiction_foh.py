@@ -5,8 +5,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from pandahrc.trajectory.foh import foh_model, foh_step, state_within
-from pandahrc.trajectory.plan import JointPlan
+from pandahrc.stiction.foh import foh_model, foh_step, state_within
+from pandahrc.stiction.plan import JointPlan
 
 A_C = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
 B_C = np.array([0.0, 0.0, 1.0])

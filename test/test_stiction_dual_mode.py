@@ -3,63 +3,71 @@
 import numpy as np
 import pytest
 
+from pandahrc.contact.state_machine import ContactState
+from pandahrc.experiments.stiction.motion import run_motion
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.model.limits import PANDA_LIMITS
-from pandahrc.plant.simulated_panda import PlantConfig, SimulatedPanda
-from pandahrc.trajectory.dual_mode import DualModeController, DualModeInputs, DualModeSettings, Mode
-from pandahrc.trajectory.nullspace import NullSpaceSettings
-from pandahrc.trajectory.offline_loop import OfflineDualModeRun
+from pandahrc.ros import topics
+from pandahrc.stages.human_operator import AppliedWrench
+from pandahrc.stiction.dual_mode import DualModeController, DualModeInputs, DualModeSettings, Mode
 
 Q0 = np.array([0.0, -0.79, 0.0, -2.36, 0.0, 1.57, 0.79])
 GOAL = np.array([0.0, -0.35, 0.0, -1.85, 0.0, 1.50, 0.79])
 
 
+class _Guide:
+    """A person who takes the robot at 1.0 s (labelled cooperation until 1.5 s, as a classifier
+    would send it) and pushes the hand sideways with 2 N for 0.3 s; an input stage of the loop."""
+
+    body = "panda_hand"
+
+    def step(self, inputs):
+        t = inputs.stamp_ns * 1e-9
+        f = np.array([0.0, 2.0, 0.0]) if 1.0 - 1e-9 <= t < 1.3 - 1e-9 else np.zeros(3)
+        t_next = t + 1e-3
+        label = ContactState.COOP if 1.0 - 1e-9 <= t_next < 1.5 - 1e-9 else ContactState.FREE
+        return AppliedWrench(inputs.stamp_ns, self.body, np.concatenate([f, np.zeros(3)]), 1.0, int(label))
+
+
 def test_switch_to_lead_through_and_back_is_bumpless_and_still_reaches_the_goal():
-    plant = SimulatedPanda(PlantConfig.from_mapping({"q0": Q0.tolist(), "seed": 3}, scene={"floor": False}))
-    ctrl = DualModeController(DualModeSettings(nullspace=NullSpaceSettings(alpha=0.3)))
-    run = OfflineDualModeRun(plant, ctrl)
     T_F = 3.0
-    run.set_goal(GOAL, T_F)
-    run.run_until(1.0)
-    assert ctrl.mode == Mode.TRAJECTORY and ctrl.stats.plans_installed >= 9
-    p_before = plant.state.ee_position.copy()
-    # a person takes the robot: lead-through, pushing the hand sideways with 2 N for 0.3 s
-    modes = []
-    while plant.state.time < 1.3 - 1e-9:
-        plant.apply_wrench("panda_hand", [0.0, 2.0, 0.0])
-        _, out = run.step(guidance=True)
-        modes.append(out.interface)
-    plant.clear_wrenches()
-    assert set(modes) == {"torque"}
-    while plant.state.time < 1.5 - 1e-9:  # hand off, still guiding for 0.2 s
-        run.step(guidance=True)
-    displaced = plant.state.ee_position - p_before
+    values = {"goal": GOAL.tolist(), "duration": T_F, "alpha": 0.3, "mode_source": "auto"}
+    run = run_motion(
+        Q0,
+        3,
+        values,
+        T_F + 0.3,
+        "direct",
+        {"floor": False},
+        person=_Guide(),
+        series_topics=(topics.DESIRED_JOINT_STATES,),
+    )
+    torque = run.torque_mode
+    assert not torque[:1000].any() and torque[1000:1500].all() and not torque[1500:].any()
+    i_in, i_out = 1000, 1500
+    assert run.t[i_in] == pytest.approx(1.0)
+    displaced = run.ee_position[1300] - run.ee_position[1000]
     assert displaced[1] > 0.005  # the push moved the robot
-    i_switch_back = len(run.trace.t)
-    run.run_until(T_F + 0.3)
-    tr = run.trace.arrays()
-    torque = tr["torque_mode"]
-    i_in = int(np.flatnonzero(torque)[0])
-    i_out = int(np.flatnonzero(torque)[-1]) + 1
-    assert i_out == i_switch_back
-    assert tr["t"][i_in] == pytest.approx(1.0)
+    _, desired = run.series[topics.DESIRED_JOINT_STATES].arrays()
+    tau_J_d = desired[:, 7:14]
     # into torque mode: the command starts at the torque being applied, then moves <= 1 Nm per cycle
-    assert np.max(np.abs(tr["command"][i_in] - tr["tau_J_d"][i_in])) <= 1.0 + 1e-12
-    steps = np.abs(np.diff(tr["command"][i_in:i_out], axis=0))
+    assert np.max(np.abs(run.command[i_in] - tau_J_d[i_in])) <= 1.0 + 1e-12
+    steps = np.abs(np.diff(run.command[i_in:i_out], axis=0))
     assert np.max(steps) <= 1.0 + 1e-12
     # back to the velocity interface: the first command is the measured joint velocity
-    np.testing.assert_allclose(tr["command"][i_out], tr["dq"][i_out], atol=1e-12)
-    ddq = np.abs(np.diff(tr["dq"][i_in - 5 : i_out + 50], axis=0)) / 1e-3
+    np.testing.assert_allclose(run.command[i_out], run.dq[i_out], atol=1e-12)
+    ddq = np.abs(np.diff(run.dq[i_in - 5 : i_out + 50], axis=0)) / 1e-3
     assert np.all(ddq <= PANDA_LIMITS.ddq_max)
     # the re-plan still reaches the goal at T_F
-    assert ctrl.t_final == T_F and ctrl.stats.deadline_postponed == 0
+    stats = run.stats
+    assert stats.deadline_postponed == 0
     # (a re-solve in the last metaperiods may be infeasible from the measured state; the previous plan,
     # which also ends at the goal at T_F, then continues: that is the designed fallback)
-    assert ctrl.stats.failed_solves <= 2 and ctrl.stats.stale_discarded == 0
+    assert stats.failed_solves <= 2 and stats.stale_discarded == 0 and stats.plans_installed >= 20
     goal_p, _ = RobotModel().ee_pose(GOAL)
-    assert np.linalg.norm(plant.state.ee_position - goal_p) < 1e-3  # the EE goal, within 1 mm
-    np.testing.assert_allclose(plant.state.q, GOAL, atol=1e-2)  # (residual along the null space)
-    assert not plant.state.current_errors
+    assert np.linalg.norm(run.final.ee_position - goal_p) < 1e-3  # the EE goal, within 1 mm
+    np.testing.assert_allclose(run.final.q, GOAL, atol=1e-2)  # (residual along the null space)
+    assert not run.final.current_errors
 
 
 def _inputs(t, q, guidance=False):
@@ -68,7 +76,7 @@ def _inputs(t, q, guidance=False):
 
 
 def test_stale_and_late_plans():
-    from pandahrc.trajectory.solver_worker import InlineSolver
+    from pandahrc.stiction.solver_worker import InlineSolver
 
     ctrl = DualModeController(DualModeSettings())
     solver = InlineSolver()

@@ -8,13 +8,13 @@ once and warm-started):
 - decision variables ``U_k = [u_k .. u_{k+H-1}]`` (jerk nodes). The FOH needs one more node,
   ``u_{k+H}``, to define ``x_{k+H}`` (Eq. 9); we set it to 0 — after ``T_F`` the joint rests at
   the goal, so the interpolated jerk ends at zero (our reading of the paper's index ranges);
-- the initial state ``x_k`` is given (from :mod:`pandahrc.trajectory.initial_state`), so
+- the initial state ``x_k`` is given (from :mod:`pandahrc.stiction.initial_state`), so
   ``zeta_k = x_k - D u_k`` (Eq. 9) and ``x_j = A^{j-k} x_k + M_j U_k``;
 - cost Eq. 10 ``sum_{j=k+1}^{k+H} x_j^T Q x_j + sum_{j=k}^{k+H-1} u_j^T R u_j`` with
   ``Q = diag(0, 1, 1)`` and ``R = 0.001`` per joint (Sec. 3.1);
 - hard terminal constraint Eq. 11 ``x_{k+H} = [q_F, 0, 0]``;
 - bounds Eqs. 12-13: ``|u| <= dddq_max`` and position/velocity/acceleration boxes at the
-  nodes ``k+1 .. k+H-1`` (:class:`pandahrc.trajectory.bounds.JointBounds`). Bounds that the
+  nodes ``k+1 .. k+H-1`` (:class:`pandahrc.stiction.bounds.JointBounds`). Bounds that the
   initial state itself violates are widened to include it (a plan may never need more than
   the robot already does), otherwise the problem would be infeasible from the first node.
 
@@ -32,9 +32,9 @@ from typing import NamedTuple
 import numpy as np
 import proxsuite
 
-from pandahrc.trajectory.bounds import JointBounds
-from pandahrc.trajectory.foh import foh_model
-from pandahrc.trajectory.plan import JointPlan
+from pandahrc.stiction.bounds import JointBounds
+from pandahrc.stiction.foh import foh_model
+from pandahrc.stiction.plan import JointPlan
 
 
 @dataclass(frozen=True)

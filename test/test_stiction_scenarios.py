@@ -1,10 +1,10 @@
-"""Paper I scenarios, shortened: no joint limit exceeded (issue 7), realised and commanded."""
+"""Paper I scenarios, shortened: no joint limit exceeded, realised and commanded."""
 
 import pytest
 
+from pandahrc.experiments.stiction.trajectories import stiction_nullspace_drift
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import load_scenario
-from pandahrc.trajectory.scenarios import stiction_nullspace_drift
 
 
 @pytest.fixture(scope="module")

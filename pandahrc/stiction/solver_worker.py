@@ -1,6 +1,6 @@
 """Running MPC re-solves off the 1 kHz control path.
 
-:class:`SolverWorker` owns one :class:`~pandahrc.trajectory.mpc.TrajectoryMPC` in a daemon
+:class:`SolverWorker` owns one :class:`~pandahrc.stiction.mpc.TrajectoryMPC` in a daemon
 thread. ``submit`` never blocks (a newer request replaces one not yet started); ``poll``
 returns finished solutions without blocking. The control callback therefore only copies a
 few arrays; the solve itself (a few ms) runs concurrently. :class:`InlineSolver` has the same
@@ -12,7 +12,7 @@ from __future__ import annotations
 import threading
 from collections import deque
 
-from pandahrc.trajectory.mpc import MpcSettings, MpcSolution, SolveRequest, TrajectoryMPC
+from pandahrc.stiction.mpc import MpcSettings, MpcSolution, SolveRequest, TrajectoryMPC
 
 
 class InlineSolver:

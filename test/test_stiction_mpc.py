@@ -5,13 +5,13 @@ import pytest
 
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.model.limits import PANDA_LIMITS
-from pandahrc.trajectory.bounds import JointBounds
-from pandahrc.trajectory.dual_mode import DualModeController, DualModeInputs, DualModeSettings
-from pandahrc.trajectory.foh import foh_model, foh_step
-from pandahrc.trajectory.initial_state import InitialState
-from pandahrc.trajectory.mpc import MpcSettings, SolveRequest, TrajectoryMPC
-from pandahrc.trajectory.nullspace import NullSpaceSettings
-from pandahrc.trajectory.solver_worker import InlineSolver
+from pandahrc.stiction.bounds import JointBounds
+from pandahrc.stiction.dual_mode import DualModeController, DualModeInputs, DualModeSettings
+from pandahrc.stiction.foh import foh_model, foh_step
+from pandahrc.stiction.initial_state import InitialState
+from pandahrc.stiction.mpc import MpcSettings, SolveRequest, TrajectoryMPC
+from pandahrc.stiction.nullspace import NullSpaceSettings
+from pandahrc.stiction.solver_worker import InlineSolver
 
 Q0 = np.array([0.0, -0.79, 0.0, -2.36, 0.0, 1.57, 0.79])
 

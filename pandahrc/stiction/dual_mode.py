@@ -3,23 +3,23 @@
 One :meth:`DualModeController.compute` per 1 ms robot cycle:
 
 - TRAJECTORY (Algorithm 1 line 4): ``dq_ref = dq_MPC + dq_NS`` (Eq. 19) on the velocity
-  interface. ``dq_MPC`` samples the active :class:`~pandahrc.trajectory.plan.JointPlan`;
-  ``dq_NS = n s`` with ``n`` from :class:`~pandahrc.trajectory.nullspace.NullSpaceMotion`
+  interface. ``dq_MPC`` samples the active :class:`~pandahrc.stiction.plan.JointPlan`;
+  ``dq_NS = n s`` with ``n`` from :class:`~pandahrc.stiction.nullspace.NullSpaceMotion`
   (Eq. 17) and ``s`` Eq. 18's ``alpha sin(2 pi t / T)`` shaped by
-  :class:`~pandahrc.trajectory.rate_limit.NullSpaceScaleLimiter` so that the sum respects the
-  velocity, acceleration and jerk limits of :class:`~pandahrc.trajectory.rate_limit.CommandLimits`
+  :class:`~pandahrc.stiction.rate_limit.NullSpaceScaleLimiter` so that the sum respects the
+  velocity, acceleration and jerk limits of :class:`~pandahrc.stiction.rate_limit.CommandLimits`
   on every joint, leaving the MPC command its share (slowed down, it stays in the null space);
-  :class:`~pandahrc.trajectory.rate_limit.JointRateLimiter` then guards the whole command per
+  :class:`~pandahrc.stiction.rate_limit.JointRateLimiter` then guards the whole command per
   joint (held-``n`` steps, plan hand-overs), and a last clip keeps it inside the velocity limit.
-- LEAD_THROUGH (line 2): ``tau = tau_ext`` (Eq. 21, :class:`~pandahrc.trajectory.lead_through.LeadThrough`)
+- LEAD_THROUGH (line 2): ``tau = tau_ext`` (Eq. 21, :class:`~pandahrc.stiction.lead_through.LeadThrough`)
   on the torque interface, faded in from the torque the velocity controller was applying.
 - IDLE: no goal: zero velocity.
 
 Re-planning never runs inside ``compute``: the controller *emits* a :class:`SolveRequest` in
 its outputs (every metaperiod, ``computation_delay`` before the plan must start, with the
-initial state of :mod:`pandahrc.trajectory.initial_state`) and takes the answer through
+initial state of :mod:`pandahrc.stiction.initial_state`) and takes the answer through
 :meth:`offer`. The node hands requests to a worker thread
-(:class:`pandahrc.trajectory.solver_worker.SolverWorker`); an offline loop may solve them at
+(:class:`pandahrc.stiction.solver_worker.SolverWorker`); an offline loop may solve them at
 once and offer the result. A plan is installed at the first cycle at or after its start
 ``t_k``; a late plan is installed on arrival (every plan ends at the goal at ``T_F``, so the
 previous plan stays valid meanwhile).
@@ -44,13 +44,13 @@ from typing import NamedTuple
 import numpy as np
 
 from pandahrc.model.limits import PANDA_LIMITS
-from pandahrc.trajectory.bounds import JointBounds
-from pandahrc.trajectory.initial_state import InitialState, estimate_initial_state
-from pandahrc.trajectory.lead_through import LeadThrough
-from pandahrc.trajectory.mpc import MpcSettings, MpcSolution, SolveRequest
-from pandahrc.trajectory.nullspace import NullSpaceMotion, NullSpaceSettings
-from pandahrc.trajectory.plan import JointPlan
-from pandahrc.trajectory.rate_limit import CommandLimits, JointRateLimiter, NullSpaceScaleLimiter
+from pandahrc.stiction.bounds import JointBounds
+from pandahrc.stiction.initial_state import InitialState, estimate_initial_state
+from pandahrc.stiction.lead_through import LeadThrough
+from pandahrc.stiction.mpc import MpcSettings, MpcSolution, SolveRequest
+from pandahrc.stiction.nullspace import NullSpaceMotion, NullSpaceSettings
+from pandahrc.stiction.plan import JointPlan
+from pandahrc.stiction.rate_limit import CommandLimits, JointRateLimiter, NullSpaceScaleLimiter
 
 
 class Mode(IntEnum):

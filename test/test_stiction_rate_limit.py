@@ -7,8 +7,8 @@ import pytest
 
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.model.limits import PANDA_LIMITS
-from pandahrc.trajectory.nullspace import NullSpaceMotion, NullSpaceSettings
-from pandahrc.trajectory.rate_limit import (
+from pandahrc.stiction.nullspace import NullSpaceMotion, NullSpaceSettings
+from pandahrc.stiction.rate_limit import (
     DT,
     CommandLimits,
     JointRateLimiter,

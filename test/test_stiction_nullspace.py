@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pandahrc.model.dynamics import RobotModel
-from pandahrc.trajectory.nullspace import (
+from pandahrc.stiction.nullspace import (
     NullSpaceMotion,
     NullSpaceSettings,
     nullspace_projector,

@@ -25,7 +25,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from pandahrc.trajectory.plan import JointPlan
+from pandahrc.stiction.plan import JointPlan
 
 
 class InitialState(StrEnum):
