@@ -24,7 +24,7 @@ Behaviour:
   a weaker QoS. ``offered_qos_profiles`` are those of the publishers.
 * The callback only appends ``(channel, log_time, publish_time, bytes)`` to the writer's queue
   (:class:`~pandahrc.bags.writer.BagWriter`); a full queue drops and counts, never blocks.
-* ``log_time`` is the DDS receive time, or with ``use_sim_time=True`` the node's ROS time (the
+* ``log_time`` is the DDS receive time, or with ``use_sim_time=True`` ROS time (the
   latest ``/clock``); messages before the first ``/clock`` are skipped and counted.
   ``publish_time`` is the sender's DDS source time stamp.
 * With ``tf_rate`` (Hz, default 100), ``/tf`` and ``/tf_static`` (``tf2_msgs/msg/TFMessage``) are
@@ -45,13 +45,14 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
 
 from pandahrc.bags.errors import BagError
 from pandahrc.bags.qos import profiles_to_yaml, subscription_qos
@@ -65,6 +66,7 @@ from pandahrc.bags.tf_message import (
 )
 from pandahrc.bags.types import message_class, normalize_type
 from pandahrc.bags.writer import BagWriter, WriteStats
+from pandahrc.ros.codecs import ClockCodec
 
 
 @dataclass
@@ -127,9 +129,7 @@ class Recorder(Node):
             self._exclude = re.compile(exclude) if exclude else None
         except re.error as exc:
             raise BagError(f"bad --exclude regular expression {exclude!r}: {exc}") from None
-        overrides = list(node_kwargs.pop("parameter_overrides", None) or [])
-        overrides.append(Parameter("use_sim_time", Parameter.Type.BOOL, bool(use_sim_time)))
-        super().__init__(node_name, parameter_overrides=overrides, **node_kwargs)
+        super().__init__(node_name, **node_kwargs)
         self._wanted = None if topics is None else [t if t.startswith("/") else "/" + t for t in topics]
         self._use_sim_time = bool(use_sim_time)
         self._depth = int(depth)
@@ -142,9 +142,12 @@ class Recorder(Node):
         self._recorded: dict[str, _Recorded] = {}
         self._unknown: dict[str, str] = {}
         self._skipped = [0]
+        self._sim_ns = [0]  # the latest /clock [ns] (use_sim_time), 0 before the first
+        if self._use_sim_time:
+            self._clock_subscription = self._create_clock_subscription()
         self._discovered_once = False
         self._stats: RecordStats | None = None
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(discovery_period, self.discover, clock=self._steady)
         self.discover()
 
@@ -236,15 +239,15 @@ class Recorder(Node):
     ) -> Subscription:
         put = self._writer.put
         skipped = self._skipped
-        now = self.get_clock().now if self._use_sim_time else None
+        sim_ns = self._sim_ns if self._use_sim_time else None
 
         def on_message(data: Any, info: Any = None) -> None:
             if info is None:  # rclpy 7.1.6 EventsExecutor passes (data, info) as one tuple
                 data, info = data
-            if now is not None:
+            if sim_ns is not None:
                 # as rosbag2: ROS time, which is 0 until the first /clock arrives (the lockstep
                 # hardware's initial state is at sim time 0, so nothing is misplaced)
-                log_time = now().nanoseconds
+                log_time = sim_ns[0]
                 if log_time == 0:
                     skipped[0] += 1
             else:
@@ -256,6 +259,21 @@ class Recorder(Node):
         # only; ask for the message info explicitly (both executors honour this flag)
         sub._callback_type = Subscription.CallbackType.WithMessageInfo  # noqa: SLF001
         return sub
+
+    def _create_clock_subscription(self) -> Subscription:
+        """The recorder's ROS time: the latest ``/clock``, read from its raw bytes in the order the
+        executor delivers it among the recorded messages, as the node's time source would set
+        it (without a ``Time`` object per recorded message)."""
+        codec = ClockCodec()
+        sim_ns = self._sim_ns
+
+        def on_clock(data: Any) -> None:
+            stamp = codec.decode(data)
+            if stamp is not None:
+                sim_ns[0] = stamp
+
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)  # rclpy's TimeSource
+        return self.create_subscription(Clock, "/clock", on_clock, qos, raw=True)
 
     def ready(self) -> bool:
         """True once every matching topic that has publishers is subscribed and matched.
