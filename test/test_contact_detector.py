@@ -3,16 +3,16 @@
 import numpy as np
 import pytest
 
-from pandahrc.contact.campaign import load_setup
 from pandahrc.contact.classifier import ContactLabel
 from pandahrc.contact.detector import ContactDetector
-from pandahrc.contact.episode import EpisodeSpec, run_episode
-from pandahrc.contact.evaluation import replay
 from pandahrc.contact.onset import find_onset, forward_rate
 from pandahrc.contact.parameters import ContactParameters
-from pandahrc.contact.scenarios import coop_during_collision, peg_collision, peg_cooperation
 from pandahrc.contact.spectrum import NaiveSpectrum, SlidingDFT
 from pandahrc.contact.state_machine import ContactState
+from pandahrc.experiments.contact.campaign import load_setup
+from pandahrc.experiments.contact.episode import EpisodeSpec, run_episode
+from pandahrc.experiments.contact.evaluation import replay
+from pandahrc.experiments.contact.scenarios import coop_during_collision, peg_collision, peg_cooperation
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import load_scenario
 
@@ -136,7 +136,7 @@ def test_detector_collision_then_cooperation_while_collided_then_free():
 @pytest.fixture(scope="module")
 def collision_episode():
     setup = load_setup()
-    from pandahrc.contact.campaign import make_world
+    from pandahrc.experiments.contact.campaign import make_world
 
     world = make_world(setup)
     rec = run_episode(world, EpisodeSpec("collision", "top", 0, seed=5, duration=2.6))
@@ -145,7 +145,7 @@ def collision_episode():
 
 @pytest.fixture(scope="module")
 def coop_collision_episode():
-    from pandahrc.contact.campaign import make_world
+    from pandahrc.experiments.contact.campaign import make_world
     from pandahrc.operator.profile import load_profiles
 
     world = make_world(load_setup())
@@ -229,7 +229,7 @@ def test_shipped_scenarios_label_their_events(name, function):
 )
 def test_scenario_task_block_matches_its_box(name):
     """The trajectories' hole (task block) is the hole the scene's boxes leave."""
-    from pandahrc.contact.peg_in_hole import PegInHoleTask
+    from pandahrc.experiments.contact.peg_in_hole import PegInHoleTask
 
     spec = load_scenario(name)
     task = PegInHoleTask.from_mapping(spec["task"])

@@ -234,7 +234,7 @@ def test_without_signals_the_robust_machine_is_algorithm_1_with_its_tests():
 
 
 def _record(kind: str):
-    from pandahrc.contact.episode import EpisodeRecord, EpisodeSpec, TruthEvent
+    from pandahrc.experiments.contact.episode import EpisodeRecord, EpisodeSpec, TruthEvent
 
     s = Stream(2.0)
     n = len(s.t)
@@ -264,8 +264,8 @@ def _record(kind: str):
 
 
 def test_robust_tuning_picks_a_stop_rate_between_the_classes():
-    from pandahrc.contact.evaluation import record_spectrum
-    from pandahrc.contact.tuning import STOP_GRID, evaluate, tune
+    from pandahrc.experiments.contact.evaluation import record_spectrum
+    from pandahrc.experiments.contact.tuning import STOP_GRID, evaluate, tune
 
     records = [_record("collision"), _record("coop_free")]
     base = ContactParameters(mode="robust", cos_collision=0.5)
@@ -281,7 +281,7 @@ def test_robust_tuning_picks_a_stop_rate_between_the_classes():
 
 
 def test_untouched_mask_is_free_motion_before_the_first_contact():
-    from pandahrc.contact.evaluation import LEAD, untouched_mask
+    from pandahrc.experiments.contact.evaluation import LEAD, untouched_mask
 
     rec = _record("coop_free")
     mask = untouched_mask(rec)
@@ -292,7 +292,7 @@ def test_untouched_mask_is_free_motion_before_the_first_contact():
 
 
 def test_detection_threshold_is_the_lowest_grid_value_over_the_noise_margin():
-    from pandahrc.contact.tuning import F_TH_GRID, NOISE_MARGIN, detection_threshold
+    from pandahrc.experiments.contact.tuning import F_TH_GRID, NOISE_MARGIN, detection_threshold
 
     assert NOISE_MARGIN == 2.0
     assert detection_threshold(0.0) == F_TH_GRID[0] == 0.04
@@ -315,8 +315,8 @@ def _released(kind: str):
 
 @pytest.mark.parametrize("mode", ["robust", "paper"])
 def test_tuning_takes_f_th_from_the_free_motion_amplitude(mode):
-    from pandahrc.contact.evaluation import record_spectrum
-    from pandahrc.contact.tuning import evaluate, free_motion_amplitude, tune
+    from pandahrc.experiments.contact.evaluation import record_spectrum
+    from pandahrc.experiments.contact.tuning import evaluate, free_motion_amplitude, tune
 
     records = [_record("collision"), _record("coop_free")]
     base = ContactParameters(mode=mode, cos_collision=0.5)
@@ -341,8 +341,8 @@ def test_tuning_takes_f_th_from_the_free_motion_amplitude(mode):
 
 def test_bench_reports_the_tuning_without_the_noise_margin_too():
     from pandahrc.bench.contact import _bare_criterion
-    from pandahrc.contact.evaluation import record_spectrum
-    from pandahrc.contact.tuning import tune
+    from pandahrc.experiments.contact.evaluation import record_spectrum
+    from pandahrc.experiments.contact.tuning import tune
 
     records = [_record("collision"), _record("coop_free")]
     base = ContactParameters(mode="paper", cos_collision=0.5)
@@ -358,8 +358,8 @@ def test_bench_reports_the_tuning_without_the_noise_margin_too():
 
 @pytest.mark.parametrize("mode", ["robust", "paper"])
 def test_tuning_raises_f_th_until_the_tuning_split_has_no_false_detection(mode):
-    from pandahrc.contact.evaluation import record_spectrum
-    from pandahrc.contact.tuning import evaluate, free_motion_amplitude, tune
+    from pandahrc.experiments.contact.evaluation import record_spectrum
+    from pandahrc.experiments.contact.tuning import evaluate, free_motion_amplitude, tune
 
     records = [_released("collision"), _record("coop_free")]
     base = ContactParameters(mode=mode, cos_collision=0.5)

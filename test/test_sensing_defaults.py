@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from pandahrc.contact.campaign import load_setup
+from pandahrc.experiments.contact.campaign import load_setup
 from pandahrc.learning.tasks import load_task
 from pandahrc.plant.sensing.profile import PROFILE_VARIABLE, profile_names, resolve_name
 from pandahrc.scenarios.loader import ScenarioError, list_scenarios, load_scenario

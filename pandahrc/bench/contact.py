@@ -1,21 +1,22 @@
 """``pandahrc bench contact``: Paper II's evaluation campaign on the simulated peg-in-hole task.
 
-Simulates ``--episodes`` episodes offline (:mod:`pandahrc.contact.campaign`: collisions and
-cooperations across the operator profiles of ``--profiles``, in free motion and while the peg
-is collided, operators holding links from the hand to link 3), tunes the thresholds on the
-tuning split (28 collisions + 28 cooperations of one profile, :func:`pandahrc.contact.tuning.tune`:
-``F_th`` from the free-motion amplitude, then gamma / stop_rate; ``--no-tune`` keeps the scenario's
-values), and reports on the evaluation episodes. Both classification modes are always evaluated
-(they only replay the recorded signals); ``--method`` chooses which one fills the top-level keys.
+Simulates ``--episodes`` episodes (:mod:`pandahrc.experiments.contact.campaign`, each on the
+direct closed loop or, ``--via nodes``, through the real nodes: collisions and cooperations across
+the operator profiles of ``--profiles``, in free motion and while the peg is collided, operators
+holding links from the hand to link 3), tunes the thresholds on the tuning split (28 collisions +
+28 cooperations of one profile, :func:`pandahrc.experiments.contact.tuning.tune`: ``F_th`` from
+the free-motion amplitude, then gamma / stop_rate; ``--no-tune`` keeps the scenario's values), and
+reports on the evaluation episodes. Both classification modes are always evaluated (they only
+replay the recorded signals); ``--method`` chooses which one fills the top-level keys.
 
-JSON (fractions, seconds): ``accuracy``, ``specificity``, ``sensitivity``, ``detection_rate``,
+JSON (fractions, seconds): ``via``, ``accuracy``, ``specificity``, ``sensitivity``, ``detection_rate``,
 ``false_detections`` (detections in free motion), ``detection_delay_mean`` / ``_std`` per class,
 ``confusion_matrix`` (rows: truth; columns: label or missed), ``per_profile_sensitivity``,
 ``step_time_median`` / ``step_time_p99`` (one :meth:`ContactDetector.step` with the sliding DFT)
 and ``step_time_median_naive`` (the same with a full FFT of the window each step), the tuned
 parameters, the tuning-split metrics and free-motion ``F_w`` maximum, the step-2 tuning table,
 ``methods`` (both modes; each with ``without_noise_margin``: the tuning with the paper's
-no-false-detection criterion alone, :data:`pandahrc.contact.tuning.NOISE_MARGIN` 1), ``targets``
+no-false-detection criterion alone, :data:`pandahrc.experiments.contact.tuning.NOISE_MARGIN` 1), ``targets``
 (:data:`TARGETS`: the paper's mean delays, 71 ms and 133 ms, and this suite's accuracy goals, met
 or not) and ``wall_time`` / ``sim_time`` of the simulation.
 """
@@ -32,12 +33,12 @@ from typing import Any
 import numpy as np
 
 from pandahrc.cli.argument_types import output_file, positive_int
-from pandahrc.contact.campaign import DEFAULT_SETUP, load_setup, plan_campaign, simulate
 from pandahrc.contact.detector import ContactDetector
-from pandahrc.contact.episode import EpisodeRecord
-from pandahrc.contact.evaluation import record_spectrum, replay, score_episode
 from pandahrc.contact.parameters import MODES, ContactParameters
-from pandahrc.contact.tuning import NOISE_MARGIN, evaluate, free_motion_amplitude, tune
+from pandahrc.experiments.contact.campaign import DEFAULT_SETUP, load_setup, plan_campaign, simulate
+from pandahrc.experiments.contact.episode import EpisodeRecord
+from pandahrc.experiments.contact.evaluation import record_spectrum, replay, score_episode
+from pandahrc.experiments.contact.tuning import NOISE_MARGIN, evaluate, free_motion_amplitude, tune
 from pandahrc.operator.profile import DEFAULT_PROFILES, load_profiles
 from pandahrc.plant.sensing.profile import profile_names
 
@@ -114,7 +115,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         progress = bar.update
     except ImportError:  # pragma: no cover - tqdm is a dependency
         bar, progress = None, None
-    records, wall = simulate(setup, plan, profiles, jobs=args.jobs, progress=progress)
+    records, wall = simulate(setup, plan, profiles, jobs=args.jobs, progress=progress, via=args.via)
     if bar is not None:
         bar.close()
     sim_time = float(sum(len(r.time_ns) for r in records) * base.h)
@@ -149,6 +150,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     slow = step_times(sample_records, params, naive=True, samples=args.timing_samples)
     summary: dict[str, Any] = {
         "method": args.method,
+        "via": args.via,
         "episodes": len(records),
         "seed": args.seed,
         "sensing": setup["plant"]["sensing"],
@@ -267,6 +269,13 @@ def register(bench_subparsers: Any) -> None:
         help="sensing profile of the plant (default: the scenario's 'sensing' key, else ideal)",
     )
     p.add_argument("--jobs", type=positive_int, default=1, help="simulation worker processes")
+    p.add_argument(
+        "--via",
+        choices=("direct", "nodes"),
+        default="direct",
+        help="each episode on the direct closed loop (default) or through the real nodes composed "
+        "over DDS (one at a time); same seed, same records",
+    )
     p.add_argument(
         "--timing-samples", type=positive_int, default=10000, help="detector steps timed per variant"
     )

@@ -7,7 +7,7 @@ Per profile (``--profiles``, default all of ``config/sensing/profiles.yaml``), J
   (Paper II Eq. 4's left side: the sliding DFT of the estimated force over N samples, bins in
   [w_min, w_max], at the Paper II settings of ``contact_peg_collision``) over ``free`` episodes of
   the contact campaign (the peg task's free-motion trajectories, before anything touches the robot:
-  :func:`pandahrc.contact.evaluation.untouched_mask`), and its maximum
+  :func:`pandahrc.experiments.contact.evaluation.untouched_mask`), and its maximum
   over the axes, ``free_motion_band_amplitude_max``. Paper II's F_th = 0.85 N is the smallest
   threshold with no false detection in free motion, so on the real robot this maximum is just
   below 0.85 N (``paper``).
@@ -54,10 +54,10 @@ PUSH = (0.0, 0.0, -10.0)  # N on the hand, base frame
 
 def free_motion_band(sensing: str, episodes: int, seed: int) -> dict[str, Any]:
     """Largest free-motion ``F_w`` per axis over ``episodes`` free episodes of the contact campaign."""
-    from pandahrc.contact.campaign import load_setup, make_world
-    from pandahrc.contact.episode import EpisodeSpec, run_episode
-    from pandahrc.contact.evaluation import record_spectrum, untouched_mask
     from pandahrc.contact.parameters import ContactParameters
+    from pandahrc.experiments.contact.campaign import load_setup, make_world
+    from pandahrc.experiments.contact.episode import EpisodeSpec, run_episode
+    from pandahrc.experiments.contact.evaluation import record_spectrum, untouched_mask
 
     setup = load_setup(None, sensing)
     params = ContactParameters.from_mapping(

@@ -12,9 +12,10 @@ EE linear velocity from the encoders ``(J(q) dq)[:3]``. Never ground truth.
 - :mod:`~pandahrc.contact.classifier`: Algorithm 2 (A1 sign test Eq. 5, Hadamard quotient Eq. 6), robust mode
 - :mod:`~pandahrc.contact.state_machine`: Algorithm 1, FREE / COLL / COOP and its events
 - :mod:`~pandahrc.contact.detector`: ``ContactDetector.step(time_ns, force, velocity)``, all of the above
-- :mod:`~pandahrc.contact.peg_in_hole`, :mod:`~pandahrc.contact.episode`, :mod:`~pandahrc.contact.evaluation`,
-  :mod:`~pandahrc.contact.tuning`, :mod:`~pandahrc.contact.campaign`, :mod:`~pandahrc.contact.scenarios`:
-  the simulated Paper II experiment (task, episodes with simulated operators, scoring, tuning, campaign)
+
+The simulated Paper II experiment (task, episodes with simulated operators, scoring, tuning,
+campaign) is :mod:`pandahrc.experiments.contact`; the node is
+:mod:`pandahrc.nodes.contact_classifier` over :mod:`pandahrc.stages.contact_classifier`.
 
 Use::
 

@@ -8,7 +8,7 @@ The ``robust`` mode's fields (angle, tool and stop tests, hysteresis, merging, r
 COLL) are documented in :mod:`pandahrc.contact.classifier` and
 :mod:`pandahrc.contact.state_machine`; their defaults were set on development campaigns (seeds
 11-13, disjoint from the evaluation seeds), and ``F_th`` and ``stop_rate`` are tuned per campaign
-on its tuning split (:mod:`pandahrc.contact.tuning`). A threshold of 0 switches a robust test off.
+on its tuning split (:mod:`pandahrc.experiments.contact.tuning`). A threshold of 0 switches a robust test off.
 
 Validity (Paper II Sec. 2.2): ``w_max <= 1/(2h)`` (Nyquist) and ``w_min >= 1/(N h)`` (window
 length), plus the obvious ones (``N >= 2``, ``w_min < w_max``, at least one DFT bin in the band,

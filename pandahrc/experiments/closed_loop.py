@@ -118,8 +118,15 @@ def _stiction(values: Mapping[str, Any]) -> StageLink:
     return StictionLink(StictionNullspaceStage(values, solver="inline"), guidance, auto)
 
 
+def _classifier(values: Mapping[str, Any]) -> StageLink:
+    from pandahrc.experiments.contact.links import ContactClassifierLink
+
+    return ContactClassifierLink(values)
+
+
 STAGES: dict[str, StageFactory] = {
     "cartesian_impedance_controller": _impedance,
+    "contact_classifier": _classifier,
     "human_operator": _operator,
     "stiction_nullspace_controller": _stiction,
 }
@@ -220,7 +227,8 @@ def run_closed_loop(
     """Run ``duration`` s of lockstep cycles of the plant and the ``nodes``' stages;
     ``prepare(stages_by_node_type)`` is called once they exist (an experiment's tap); ``inputs``
     are an experiment's own stages answering every state with an applied wrench (a scripted
-    person), after the nodes' stages; ``series`` the topics the trace keeps (:data:`ROWS`)."""
+    person), after the nodes' stages, or links of its own that read more of the state;
+    ``series`` the topics the trace keeps (:data:`ROWS`)."""
     from pandahrc.nodes.hardware_node import plant_config_from
 
     stages: list[StageLink] = []
@@ -236,7 +244,7 @@ def run_closed_loop(
         trace_stages[node_type] = link.stage
     plant = SimulatedPanda(plant_config_from(checked_values("hardware_node", hardware_values)))
     hw = DirectHardware(plant)
-    stages.extend(OperatorLink(stage, with_pose=True) for stage in inputs or [])
+    stages.extend(s if isinstance(s, StageLink) else OperatorLink(s, with_pose=True) for s in inputs or [])
     trace = Trace(series={name: Series() for name in series}, stages=trace_stages)
     if prepare is not None:
         prepare(trace_stages)

@@ -7,8 +7,9 @@ Subscribes only to what the robot's own sensors give:
   force for detection, the moment about the TCP for the robust mode's tool test);
 - ``/joint_states`` (sensor_msgs/JointState: q, dq -> EE velocity ``(J(q) dq)[:3]``).
 
-Nothing under ``/ground_truth``. Each stamp for which both have arrived is one detector step
-(:class:`pandahrc.contact.ContactDetector`); with the hardware node at 1 kHz that is 1 kHz.
+Nothing under ``/ground_truth``. Each stamp for which both have arrived is one step of
+:class:`pandahrc.stages.contact_classifier.ContactClassifierStage` (the detector
+:class:`pandahrc.contact.ContactDetector`); with the hardware node at 1 kHz that is 1 kHz.
 
 Publishes (standard messages):
 
@@ -47,7 +48,6 @@ from pandahrc.contact.classifier import ContactLabel
 from pandahrc.contact.detector import ContactDetector
 from pandahrc.contact.parameters import MODES, ContactParameters
 from pandahrc.contact.state_machine import AXES, ContactEvent
-from pandahrc.model.dynamics import RobotModel
 from pandahrc.nodes.step_times import StepTimes
 from pandahrc.ros import topics
 from pandahrc.ros.codecs import (
@@ -58,9 +58,10 @@ from pandahrc.ros.codecs import (
     WrenchSample,
     WrenchStampedCodec,
 )
-from pandahrc.ros.conventions import BASE_FRAME, MessageRejected, joint_vector, libfranka_sign, wrench_vector
+from pandahrc.ros.conventions import BASE_FRAME, MessageRejected, joint_vector, wrench_vector
 from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_in, integer_in, one_of
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
+from pandahrc.stages.contact_classifier import ClassifierInput, ContactClassifierStage
 
 _D = ContactParameters()
 
@@ -170,35 +171,17 @@ PARAMETERS = (
 SPECTRUM_LAYOUT = (("F_w_x,F_w_y,F_w_z", 3, 3),)
 """``~/spectrum`` (Float64MultiArray): the per-axis 10-100 Hz band amplitude F_w [N]."""
 
-#: ROS parameter name -> ContactParameters field, where they differ.
-_FIELD = {"sample_period": "h"}
-
-
-def _params_from(values: dict[str, Any]) -> ContactParameters:
-    """Cross-checked parameters (``ValueError`` with every reason when invalid)."""
-    typed: dict[str, Any] = {}
-    for spec in PARAMETERS:
-        if spec is TRANSPORT_PARAMETER:
-            continue
-        value = values[spec.name]
-        field = _FIELD.get(spec.name, spec.name)
-        typed[field] = int(value) if field == "N" else str(value) if field == "mode" else float(value)
-    return ContactParameters(**typed).checked()
-
 
 class ContactClassifierNode(Node):
+    """Pair the wrench and the joint state by stamp, :meth:`ContactClassifierStage.step`, publish."""
+
     def __init__(self, name: str = "contact_classifier", **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self._values = declare_parameters(self, PARAMETERS, self._apply)
-        self.detector = ContactDetector(_params_from(self._values))
-        self.model = RobotModel()
-        self._wrench: dict[int, np.ndarray] = {}  # stamp -> wrench ON the robot [N, Nm]
-        self._velocity: dict[int, np.ndarray] = {}  # stamp -> EE linear velocity [m/s]
-        self._last_ns = -1
-        self.first_ns: int | None = None  # stamp of the first step
-        self.steps = 0
-        self.events: deque[ContactEvent] = deque(maxlen=100)
-        self.step_times = StepTimes()  # detector step wall time [s]
+        self.stage = ContactClassifierStage(self._values)
+        self._wrench: dict[int, np.ndarray] = {}  # stamp -> wrench as received (libfranka sign) [N, Nm]
+        self._joints: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # stamp -> (q, dq)
+        self.step_times = StepTimes()  # stage step wall time [s]
 
         fast = self._values["transport"] == "fast"
         self.pub_state = Outlet(self, UInt8Codec(), "~/state", STATE_QOS, fast)
@@ -212,24 +195,44 @@ class ContactClassifierNode(Node):
         subscribe(self, JointStateCodec(7, 7, 7), topics.JOINT_STATES, self._on_joint_state, STATE_QOS, fast)
         self.create_service(Trigger, "~/reset", self._on_reset)
 
+    # -- the stage's state -----------------------------------------------------------------
+    @property
+    def detector(self) -> ContactDetector:
+        return self.stage.detector
+
+    @property
+    def steps(self) -> int:
+        return self.stage.steps
+
+    @property
+    def first_ns(self) -> int | None:
+        return self.stage.first_ns
+
+    @property
+    def _last_ns(self) -> int:
+        return self.stage.last_ns
+
+    @property
+    def events(self) -> deque[ContactEvent]:
+        return self.stage.events
+
     # -- parameters ----------------------------------------------------------------------
     def _apply(self, changed: dict[str, Any]) -> None:
-        values = {**self._values, **changed}
-        params = _params_from(values)  # ValueError -> refused with the reasons
-        self.detector.set_parameters(params)
-        self._values = values
+        if hasattr(self, "stage"):
+            self.stage.configure(changed)  # ValueError -> refused with the reasons
+        self._values = {**self._values, **changed}
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        self.detector.reset()
+        self.stage.reset()
         self._wrench.clear()
-        self._velocity.clear()
+        self._joints.clear()
         response.success, response.message = True, "contact classifier reset to FREE"
         return response
 
     # -- inputs ----------------------------------------------------------------------------
     def _on_wrench(self, msg: WrenchSample) -> None:
         try:
-            wrench = libfranka_sign(wrench_vector(msg))
+            wrench = wrench_vector(msg)
         except MessageRejected as exc:
             self.get_logger().warning(f"wrench refused: {exc}", throttle_duration_sec=1.0)
             return
@@ -245,32 +248,27 @@ class ContactClassifierNode(Node):
             self.get_logger().warning(f"joint state refused: {exc}", throttle_duration_sec=1.0)
             return
         stamp = msg.stamp_ns
-        if stamp in self._velocity or stamp <= self._last_ns:
+        if stamp in self._joints or stamp <= self._last_ns:
             return  # a republished state (lockstep resend): already used
-        self._velocity[stamp] = (self.model.jacobian(q) @ dq)[:3]
+        self._joints[stamp] = (q, dq)
         self._try_step(stamp)
 
     def _try_step(self, stamp: int) -> None:
-        if stamp not in self._wrench or stamp not in self._velocity or stamp <= self._last_ns:
+        if stamp not in self._wrench or stamp not in self._joints or stamp <= self._last_ns:
             self._prune(stamp)
             return
-        wrench, velocity = self._wrench.pop(stamp), self._velocity.pop(stamp)
+        wrench, (q, dq) = self._wrench.pop(stamp), self._joints.pop(stamp)
         t0 = time.perf_counter()
-        out = self.detector.step(stamp, wrench[:3], velocity, wrench[3:])
+        out = self.stage.step(ClassifierInput(stamp, wrench, q, dq))
         self.step_times.append(time.perf_counter() - t0)
-        self._last_ns = stamp
-        if self.first_ns is None:
-            self.first_ns = stamp
-        self.steps += 1
         self._prune(stamp)
         self.pub_state.publish(int(out.state))
         self.pub_spectrum.publish(out.spectrum)
         if out.event is not None:
-            self.events.append(out.event)
             self.pub_event.publish(self._event_message(out.event))
 
     def _prune(self, stamp: int) -> None:
-        for store in (self._wrench, self._velocity):
+        for store in (self._wrench, self._joints):
             for old in [s for s in store if s < stamp - 50_000_000]:  # 50 ms without a partner
                 del store[old]
 

@@ -110,6 +110,11 @@ class CartesianImpedanceStage(Stage[JointStateInput, ImpedanceCommand]):
             raise ValueError("stamps must not decrease")
         self._ref_times, self._ref_poses = list(times_ns), list(poses)
 
+    @property
+    def has_reference(self) -> bool:
+        """A reference path is set (the lookup is active from its first stamp)."""
+        return bool(self._ref_times)
+
     def _reference_at(self, t_ns: int) -> tuple[np.ndarray, np.ndarray] | None:
         if not self._ref_times or t_ns < self._ref_times[0]:
             return None

@@ -43,9 +43,9 @@ from typing import Any
 
 import numpy as np
 
-from pandahrc.contact.episode import EpisodeRecord
-from pandahrc.contact.evaluation import replay, score_episode, summarize, untouched_mask
 from pandahrc.contact.parameters import ContactParameters
+from pandahrc.experiments.contact.episode import EpisodeRecord
+from pandahrc.experiments.contact.evaluation import replay, score_episode, summarize, untouched_mask
 
 F_TH_GRID = (0.04, 0.06, 0.08, 0.1, 0.14, 0.2, 0.28, 0.4, 0.57, 0.85, 1.2)
 GAMMA_GRID = (1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.2, 8.0, 10.0, 13.0, 16.0, 20.0, 30.0)
@@ -72,7 +72,7 @@ def free_motion_amplitude(
 ) -> float:
     """Largest ``F_w`` (any axis) of the episodes ``indices`` before their first contact [N].
 
-    (:func:`pandahrc.contact.evaluation.untouched_mask`: free motion nothing has touched yet.)
+    (:func:`pandahrc.experiments.contact.evaluation.untouched_mask`: free motion nothing has touched yet.)
     """
     peak = 0.0
     for i in indices:

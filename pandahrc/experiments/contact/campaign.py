@@ -19,8 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from pandahrc.contact.episode import EpisodeRecord, EpisodeSpec, EpisodeWorld, run_episode
-from pandahrc.contact.peg_in_hole import PegInHoleTask
+from pandahrc.contact.parameters import ContactParameters
+from pandahrc.experiments.contact.episode import EpisodeRecord, EpisodeSpec, EpisodeWorld, run_episode
+from pandahrc.experiments.contact.peg_in_hole import PegInHoleTask
 from pandahrc.operator.profile import OperatorProfile
 from pandahrc.plant.sensing.profile import resolve_name
 from pandahrc.ros.yaml_values import load_yaml
@@ -56,8 +57,13 @@ def load_setup(path: str | Path | None = None, sensing: str | None = None) -> di
 
 
 def make_world(setup: Mapping[str, Any]) -> EpisodeWorld:
+    """The campaign's world; the classifier in the loop runs the setup's ``params``."""
     return EpisodeWorld(
-        PegInHoleTask.from_mapping(setup["task"]), setup.get("plant"), setup["scene"], setup.get("impedance")
+        PegInHoleTask.from_mapping(setup["task"]),
+        setup.get("plant"),
+        setup["scene"],
+        setup.get("impedance"),
+        ContactParameters.from_mapping(setup.get("params")),
     )
 
 
@@ -126,14 +132,19 @@ def simulate(
     profiles: Mapping[str, OperatorProfile],
     jobs: int = 1,
     progress: Callable[[int], None] | None = None,
+    via: str = "direct",
 ) -> tuple[list[EpisodeRecord], float]:
-    """Run every planned episode (``jobs`` worker processes); returns the records and the wall time [s]."""
+    """Run every planned episode (``jobs`` worker processes on the direct loop; the node chains of
+    ``via="nodes"`` share one DDS domain, so they run one at a time); returns the records and
+    the wall time [s]."""
+    if via == "nodes" and jobs > 1:
+        raise ValueError("--via nodes runs one episode at a time (one DDS domain): use --jobs 1")
     t0 = time.perf_counter()
     records: list[EpisodeRecord] = []
     if jobs <= 1:
         world = make_world(setup)
         for p in plan:
-            records.append(run_episode(world, p.spec, profiles))
+            records.append(run_episode(world, p.spec, profiles, via=via))
             if progress is not None:
                 progress(1)
     else:

@@ -1,29 +1,28 @@
-"""Scenario functions (``kind: pandahrc.contact.scenarios:<fn>``) for the Paper II peg-in-hole task.
+"""Paper II's peg-in-hole scenarios (``kind: contact_peg_collision`` etc.): one episode each.
 
-Each runs one episode offline (:func:`pandahrc.contact.episode.run_episode`, 1 ms lockstep on
-:class:`SimulatedPanda`), feeds the recorded embedded-sensor signals sample by sample to a
-:class:`ContactDetector` (the classifier does not act on the robot, so this equals running it in
-the loop), scores against the simulator's ground truth and reports, for the scenario's main
-event: ``detected`` (bool), ``detection_delay`` [s] (None if missed), ``label`` (the classifier's,
-None if missed), ``truth`` (collision | cooperation), plus the per-step detector cost and every
-transition. YAML blocks: ``episode`` (kind, trajectory, start, duration, and for cooperations
-``operator: {profile, body, purpose, profiles_file}``), ``params`` (:class:`ContactParameters`),
-``impedance``, ``plant``, ``task``, ``scene``.
+Each runs one episode (:func:`pandahrc.experiments.contact.episode.run_episode`) through the real
+nodes (``--via nodes``, the default) or the same stages on the direct closed loop (``--via
+direct``): the impedance controller following the reference, the contact classifier reading the
+robot's embedded sensors, the scripted person. The classifier's events in the loop are scored
+against the simulator's ground truth; for the scenario's main event the metrics are
+``detected`` (bool), ``detection_delay`` [s] (None if missed), ``label`` (the classifier's, None
+if missed), ``truth`` (collision | cooperation), plus the per-step classifier cost (wall clock,
+``step_time_*``) and every transition. YAML blocks: ``episode`` (kind, trajectory, start,
+duration, and for cooperations ``operator: {profile, body, purpose, profiles_file}``),
+``params`` (:class:`ContactParameters`), ``impedance``, ``plant``, ``task``, ``scene``.
 """
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
 
-from pandahrc.contact.detector import ContactDetector
-from pandahrc.contact.episode import EpisodeRecord, EpisodeSpec, EpisodeWorld, run_episode
-from pandahrc.contact.evaluation import LABELS, score_episode
 from pandahrc.contact.parameters import ContactParameters
-from pandahrc.contact.peg_in_hole import PegInHoleTask
 from pandahrc.contact.state_machine import AXES, ContactEvent
+from pandahrc.experiments.contact.episode import EpisodeRecord, EpisodeSpec, EpisodeWorld, run_episode
+from pandahrc.experiments.contact.evaluation import LABELS, score_episode
+from pandahrc.experiments.contact.peg_in_hole import PegInHoleTask
 from pandahrc.operator.profile import load_profiles
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
 
@@ -55,7 +54,11 @@ def _run(ctx: ScenarioContext, main: str) -> ScenarioOutcome:
     op = dict(ep.pop("operator", {}) or {})
     params = ContactParameters.from_mapping(ctx.get("params"))
     world = EpisodeWorld(
-        PegInHoleTask.from_mapping(ctx.get("task")), ctx.get("plant"), ctx.get("scene"), ctx.get("impedance")
+        PegInHoleTask.from_mapping(ctx.get("task")),
+        ctx.get("plant"),
+        ctx.get("scene"),
+        ctx.get("impedance"),
+        params,
     )
     profiles = load_profiles(op.get("profiles_file")) if op else None
     spec = EpisodeSpec(
@@ -68,17 +71,9 @@ def _run(ctx: ScenarioContext, main: str) -> ScenarioOutcome:
         purpose=op.get("purpose"),
         duration=float(ep.get("duration", 3.2)),
     )
-    record: EpisodeRecord = run_episode(world, spec, profiles)
-    det = ContactDetector(params)
-    events: list[ContactEvent] = []
-    times = []
-    for k in range(len(record.time_ns)):
-        t0 = time.perf_counter()
-        moment = None if record.moment is None else record.moment[k]
-        out = det.step(int(record.time_ns[k]), record.force[k], record.velocity[k], moment)
-        times.append(time.perf_counter() - t0)
-        if out.event is not None:
-            events.append(out.event)
+    record: EpisodeRecord = run_episode(world, spec, profiles, via=ctx.via, transport=ctx.transport)
+    events = record.events
+    times = record.step_times if record.step_times is not None and record.step_times.size else [0.0]
     score = score_episode(0, record, events, tail=params.N * params.h)
     scored = {e.truth.label: e for e in reversed(score.events)}  # first of each class wins
     metrics: dict[str, Any] = {}
@@ -114,7 +109,7 @@ def _run(ctx: ScenarioContext, main: str) -> ScenarioOutcome:
         episode=record.info,
         parameters=params.as_dict(),
     )
-    return ScenarioOutcome(metrics=metrics, sim_duration=len(record.time_ns) * params.h)
+    return ScenarioOutcome(metrics=metrics, sim_duration=len(record.time_ns) * params.h, digest=record.digest)
 
 
 def peg_collision(ctx: ScenarioContext) -> ScenarioOutcome:
@@ -130,3 +125,7 @@ def peg_cooperation(ctx: ScenarioContext) -> ScenarioOutcome:
 def coop_during_collision(ctx: ScenarioContext) -> ScenarioOutcome:
     """The peg is stuck on the box; an operator then helps (COLL -> COOP); main event: the cooperation."""
     return _run(ctx, "cooperation")
+
+
+for _scenario in (peg_collision, peg_cooperation, coop_during_collision):
+    _scenario.runs_via = True  # type: ignore[attr-defined]  # --via nodes (default) or direct

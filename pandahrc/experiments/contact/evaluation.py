@@ -1,6 +1,6 @@
 """Scoring the classifier against the simulator's ground truth (Paper II Sec. 4, Tables 1-2).
 
-Truth events (:func:`pandahrc.contact.episode.truth_events`): a collision starts when the robot
+Truth events (:func:`pandahrc.experiments.contact.episode.truth_events`): a collision starts when the robot
 touches the environment after more than 0.5 s without contact (re-contacts within 0.5 s, i.e.
 bounces and slides, belong to the same collision); a cooperation starts at the operator's grip
 onset. Collisions whose contact force never exceeds ``min_force`` within their first 0.3 s are
@@ -29,12 +29,12 @@ from typing import Any
 import numpy as np
 
 from pandahrc.contact.classifier import ContactLabel, ContactSnapshot
-from pandahrc.contact.episode import EpisodeRecord, TruthEvent
 from pandahrc.contact.evidence import history_capacity, take_snapshot
 from pandahrc.contact.history import RecordedSignals
 from pandahrc.contact.parameters import ContactParameters
 from pandahrc.contact.spectrum import SlidingDFT
 from pandahrc.contact.state_machine import ContactEvent, ContactState, ContactStateMachine
+from pandahrc.experiments.contact.episode import EpisodeRecord, TruthEvent
 
 LABELS = {ContactLabel.COLLISION: "collision", ContactLabel.COOPERATION: "cooperation"}
 CLASSES = ("collision", "cooperation")
