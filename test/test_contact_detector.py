@@ -188,7 +188,9 @@ def test_replay_equals_the_live_detector(episode, request):
 def test_peg_collision_scenario_reports_its_metrics():
     spec = load_scenario("contact_peg_collision")
     spec["episode"]["duration"] = 2.6
-    out = peg_collision(ScenarioContext(name="contact_peg_collision", spec=spec, seed=1, progress=False))
+    out = peg_collision(
+        ScenarioContext(name="contact_peg_collision", spec=spec, seed=1, progress=False, via="direct")
+    )
     m = out.metrics
     assert m["truth"] == "collision"
     assert m["detected"] is True and m["label"] == "collision"
@@ -213,7 +215,7 @@ def test_peg_collision_scenario_reports_its_metrics():
 def test_shipped_scenarios_label_their_events(name, function):
     """As shipped (robust mode, seed 0): the main event detected and labelled as its truth."""
     spec = load_scenario(name)
-    m = function(ScenarioContext(name=name, spec=spec, seed=0, progress=False)).metrics
+    m = function(ScenarioContext(name=name, spec=spec, seed=0, progress=False, via="direct")).metrics
     assert m["detected"] is True and m["label"] == m["truth"], m["events"]
     assert m["false_detections"] == 0
     first = m["events"][0]

@@ -191,6 +191,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     return summary
 
 
+def _fraction(value: float | None) -> str:
+    """A metric of the printout; ``n/a`` for a class the evaluation split has no event of."""
+    return "n/a" if value is None else f"{value:.3f}"
+
+
 def _print(summary: dict[str, Any]) -> None:
     for mode, m in summary["methods"].items():
         p = m["parameters"]
@@ -204,9 +209,9 @@ def _print(summary: dict[str, Any]) -> None:
             f"{m['tuning_free_motion_F_w_max']:.4f} N, noise margin {m['noise_margin']})"
         )
         print(
-            f"  accuracy {m['accuracy']:.3f}  specificity {m['specificity']:.3f}  sensitivity "
-            f"{m['sensitivity']:.3f}  detection rate {m['detection_rate']:.3f}  false detections "
-            f"{m['false_detections']}"
+            f"  accuracy {_fraction(m['accuracy'])}  specificity {_fraction(m['specificity'])}  "
+            f"sensitivity {_fraction(m['sensitivity'])}  detection rate {_fraction(m['detection_rate'])}  "
+            f"false detections {m['false_detections']}"
         )
         d, s = m["detection_delay_mean"], m["detection_delay_std"]
         print(
@@ -219,8 +224,8 @@ def _print(summary: dict[str, Any]) -> None:
             w = m["without_noise_margin"]
             print(
                 f"  without the noise margin: F_th={w['parameters']['F_th']}  "
-                f"accuracy {w['accuracy']:.3f}  "
-                f"specificity {w['specificity']:.3f}  sensitivity {w['sensitivity']:.3f}  false detections "
+                f"accuracy {_fraction(w['accuracy'])}  specificity {_fraction(w['specificity'])}  "
+                f"sensitivity {_fraction(w['sensitivity'])}  false detections "
                 f"{w['false_detections']}  delays {w['detection_delay_mean']}"
             )
     us = {k: summary[k] * 1e6 for k in ("step_time_median", "step_time_p99", "step_time_median_naive")}

@@ -26,7 +26,7 @@ from pandahrc.operator.profile import OperatorProfile
 from pandahrc.plant.sensing.profile import resolve_name
 from pandahrc.ros.yaml_values import load_yaml
 
-DEFAULT_SETUP = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "contact_peg_collision.yaml"
+DEFAULT_SETUP = Path(__file__).resolve().parents[3] / "config" / "scenarios" / "contact_peg_collision.yaml"
 DURATION = {"collision": 3.2, "coop_free": 3.5, "coop_collision": 5.0, "free": 3.0}
 _EVAL_PATTERN = ("collision", "coop_free", "coop_collision") * 3 + ("free",)
 _TRAJ = {

@@ -260,7 +260,10 @@ def run_episode(
     ref_times, ref_poses = _sampled_reference(reference, (n - 1) * DT_NS)
     tap = _ClassifierTap()
     hardware = world.hardware_values(q0, plant_seed)
-    nodes = [(IMPEDANCE, world.impedance), (CLASSIFIER, classifier_values(world.params))]
+    nodes: list[tuple[str, Mapping[str, Any]]] = [
+        (IMPEDANCE, world.impedance),
+        (CLASSIFIER, classifier_values(world.params)),
+    ]
     duration = (n - 1) * 1e-3
     if via == "direct":
         from pandahrc.experiments.closed_loop import run_closed_loop, scene_parameter
@@ -286,7 +289,7 @@ def run_episode(
 def _run_nodes(
     world: EpisodeWorld,
     hardware: dict[str, Any],
-    nodes: list[tuple[str, dict[str, Any]]],
+    nodes: list[tuple[str, Mapping[str, Any]]],
     duration: float,
     person: PegOperatorStage,
     tap: _ClassifierTap,
