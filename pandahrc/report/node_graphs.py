@@ -2,7 +2,8 @@
 
 ``python -m pandahrc.report.node_graphs doc/node_graphs.png`` draws the figure the README shows.
 The graphs are the chains the scenarios build (:func:`pandahrc.scenarios.chain.run_chain`, the
-stiction experiments' :func:`pandahrc.experiments.stiction.motion.run_motion`, the teaching
+stiction experiments' :func:`pandahrc.experiments.stiction.motion.run_motion`, the contact
+episodes' :func:`pandahrc.experiments.contact.episode.run_episode`, the teaching
 session's :func:`pandahrc.session.teach_session.chain_spec`); every topic name comes from
 :mod:`pandahrc.ros.topics` or the node that owns it.
 """
@@ -57,6 +58,23 @@ GRAPHS = (
         ),
     ),
     Graph(
+        "contact_* (Paper II)",
+        {
+            HW: (0.2, 0.5),
+            "cartesian_impedance_controller": (0.75, 0.85),
+            "contact_classifier": (0.75, 0.15),
+            "contact_episode_inputs": (0.75, 0.5),
+        },
+        (
+            (HW, "cartesian_impedance_controller", topics.JOINT_STATES),
+            ("cartesian_impedance_controller", HW, topics.TORQUE_COMMAND),
+            ("contact_episode_inputs", "cartesian_impedance_controller", "reference_trajectory (once)"),
+            (HW, "contact_classifier", f"{topics.JOINT_STATES}, external_wrench"),
+            (HW, "contact_episode_inputs", f"{topics.JOINT_STATES}, current_pose, gt contact_wrench"),
+            ("contact_episode_inputs", HW, topics.APPLIED_WRENCH),
+        ),
+    ),
+    Graph(
         "teach_session (all papers, make demo)",
         {
             HW: (0.12, 0.55),
@@ -90,7 +108,7 @@ def draw(path: Path) -> Path:
 
     from pandahrc.report.plotting import new_figure, save
 
-    fig = new_figure(18.0, 6.5)
+    fig = new_figure(6.0 * len(GRAPHS), 6.5)
     axes = fig.subplots(1, len(GRAPHS))
     for ax, graph in zip(axes, GRAPHS, strict=True):
         ax.set_axis_off()
