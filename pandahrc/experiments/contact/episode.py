@@ -165,6 +165,7 @@ class EpisodeWorld:
         self.impedance = impedance_values(impedance)
         self.params = (params or ContactParameters()).checked()
         self.model = RobotModel()
+        self.person_model = RobotModel()  # the person's view of the links it holds
         self.q_starts = [solve_ik(self.model, s) for s in task.starts]
         self._mj_model: Any = None
 
@@ -242,20 +243,23 @@ def run_episode(
     profiles: Mapping[str, OperatorProfile] | None = None,
     via: str = "direct",
     transport: str = "fast",
+    bag: str | None = None,
 ) -> EpisodeRecord:
     """Simulate ``spec``; deterministic for a given spec (all draws from ``spec.seed``), the same
-    ``via="direct"`` and ``via="nodes"``."""
+    ``via="direct"`` and ``via="nodes"``; ``bag``: with ``nodes``, record every topic there (MCAP)."""
     if spec.kind not in KINDS:
         raise ValueError(f"episode kind {spec.kind!r} not in {KINDS}")
     if via not in VIAS:
         raise ValueError(f"via must be nodes or direct, got {via!r}")
+    if bag is not None and via != "nodes":
+        raise ValueError("--via direct has no topics to record; run it --via nodes")
     rng = np.random.default_rng(spec.seed)
     task = world.task
     q0 = world.q_starts[spec.start % len(world.q_starts)]
     plant_seed = int(rng.integers(2**31))
     start = task.starts[spec.start % len(task.starts)]
     reference = make_trajectory(task, spec.trajectory, start, rng)
-    person = PegOperatorStage(_draw_person(world, spec, profiles, rng, reference))
+    person = PegOperatorStage(_draw_person(world, spec, profiles, rng, reference), world.person_model)
     n = int(round(spec.duration * 1000))  # states 0 .. n-1, each answered
     ref_times, ref_poses = _sampled_reference(reference, (n - 1) * DT_NS)
     tap = _ClassifierTap()
@@ -282,7 +286,9 @@ def run_episode(
         from pandahrc.experiments.contact.input_node import reference_path
 
         path = reference_path(ref_times, ref_poses)
-        series, digest, reflexes = _run_nodes(world, hardware, nodes, duration, person, tap, path, transport)
+        series, digest, reflexes = _run_nodes(
+            world, hardware, nodes, duration, person, tap, path, transport, bag
+        )
     return _record(spec, n, person, tap, series, digest, reflexes, reference, task)
 
 
@@ -295,6 +301,7 @@ def _run_nodes(
     tap: _ClassifierTap,
     reference: Any,
     transport: str,
+    bag: str | None,
 ) -> tuple[dict[str, Any], str, list[int]]:
     """The episode through the real nodes: the chain's probe series, digest and reflex stamps."""
     from pandahrc.experiments.contact.input_node import EpisodeInputNode
@@ -309,7 +316,7 @@ def _run_nodes(
         "hardware": {**hardware, "wait_for_applied_wrench": True},
         "nodes": [{"type": t, "parameters": {k: v for k, v in p.items() if v != []}} for t, p in nodes],
     }
-    ctx = ScenarioContext("contact_episode", spec, "lockstep", seed, None, False, None, transport)
+    ctx = ScenarioContext("contact_episode", spec, "lockstep", seed, bag, False, None, transport)
     got: dict[str, Any] = {}
 
     def extra_nodes() -> list[Any]:  # made once rclpy is up

@@ -25,6 +25,7 @@ from pandahrc.experiments.contact.evaluation import LABELS, score_episode
 from pandahrc.experiments.contact.peg_in_hole import PegInHoleTask
 from pandahrc.operator.profile import load_profiles
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
+from pandahrc.scenarios.loader import ScenarioError
 
 
 def _event_dict(e: ContactEvent) -> dict[str, Any]:
@@ -71,7 +72,12 @@ def _run(ctx: ScenarioContext, main: str) -> ScenarioOutcome:
         purpose=op.get("purpose"),
         duration=float(ep.get("duration", 3.2)),
     )
-    record: EpisodeRecord = run_episode(world, spec, profiles, via=ctx.via, transport=ctx.transport)
+    try:
+        record: EpisodeRecord = run_episode(
+            world, spec, profiles, via=ctx.via, transport=ctx.transport, bag=ctx.record
+        )
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
     events = record.events
     times = record.step_times if record.step_times is not None and record.step_times.size else [0.0]
     score = score_episode(0, record, events, tail=params.N * params.h)
