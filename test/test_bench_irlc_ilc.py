@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from pandahrc.bench.irlc_ilc import first_completion, run_figures, summarize
-from pandahrc.learning.tasks import TaskError, load_task
+from pandahrc.experiments.learning.tasks import TaskError, load_task
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "bags" / "demo_peg_in_hole"

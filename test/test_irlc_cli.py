@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from pandahrc.learning.demonstration import DEMO_TOPIC
+from pandahrc.learning.demonstration_bag import DEMO_TOPIC
 from pandahrc.learning.pose_bag import PoseBagWriter, read_poses
 
 REPO = Path(__file__).resolve().parents[1]

@@ -163,7 +163,7 @@ def test_teach_session_launch_file_carries_the_scenario_s_values():
     """teach_session.launch.yaml starts the chain the teach_session scenario composes, with its values."""
     import yaml
 
-    from pandahrc.learning.tasks import load_task
+    from pandahrc.experiments.learning.tasks import load_task
     from pandahrc.scenarios.loader import load_scenario
     from pandahrc.session.teach_session import chain_spec, session_scene
 

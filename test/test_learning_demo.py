@@ -7,15 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pandahrc.learning.demonstration import (
-    DEMO_TOPIC,
-    BagError,
-    DemonstrationError,
-    load_demonstration,
-    record_demonstration,
-)
+from pandahrc.experiments.learning.demonstration import record_demonstration
+from pandahrc.experiments.learning.tasks import load_task
+from pandahrc.learning.demonstration_bag import DEMO_TOPIC, BagError, DemonstrationError, load_demonstration
 from pandahrc.learning.pose_bag import PoseBagWriter, read_poses
-from pandahrc.learning.tasks import load_task
 from pandahrc.model.dynamics import RobotModel
 
 REPO = Path(__file__).resolve().parents[1]

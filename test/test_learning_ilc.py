@@ -142,7 +142,7 @@ def test_ilc_iterations_reduce_the_error_on_its_own_model() -> None:
 def test_realised_stiffness_is_what_the_impedance_law_exerts() -> None:
     from pandahrc.control.cartesian_impedance import CartesianImpedance, ImpedanceGains, ImpedanceInputs
     from pandahrc.control.orientation import quat_from_matrix
-    from pandahrc.learning.campaign import realised_stiffness
+    from pandahrc.experiments.learning.campaign import realised_stiffness
     from pandahrc.learning.pose_trajectory import rotation_exp
     from pandahrc.model.dynamics import RobotModel
 
@@ -163,7 +163,7 @@ def test_realised_stiffness_is_what_the_impedance_law_exerts() -> None:
 
 
 def test_task_ilc_model_sources_are_validated(tmp_path: Path) -> None:
-    from pandahrc.learning.tasks import TaskError, load_task
+    from pandahrc.experiments.learning.tasks import TaskError, load_task
 
     opts = load_task("peg_in_hole").ilc_options
     assert opts["models"] == {"translation": "fit", "rotation": "impedance"}

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from pandahrc.contact.campaign import load_setup
-from pandahrc.learning.tasks import load_task
+from pandahrc.experiments.learning.tasks import load_task
 from pandahrc.plant.sensing.profile import PROFILE_VARIABLE, profile_names, resolve_name
 from pandahrc.scenarios.loader import ScenarioError, list_scenarios, load_scenario
 from pandahrc.scenarios.runner import apply_sensing

@@ -3,7 +3,7 @@
 # The switch (a 20 mm cylinder held by the hand) goes into a housing slot with 1.5 mm clearance
 # per side (tighter than the peg's 2.5 mm) and latches only after its tabs overcome a detent: a
 # spring-like push-back that rises to 2.5 N over 3 mm of travel and drops to zero when the switch
-# clicks (plant-side fixture, pandahrc.learning.tasks.SnapFitFixture); it bottoms out 4 mm later.
+# clicks (plant-side fixture, pandahrc.experiments.learning.tasks.SnapFitFixture); it bottoms out 4 mm later.
 name: snap_fit
 description: switch into a housing slot (1.5 mm clearance), latching past a 2.5 N detent
 extends: peg_in_hole

@@ -35,7 +35,7 @@ from pandahrc.cli.argument_types import output_file, positive_float, positive_in
 from pandahrc.plant.sensing.profile import profile_names
 
 if TYPE_CHECKING:
-    from pandahrc.learning.tasks import Task
+    from pandahrc.experiments.learning.tasks import Task
 
 PAPER = {
     "irlc_first_completion": 2,
@@ -64,9 +64,9 @@ def run_campaign(
 
     Returns the per-iteration figures (lists over iterations) of this benchmark.
     """
-    from pandahrc.learning.campaign import LearningCampaign
-    from pandahrc.learning.demonstration import load_demonstration
-    from pandahrc.learning.tasks import load_task
+    from pandahrc.experiments.learning.campaign import LearningCampaign
+    from pandahrc.experiments.learning.tasks import load_task
+    from pandahrc.learning.demonstration_bag import load_demonstration
 
     task = load_task(task_name).with_sensing(sensing)
     if h_cutoff is not None:
@@ -276,8 +276,8 @@ def figure(runs: list[dict[str, Any]], clearance: float | None, path: Path) -> P
 
 def handler(args: argparse.Namespace) -> int:
     from pandahrc.cli.errors import CliError
-    from pandahrc.learning.demonstration import BagError, DemonstrationError
-    from pandahrc.learning.tasks import TaskError, load_task
+    from pandahrc.experiments.learning.tasks import TaskError, load_task
+    from pandahrc.learning.demonstration_bag import BagError, DemonstrationError
 
     try:
         task = load_task(args.task).with_sensing(args.sensing)
@@ -290,7 +290,7 @@ def handler(args: argparse.Namespace) -> int:
             )
         if len(set(args.h_cutoff)) != len(args.h_cutoff):
             raise CliError(f"--h-cutoff has repeated values: {args.h_cutoff}", 2)
-        from pandahrc.learning.demonstration import load_demonstration
+        from pandahrc.learning.demonstration_bag import load_demonstration
 
         load_demonstration(demo)  # refuse an unusable bag before any run
         cutoffs: list[float | None] = list(args.h_cutoff) or [None]

@@ -256,7 +256,7 @@ def processes(
 
 def suite(sim_time: float) -> dict[str, Any]:
     """The ``teach_session`` chain for ``sim_time`` s, plain and recording every topic."""
-    from pandahrc.learning.tasks import load_task
+    from pandahrc.experiments.learning.tasks import load_task
     from pandahrc.ros.transport import default_transport
     from pandahrc.scenarios.chain import run_chain
     from pandahrc.scenarios.context import ScenarioContext

@@ -34,8 +34,8 @@ REFERENCE_TOPIC = "/cartesian_impedance_controller/equilibrium_pose"
 
 
 def _errors() -> tuple[type[BaseException], ...]:
-    from pandahrc.learning.demonstration import BagError, DemonstrationError
-    from pandahrc.learning.tasks import TaskError
+    from pandahrc.experiments.learning.tasks import TaskError
+    from pandahrc.learning.demonstration_bag import BagError, DemonstrationError
 
     return (BagError, DemonstrationError, TaskError)
 
@@ -54,7 +54,7 @@ def _write_json_atomic(path: Path, data: dict[str, Any]) -> None:
 
 
 def _record_iteration(folder: Path, rec: Any, reference: Any, every: int) -> None:
-    from pandahrc.learning.demonstration import DEMO_TOPIC
+    from pandahrc.learning.demonstration_bag import DEMO_TOPIC
     from pandahrc.learning.pose_bag import PoseBagWriter
 
     t0_ns = int(round(reference.t0 * 1e9))
@@ -91,8 +91,8 @@ def _prerequisite_reference(task: Any, demo: Any, seed: int, progress: bool) -> 
     """Run the task named by ``initial_reference`` and return the reference of its last iteration."""
     from tqdm import tqdm
 
-    from pandahrc.learning.campaign import LearningCampaign
-    from pandahrc.learning.tasks import load_task
+    from pandahrc.experiments.learning.campaign import LearningCampaign
+    from pandahrc.experiments.learning.tasks import load_task
 
     spec = task.spec.get("initial_reference") or {}
     base = load_task(str(spec["task"]), dof=task.dof).with_sensing(task.sensing)
@@ -140,9 +140,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from pandahrc.learning.campaign import LearningCampaign
-    from pandahrc.learning.demonstration import load_demonstration
-    from pandahrc.learning.tasks import load_task
+    from pandahrc.experiments.learning.campaign import LearningCampaign
+    from pandahrc.experiments.learning.tasks import load_task
+    from pandahrc.learning.demonstration_bag import load_demonstration
 
     out = Path(args.out)
     _check_out_dir(out)
@@ -240,8 +240,8 @@ def cmd_record_demo(args: argparse.Namespace) -> int:
     """``irlc record-demo``: one simulated kinesthetic demonstration into a bag folder."""
     from tqdm import tqdm
 
-    from pandahrc.learning.demonstration import record_demonstration
-    from pandahrc.learning.tasks import load_task
+    from pandahrc.experiments.learning.demonstration import record_demonstration
+    from pandahrc.experiments.learning.tasks import load_task
 
     try:
         out = Path(args.output)

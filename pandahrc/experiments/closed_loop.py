@@ -69,7 +69,9 @@ class OperatorLink(StageLink):
 
     def step(self, state: RobotState, plant: SimulatedPanda, bus: dict[str, Any]) -> None:
         if self.with_pose:
-            inputs: Any = StateWithPose(state.time_ns, state.q, state.dq, state.ee_position)
+            inputs: Any = StateWithPose(
+                state.time_ns, state.q, state.dq, state.ee_position, state.ee_quaternion
+            )
         else:
             inputs = JointStateInput(state.time_ns, state.q, state.dq)
         out = self.stage.step(inputs)
@@ -216,11 +218,14 @@ def run_closed_loop(
     prepare: Callable[[dict[str, Any]], None] | None = None,
     inputs: list[Any] | None = None,
     series: tuple[str, ...] = PROBE_SERIES,
+    observe: Callable[[RobotState], bool] | None = None,
 ) -> tuple[Trace, DirectHardware]:
     """Run ``duration`` s of lockstep cycles of the plant and the ``nodes``' stages;
     ``prepare(stages_by_node_type)`` is called once they exist (an experiment's tap); ``inputs``
     are an experiment's own stages answering every state with an applied wrench (a scripted
-    person), after the nodes' stages; ``series`` the topics the trace keeps (:data:`ROWS`)."""
+    person), after the nodes' stages; ``series`` the topics the trace keeps (:data:`ROWS`);
+    ``observe(state)`` sees every state the plant steps to (an experiment's ground-truth
+    evaluation) and ends the run at that state by returning True."""
     from pandahrc.nodes.hardware_node import plant_config_from
 
     stages: list[StageLink] = []
@@ -265,6 +270,8 @@ def run_closed_loop(
         trace.record(state)
         if bar is not None and trace.cycles % 250 == 0:
             bar.update(round(state.time_ns * 1e-9, 3) - bar.n)
+        if observe is not None and observe(state):
+            break
     for link in stages:  # the nodes answer the last state too (the hardware then stops)
         link.step(state, plant, bus)
     if bar is not None:

@@ -32,12 +32,13 @@ CLASSIFIER_STATE = "/contact_classifier/state"
 
 
 class StateWithPose(NamedTuple):
-    """What an experiment's input reads of a state: joints and the measured EE position."""
+    """What an experiment's input reads of a state: joints and the measured EE pose."""
 
     stamp_ns: int
     q: np.ndarray  # (7,) rad
     dq: np.ndarray  # (7,) rad/s
     ee_position: np.ndarray  # (3,) m, base frame (the hardware's current_pose)
+    ee_quaternion: np.ndarray | None = None  # (4,) [x, y, z, w], base frame (the same message)
 
 
 class WrenchInputNode(Node):
@@ -64,7 +65,7 @@ class WrenchInputNode(Node):
                 raise RuntimeError(
                     f"no EE pose for the state at {msg.stamp_ns} ns (the hardware sends it first)"
                 )
-            inputs = StateWithPose(msg.stamp_ns, msg.position, msg.velocity, pose.position)
+            inputs = StateWithPose(msg.stamp_ns, msg.position, msg.velocity, pose.position, pose.quaternion)
             self._last = self.stage.step(inputs)
         if self._last.classifier_state is not None:
             self.pub_label.publish(int(self._last.classifier_state))

@@ -5,10 +5,12 @@
 - :mod:`~pandahrc.learning.convergence`: Theorem 3.1's conditions (18)-(20) along a trajectory
   and the model form of dV (Eq. 24), with :mod:`~pandahrc.learning.cartesian_dynamics` (Eqs. 3-4);
 - :mod:`~pandahrc.learning.linear_ilc`: the linear ILC baseline (Eqs. 35-38);
-- :mod:`~pandahrc.learning.tasks`: peg-in-hole / snap-fit tasks from ``config/tasks/*.yaml``;
-- :mod:`~pandahrc.learning.demonstration`: simulated kinesthetic demonstrations into bags;
-- :mod:`~pandahrc.learning.execution` and :mod:`~pandahrc.learning.campaign`: iterations on
-  :class:`~pandahrc.plant.simulated_panda.SimulatedPanda` (``pandahrc irlc run``).
+- :mod:`~pandahrc.learning.pose_trajectory`, :mod:`~pandahrc.learning.pose_bag` and
+  :mod:`~pandahrc.learning.demonstration_bag`: time-indexed poses, their bags and a
+  demonstration bag as the reference ``xi_R``.
+
+The experiments (tasks, demonstrations, executions, campaigns) are in
+:mod:`pandahrc.experiments.learning`.
 """
 
 from pandahrc.learning.irlc import (

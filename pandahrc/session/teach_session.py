@@ -15,12 +15,13 @@ task (``task.name``, 7 DOF), a camera on the table and the operator's head:
   aims and inserts the peg and lets go.
 
 The EE poses from the cooperation label to the release are the demonstration; IRLC (Paper III,
-:class:`pandahrc.learning.campaign.LearningCampaign`) then executes and updates it offline on
-the same plant and law cores (one execution per iteration, from the configuration where the
-person took over), until the peg is inserted. With an output folder (``--output DIR``) the run
-writes ``DIR/bag`` (every topic, MCAP), ``DIR/report/*.png``, ``DIR/summary.json`` and
-``DIR/teach_session.mp4`` (``.gif`` without imageio-ffmpeg; MuJoCo off-screen, the meshed robot;
-a missing GL backend is reported in the summary with the package to install, not as a traceback).
+:class:`pandahrc.experiments.learning.campaign.LearningCampaign`) then executes and updates it on
+the direct closed loop with the impedance controller's stage (one execution per iteration, from
+the configuration where the person took over), until the peg is inserted. With an output
+folder (``--output DIR``) the run writes ``DIR/bag`` (every topic, MCAP), ``DIR/report/*.png``,
+``DIR/summary.json`` and ``DIR/teach_session.mp4`` (``.gif`` without imageio-ffmpeg; MuJoCo
+off-screen, the meshed robot; a missing GL backend is reported in the summary with the package
+to install, not as a traceback).
 """
 
 from __future__ import annotations
@@ -34,9 +35,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from pandahrc.learning.campaign import LearningCampaign
+from pandahrc.experiments.learning.campaign import LearningCampaign
+from pandahrc.experiments.learning.tasks import Task, load_task
 from pandahrc.learning.pose_trajectory import PoseTrajectory
-from pandahrc.learning.tasks import Task, load_task
 from pandahrc.ros import topics
 from pandahrc.safety.capsules import RobotCapsules
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome

@@ -3,7 +3,7 @@
 A task file ``config/tasks/<name>.yaml`` holds the plant and scene (MuJoCo geometry: the box
 with the hole as world-fixed boxes, the peg as a ``tool`` cylinder in the hand), the impedance
 and learning parameters, the ILC filter cut-offs, the completion geometry and the
-demonstration plan (see :mod:`pandahrc.learning.demonstration`).
+demonstration plan (see :mod:`pandahrc.experiments.learning.demonstration`).
 
 Completion is judged from the simulator (ground truth, evaluation only; no controller reads it):
 
@@ -113,8 +113,12 @@ class HoleGeometry:
 
     def tip(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
         """Peg tip position and the hand z axis (insertion direction)."""
-        z = matrix_from_quat(state.ee_quaternion)[:, 2]
-        return state.ee_position + self.tip_offset * z, z
+        return self.tip_at(state.ee_position, state.ee_quaternion)
+
+    def tip_at(self, ee_position: np.ndarray, ee_quaternion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The same at an EE pose (position, quaternion [x, y, z, w])."""
+        z = matrix_from_quat(ee_quaternion)[:, 2]
+        return ee_position + self.tip_offset * z, z
 
 
 @dataclass
@@ -239,18 +243,25 @@ class SnapFitFixture(PegInHoleFixture):
 
     def after_step(self, state: RobotState) -> Wrench | None:
         super().after_step(state)
-        depth, lateral, tip, z = self.depth_and_lateral(state)
+        return self.detent(state.time, state.ee_position, state.ee_quaternion)
+
+    def detent(self, time: float, ee_position: np.ndarray, ee_quaternion: np.ndarray) -> Wrench | None:
+        """The click (latched once the tabs are ``click_travel`` past engagement) and the
+        push-back on the hand at EE pose ``(ee_position, ee_quaternion)``; None without one."""
+        tip, z = self.hole.tip_at(ee_position, ee_quaternion)
+        depth = float(self.hole.top - tip[2])
+        lateral = float(np.linalg.norm(tip[:2] - self.hole.center))
         if (
             self.latch_time is None
             and lateral <= self.latch.capture_radius
             and depth - self.latch.engage_depth >= self.latch.click_travel
         ):
-            self.latch_time = state.time  # click
+            self.latch_time = time  # click
         f = self.detent_force(depth, lateral)
         if f == 0.0:
             return None
         force = -f * z  # against the insertion direction (z_hand points into the slot)
-        hand_origin = state.ee_position - HAND_TO_TCP * z
+        hand_origin = ee_position - HAND_TO_TCP * z
         return Wrench(force, cross3(tip - hand_origin, force))
 
     def result(self) -> TaskResult:
@@ -334,10 +345,28 @@ class Task:
         return scene
 
     def plant_config(self, seed: int) -> PlantConfig:
+        """The simulated robot the hardware node builds from :meth:`hardware_values`."""
+        from pandahrc.experiments.closed_loop import checked_values
+        from pandahrc.nodes.hardware_node import plant_config_from
+
+        return plant_config_from(checked_values("hardware_node", self.hardware_values(seed)))
+
+    def hardware_values(self, seed: int) -> dict[str, Any]:
+        """The ``hardware_node`` parameters of this task's plant (lockstep, seeded ``seed``): the
+        plant block's keys are the node's parameters of the same name."""
+        from pandahrc.experiments.closed_loop import scene_parameter
+
         plant = dict(self.spec.get("plant") or {})
-        plant["seed"] = int(seed)
-        plant["sensing"] = self.sensing
-        return PlantConfig.from_mapping(plant, scene=self.scene_spec())
+        unknown = sorted(set(plant) - set(HARDWARE_PLANT_KEYS))
+        if unknown:
+            raise TaskError(
+                f"task {self.name!r}: plant {', '.join(unknown)} not among the hardware node's "
+                f"parameters {', '.join(HARDWARE_PLANT_KEYS)}"
+            )
+        values: dict[str, Any] = {key: _parameter_value(value) for key, value in plant.items()}
+        values.update(seed=int(seed), sensing=self.sensing, clock_mode="lockstep")
+        values["scene"] = scene_parameter(self.scene_spec())
+        return values
 
     def impedance_gains(self) -> ImpedanceGains:
         imp = self.spec.get("impedance") or {}
@@ -393,6 +422,26 @@ class Task:
     def demonstration_task(self) -> str:
         """Which task's demonstration this task replays (itself unless ``demonstration.from``)."""
         return str(self.demonstration.get("from", self.name))
+
+
+HARDWARE_PLANT_KEYS = (
+    "q0",
+    "sensing",
+    "torque_noise_std",
+    "friction_model_scale",
+    "observer_gain",
+    "observer_cutoff_hz",
+    "torque_thresholds_upper",
+    "force_thresholds_upper",
+)
+"""The ``plant`` block's keys a task may set (the hardware node's parameters of those names)."""
+
+
+def _parameter_value(value: Any) -> Any:
+    """A YAML value as a ROS parameter value (numbers in a list as floats)."""
+    if isinstance(value, (list, tuple)):
+        return [float(v) for v in value]
+    return value
 
 
 def _merged(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:

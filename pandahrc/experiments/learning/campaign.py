@@ -5,6 +5,8 @@ reference is given (``peg_in_hole_stiffer`` starts from the last reference of ``
 After each execution the per-iteration figures of :class:`IterationReport` are computed and the
 reference is updated for the next one. Iteration ``i`` runs on a plant seeded ``seed + i``, so
 stiction draws differ between iterations (as on a real robot) but are the same for both methods.
+Each execution runs ``via`` the nodes or the direct closed loop (the same result; the direct
+loop is the default, it needs no DDS).
 """
 
 from __future__ import annotations
@@ -17,8 +19,9 @@ from typing import Any
 import numpy as np
 
 from pandahrc.control.orientation import orientation_error
+from pandahrc.experiments.learning.execution import ExecutionRecord, execute_reference
+from pandahrc.experiments.learning.tasks import Task
 from pandahrc.learning.convergence import conditions_along, performance_change_model
-from pandahrc.learning.execution import ExecutionRecord, execute_reference
 from pandahrc.learning.irlc import IterationSignals, error_signal, irlc_update, performance_index, zeta_signal
 from pandahrc.learning.linear_ilc import (
     IlcFilters,
@@ -30,7 +33,6 @@ from pandahrc.learning.linear_ilc import (
     variance_accounted_for,
 )
 from pandahrc.learning.pose_trajectory import PoseTrajectory, rotation_exp
-from pandahrc.learning.tasks import Task
 from pandahrc.model.dynamics import RobotModel
 
 METHODS = ("irlc", "ilc")
@@ -94,6 +96,7 @@ class LearningCampaign:
         seed: int = 0,
         initial_reference: PoseTrajectory | None = None,
         stride: int = 10,
+        via: str = "direct",
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {method!r}")
@@ -102,6 +105,7 @@ class LearningCampaign:
         self.method = method
         self.seed = int(seed)
         self.stride = int(stride)
+        self.via = via
         self.gains = task.irlc_gains()
         self.model = RobotModel()
         xi_R = demonstration.xi
@@ -135,7 +139,7 @@ class LearningCampaign:
         t_wall = time.perf_counter()
         executed_reference = self.reference
         rec = execute_reference(
-            self.task, executed_reference, self.seed + i, self.stride, self.model, on_progress
+            self.task, executed_reference, self.seed + i, self.stride, self.model, on_progress, self.via
         )
         if self._first is None:
             self._first = rec
