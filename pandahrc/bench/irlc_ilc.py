@@ -17,7 +17,9 @@ IRLC, per ILC configuration: on how many seeds the ILC first completes later tha
 ratio ILC / IRLC of |dF| at the completing iterations (the paper's 21.2 / 4.4 = 4.8; the
 project's target >= 3). The paper's figures are in the JSON next to the measured ones.
 
-Every run is independent; ``--jobs`` runs them in that many processes.
+Every run is independent; ``--jobs`` runs them in that many processes. Each execution runs
+``cartesian_impedance_controller`` on the direct closed loop (``--via direct``, default) or the
+real nodes (``--via nodes``, one chain at a time); the JSON says which.
 """
 
 from __future__ import annotations
@@ -59,8 +61,10 @@ def run_campaign(
     h_cutoff: float | None = None,
     duration: float | None = None,
     sensing: str | None = None,
+    via: str = "direct",
 ) -> dict[str, Any]:
-    """``iterations`` executions of one method from ``demo`` on plants seeded ``seed + i``.
+    """``iterations`` executions of one method from ``demo`` on plants seeded ``seed + i``,
+    ``via`` the nodes or the direct closed loop.
 
     Returns the per-iteration figures (lists over iterations) of this benchmark.
     """
@@ -75,7 +79,7 @@ def run_campaign(
     if duration is not None:
         trajectory = trajectory.first(duration)
     t0 = time.perf_counter()
-    camp = LearningCampaign(task, trajectory, method, seed=seed)
+    camp = LearningCampaign(task, trajectory, method, seed=seed, via=via)
     reports = camp.run(iterations, stop_when_completed=False)
     return {
         "method": method,
@@ -89,6 +93,7 @@ def run_campaign(
         "V": [r.V for r in reports],
         "dF_mean": [r.dF_mean for r in reports],
         "dF_max": [r.dF_max for r in reports],
+        "digest": [r.digest for r in reports],
         "ilc_model": camp.ilc_criterion.get("translation") if camp.ilc_criterion else None,
         "wall_time": time.perf_counter() - t0,
     }
@@ -193,6 +198,7 @@ def campaign(
     jobs: int = 1,
     progress: bool = True,
     sensing: str | None = None,
+    via: str = "direct",
 ) -> list[dict[str, Any]]:
     """Every (method, seed) run; IRLC once per seed, the ILC once per seed and cut-off."""
     work = [
@@ -205,6 +211,7 @@ def campaign(
             "h_cutoff": f,
             "duration": duration,
             "sensing": sensing,
+            "via": via,
         }
         for s in seeds
         for m, f in [("irlc", None), *(("ilc", f) for f in h_cutoffs)]
@@ -288,6 +295,11 @@ def handler(args: argparse.Namespace) -> int:
                 "this benchmark compares the methods from the demonstration (use pandahrc irlc run)",
                 2,
             )
+        if args.via == "nodes" and args.jobs > 1:
+            raise CliError(
+                "--via nodes runs one node chain at a time (their topics share the DDS domain): use --jobs 1",
+                2,
+            )
         if len(set(args.h_cutoff)) != len(args.h_cutoff):
             raise CliError(f"--h-cutoff has repeated values: {args.h_cutoff}", 2)
         from pandahrc.learning.demonstration_bag import load_demonstration
@@ -309,6 +321,7 @@ def handler(args: argparse.Namespace) -> int:
             args.jobs,
             progress=not args.no_progress,
             sensing=task.sensing,
+            via=args.via,
         )
     except (BagError, DemonstrationError, TaskError) as exc:
         raise CliError(str(exc), 2) from None
@@ -319,6 +332,7 @@ def handler(args: argparse.Namespace) -> int:
         "benchmark": "irlc-ilc",
         "task": task.name,
         "sensing": task.sensing,
+        "via": args.via,
         "demonstration": str(demo),
         "machine": info,
         "seeds": args.seeds,
@@ -386,6 +400,13 @@ def register(bench_subparsers: Any) -> None:
         "--duration", type=positive_float, help="use only the first S seconds of the demonstration"
     )
     p.add_argument("--jobs", type=positive_int, default=2, help="processes running campaigns (default 2)")
+    p.add_argument(
+        "--via",
+        choices=("direct", "nodes"),
+        default="direct",
+        help="the impedance controller on the direct closed loop (direct, default) or the real "
+        "nodes composed over DDS (nodes, with --jobs 1); same seed, same digest",
+    )
     p.add_argument(
         "--sensing",
         choices=profile_names(),

@@ -1,15 +1,18 @@
 """``pandahrc irlc run|record-demo``: iterative reference learning (Paper III) on the simulated Panda.
 
 ``pandahrc irlc record-demo --task peg_in_hole -o bags/demo_peg_in_hole [--seed 0]`` records a
-kinesthetic demonstration (EE pose on ``/franka_robot_state_broadcaster/current_pose``).
+kinesthetic demonstration (EE pose on ``/franka_robot_state_broadcaster/current_pose``), on the
+direct closed loop or ``--via nodes``.
 
 ``pandahrc irlc run --demo BAG --task peg_in_hole [--method irlc|ilc] [--iterations N] [--seed S]
---out DIR`` replays the demonstration as the impedance reference (iteration 0), updates the
-reference after each execution (IRLC Eq. 13 or linear ILC Eq. 35) and runs the next, offline on
-:class:`SimulatedPanda` with the same cores the nodes use. Each iteration is recorded to its
-own bag ``DIR/iteration_NN`` (EE pose and the executed reference, ``/cartesian_impedance_controller/
-equilibrium_pose``); ``DIR/summary.json`` is written once, atomically, at the end. It stops after
-the first completed iteration unless ``--continue``.
+[--via direct|nodes] --out DIR`` replays the demonstration as the impedance reference (iteration
+0), updates the reference after each execution (IRLC Eq. 13 or linear ILC Eq. 35) and runs the
+next: ``cartesian_impedance_controller`` following the reference on the direct closed loop
+(``direct``, default) or the real nodes composed over loopback DDS (``nodes``); the same seed
+gives the same joint-state stream (each iteration's ``digest`` in the summary). Each iteration
+is recorded to its own bag ``DIR/iteration_NN`` (EE pose and the executed reference,
+``/cartesian_impedance_controller/equilibrium_pose``); ``DIR/summary.json`` is written once,
+atomically, at the end. It stops after the first completed iteration unless ``--continue``.
 
 Failures (a demo bag without the pose topic, a truncated bag, an unknown task, an output folder
 in use) are one line on stderr and exit code 2; nothing in ``DIR`` then looks like a finished run.
@@ -30,6 +33,7 @@ from pandahrc.cli.errors import CliError
 from pandahrc.plant.sensing.profile import profile_names
 
 EXIT_BAD_INPUT = 2
+VIA = ("direct", "nodes")
 REFERENCE_TOPIC = "/cartesian_impedance_controller/equilibrium_pose"
 
 
@@ -87,7 +91,9 @@ def _load_reference_bag(path: str, demo: Any) -> Any:
     return demo.with_values(xi)
 
 
-def _prerequisite_reference(task: Any, demo: Any, seed: int, progress: bool) -> tuple[Any, dict[str, Any]]:
+def _prerequisite_reference(
+    task: Any, demo: Any, seed: int, progress: bool, via: str
+) -> tuple[Any, dict[str, Any]]:
     """Run the task named by ``initial_reference`` and return the reference of its last iteration."""
     from tqdm import tqdm
 
@@ -97,7 +103,7 @@ def _prerequisite_reference(task: Any, demo: Any, seed: int, progress: bool) -> 
     spec = task.spec.get("initial_reference") or {}
     base = load_task(str(spec["task"]), dof=task.dof).with_sensing(task.sensing)
     n = int(spec.get("iterations", 7))
-    camp = LearningCampaign(base, demo, str(spec.get("method", "irlc")), seed=seed)
+    camp = LearningCampaign(base, demo, str(spec.get("method", "irlc")), seed=seed, via=via)
     bar = tqdm(total=n, desc=f"{base.name} (initial reference)", unit="it", disable=not progress)
     for _ in range(n):
         report, _ = camp.step()
@@ -163,8 +169,8 @@ def _run(args: argparse.Namespace) -> int:
         initial = _load_reference_bag(args.initial_reference, demo)
         initial_info = {"bag": str(args.initial_reference)}
     elif task.initial_reference_task:
-        initial, initial_info = _prerequisite_reference(task, demo, args.seed, progress)
-    camp = LearningCampaign(task, demo, args.method, seed=args.seed, initial_reference=initial)
+        initial, initial_info = _prerequisite_reference(task, demo, args.seed, progress, args.via)
+    camp = LearningCampaign(task, demo, args.method, seed=args.seed, initial_reference=initial, via=args.via)
     out.mkdir(parents=True, exist_ok=True)
     n_samples = len(demo)
     bar = tqdm(
@@ -206,6 +212,7 @@ def _run(args: argparse.Namespace) -> int:
         "task": task.name,
         "kind": task.kind,
         "method": args.method,
+        "via": args.via,
         "dof": task.dof,
         "seed": args.seed,
         "sensing": task.sensing,
@@ -264,14 +271,15 @@ def cmd_record_demo(args: argparse.Namespace) -> int:
             bar.n = t
             bar.refresh()
 
-        summary = record_demonstration(task, out, seed=args.seed, on_progress=tick)
+        summary = record_demonstration(task, out, seed=args.seed, on_progress=tick, via=args.via)
         bar.close()
     except _errors() as exc:
         raise CliError(str(exc), EXIT_BAD_INPUT) from None
     print(
         f"{summary.path}: {summary.duration:.2f} s, {summary.messages} poses, "
         f"{summary.corrections} corrections, "
-        f"{summary.size_bytes / 1024:.0f} KiB; {summary.detail}"
+        f"{summary.size_bytes / 1024:.0f} KiB; {summary.detail} (via {summary.via}, digest "
+        f"{summary.digest[:12]})"
     )
     return 0
 
@@ -316,11 +324,19 @@ def register(subparsers: Any) -> None:
         "--duration", type=float, default=None, help="use only the first S seconds of the demonstration"
     )
     sp.add_argument("--record-every", type=int, default=4, help="ms between recorded poses in iteration bags")
+    sp.add_argument(
+        "--via",
+        choices=VIA,
+        default="direct",
+        help="the impedance controller on the direct closed loop (direct, default) or the real "
+        "nodes composed over DDS (nodes); same seed, same digest",
+    )
     sp.add_argument("--no-progress", action="store_true", help="no progress bar")
     sp.set_defaults(func=cmd_run)
     sp = sub.add_parser("record-demo", help="record a simulated kinesthetic demonstration")
     sp.add_argument("--task", required=True)
     sp.add_argument("-o", "--output", required=True, help="bag folder (must not exist or be empty)")
     sp.add_argument("--seed", type=int, default=0)
+    sp.add_argument("--via", choices=VIA, default="direct", help="direct closed loop or the real nodes")
     sp.add_argument("--no-progress", action="store_true")
     sp.set_defaults(func=cmd_record_demo)

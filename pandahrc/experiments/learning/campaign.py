@@ -20,6 +20,7 @@ import numpy as np
 
 from pandahrc.control.orientation import orientation_error
 from pandahrc.experiments.learning.execution import ExecutionRecord, execute_reference
+from pandahrc.experiments.learning.loop import VIA
 from pandahrc.experiments.learning.tasks import Task
 from pandahrc.learning.convergence import conditions_along, performance_change_model
 from pandahrc.learning.irlc import IterationSignals, error_signal, irlc_update, performance_index, zeta_signal
@@ -80,6 +81,7 @@ class IterationReport:
     detail: str  # the evaluator's one-line verdict
     wall_time: float  # s of wall clock for this iteration (execution + evaluation + update)
     sim_time: float  # s simulated
+    digest: str  # sha256 of the execution's joint-state stream (the same via nodes and direct)
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -100,6 +102,8 @@ class LearningCampaign:
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        if via not in VIA:
+            raise ValueError(f"via must be nodes or direct, got {via!r}")
         self.task = task
         self.demo = demonstration
         self.method = method
@@ -194,6 +198,7 @@ class LearningCampaign:
             detail=res.detail,
             wall_time=time.perf_counter() - t_wall,
             sim_time=executed_reference.duration,
+            digest=rec.digest,
         )
         self.reports.append(report)
         self._prev = (rec, zeta, e)
