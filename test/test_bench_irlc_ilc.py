@@ -132,6 +132,9 @@ def test_short_campaign_writes_json_and_figure(tmp_path: Path) -> None:
     result = json.loads(out.read_text())
     assert set(result["configs"]) == {"irlc", "ilc f_H=1 Hz", "ilc f_H=3 Hz"}
     assert len(result["runs"]) == 3 and result["paper"]["ilc_first_completion"] == 14
+    assert result["via"] == "direct"
+    # one plant seed, one demonstration: iteration 0 (the demonstration itself) is the same run
+    assert len({run["digest"][0] for run in result["runs"]}) == 1
     for run in result["runs"]:
         assert len(run["tracking_error"]) == 2
         assert run["tracking_error"][1] < 0.7 * run["tracking_error"][0], run["method"]
@@ -152,6 +155,7 @@ def test_short_campaign_writes_json_and_figure(tmp_path: Path) -> None:
         (["--demo", "/nonexistent/bag"], "bag"),
         (["--task", "no_such_task"], "no task"),
         (["--iterations", "0"], "integer >= 1"),
+        (["--via", "nodes", "--jobs", "2"], "use --jobs 1"),
     ],
 )
 def test_bad_input_is_refused_in_one_line(args, message):

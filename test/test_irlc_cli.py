@@ -32,7 +32,6 @@ def _cli(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]
     env = dict(os.environ)
     env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    env["ROS_DOMAIN_ID"] = "83"
     return subprocess.run(
         [sys.executable, "-m", "pandahrc.cli.main", "irlc", *args],
         capture_output=True,
@@ -75,6 +74,7 @@ def test_short_run_writes_bags_and_summary(tmp_path: Path) -> None:
     assert its[1]["tracking_error"] < its[0]["tracking_error"]
     assert its[1]["dF_max"] >= its[1]["dF_mean"] > 0
     assert summary["method"] == "irlc" and summary["dof"] == 6 and summary["completed_at"] is None
+    assert summary["via"] == "direct" and len({r["digest"] for r in its}) == 2
     for i in (0, 1):
         bag = out / f"iteration_{i:02d}"
         pose = read_poses(bag, DEMO_TOPIC)
@@ -85,9 +85,15 @@ def test_short_run_writes_bags_and_summary(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_short_ilc_run_reports_its_identified_models(tmp_path: Path) -> None:
+    from pandahrc.experiments.learning.execution import execute_reference
+    from pandahrc.experiments.learning.tasks import load_task
+    from pandahrc.learning.demonstration_bag import load_demonstration
+
     out = tmp_path / "ilc"
     res = _cli(
         "run",
+        "--via",
+        "nodes",
         "--demo",
         str(DEMO),
         "--task",
@@ -107,7 +113,11 @@ def test_short_ilc_run_reports_its_identified_models(tmp_path: Path) -> None:
     assert res.returncode == 0, res.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["method"] == "ilc" and summary["completed_iterations"] == []
+    assert summary["via"] == "nodes"
     its = summary["iterations"]
+    # iteration 0 executes the demonstration itself: the direct closed loop gives the same stream
+    direct = execute_reference(load_task("peg_in_hole"), load_demonstration(DEMO).first(2.5), 4)
+    assert its[0]["digest"] == direct.digest
     assert its[1]["tracking_error"] < its[0]["tracking_error"]
     assert its[1]["dF_reference_max"] >= its[1]["dF_reference_mean"] > 0
     assert its[0]["dF_reference_mean"] == 0.0
