@@ -120,7 +120,7 @@ def run_impedance(
     (the hardware waits for it); ``reference`` the controller's reference from ``t = 0``."""
     if via not in VIA:
         raise ValueError(f"via must be nodes or direct, got {via!r}")
-    values = {key: value for key, value in controller.items()}
+    values = dict(controller)
     hardware = task.hardware_values(seed)
     path = reference_path(reference) if reference is not None else None
     keep = (topics.JOINT_STATES, topics.CURRENT_POSE)
