@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from pandahrc.experiments.safety.head import run_head
+from pandahrc.experiments.safety.settings import barrier_parameters, tank_parameters
 
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
@@ -16,7 +18,6 @@ from pandahrc.safety.parameters import NullspaceFilterParameters
 from pandahrc.safety.posture import MidRangePosture
 from pandahrc.safety.qp_solver import WarmStartedQP
 from pandahrc.safety.reference import ReferenceNullspaceFilter
-from pandahrc.safety.scenarios import _barrier_params, _tank_params, run_head
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import load_scenario
 
@@ -103,8 +104,8 @@ def test_filter_matches_the_reference_on_the_head_trace(head_runs):
     returns z = 0 (the tank row, also satisfied by z = 0 there, cannot change that)."""
     p = head_runs["spec"]["params"]
     params = NullspaceFilterParameters(
-        barrier=_barrier_params(p),
-        tank=_tank_params(p),
+        barrier=barrier_parameters(p),
+        tank=tank_parameters(p),
         nullspace_stiffness=float(p["nullspace_stiffness"]),
         nullspace_damping=float(p["nullspace_damping"]),
         beta=float(p["beta"]),
