@@ -14,6 +14,7 @@ VERB_MODULES = (
     "pandahrc.cli.run",
     "pandahrc.cli.param",
     "pandahrc.cli.topic",
+    "pandahrc.cli.service",
     "pandahrc.cli.scenario",
     "pandahrc.cli.bench",
     "pandahrc.cli.bag",

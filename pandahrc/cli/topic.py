@@ -1,4 +1,10 @@
-"""``pandahrc topic list|echo|hz``."""
+"""``pandahrc topic list|echo|hz|pub``.
+
+``pub TOPIC TYPE VALUES`` publishes a message built from YAML, as ``ros2 topic pub`` does: once
+(``--once``, after a subscriber has matched or ``--wait`` has passed), ``--times N`` at ``--rate``,
+or at ``--rate`` until Ctrl-C. The type, the YAML and every field are checked before any DDS
+traffic; non-finite floats are refused unless ``--allow-nonfinite``.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +15,7 @@ from typing import Any
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from pandahrc.cli.argument_types import non_negative_float, positive_float, positive_int
 from pandahrc.cli.errors import CliError
 from pandahrc.cli.ros_context import cli_node, message_class
 
@@ -84,6 +91,45 @@ def cmd_hz(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_pub(args: argparse.Namespace) -> int:
+    from rclpy.exceptions import NameValidationException
+
+    from pandahrc.cli.service import build
+
+    _cls, msg = build(args.type, "msg", args.values, args.allow_nonfinite)
+    times = 1 if args.once else args.times
+    with cli_node() as node:
+        try:
+            pub = node.create_publisher(type(msg), args.topic, QoSProfile(depth=10))
+        except NameValidationException as exc:
+            raise CliError(f"not a topic name: {args.topic!r} ({' '.join(str(exc).split())})") from None
+        end = time.monotonic() + args.wait
+        while pub.get_subscription_count() == 0 and time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        if pub.get_subscription_count():
+            # matched on this side; give the subscriber's side of the match a moment too
+            end = time.monotonic() + 0.3
+            while time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.05)
+        sent, period, next_at = 0, 1.0 / args.rate, time.monotonic()
+        while rclpy.ok() and (times is None or sent < times):
+            pub.publish(msg)
+            sent += 1
+            if not args.quiet:
+                print(f"publishing #{sent}")
+            next_at += period
+            while times is None or sent < times:
+                remaining = next_at - time.monotonic()
+                if remaining <= 0:
+                    break
+                rclpy.spin_once(node, timeout_sec=min(remaining, 0.05))
+        # let a reliable writer deliver the last samples before the node goes away
+        end = time.monotonic() + 0.2
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    return 0
+
+
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser("topic", help="list/echo/hz topics of the running graph")
     sub = p.add_subparsers(dest="topic_cmd", required=True)
@@ -102,3 +148,17 @@ def register(subparsers: Any) -> None:
     sp.add_argument("--window", type=float, default=3.0)
     sp.add_argument("--wait", type=float, default=3.0)
     sp.set_defaults(func=cmd_hz)
+    sp = sub.add_parser("pub")
+    sp.add_argument("topic")
+    sp.add_argument("type", help="e.g. std_msgs/msg/Float64MultiArray")
+    sp.add_argument("values", nargs="?", default="", help="the message as YAML, e.g. '{data: [1.0, 2.0]}'")
+    how = sp.add_mutually_exclusive_group()
+    how.add_argument("--once", action="store_true", help="publish one message and exit")
+    how.add_argument("--times", type=positive_int, default=None, help="publish N messages and exit")
+    sp.add_argument("--rate", type=positive_float, default=1.0, help="messages per second [Hz]")
+    sp.add_argument(
+        "--wait", type=non_negative_float, default=3.0, help="wait this long for a subscriber first [s]"
+    )
+    sp.add_argument("--allow-nonfinite", action="store_true", help="send NaN / inf in float fields")
+    sp.add_argument("-q", "--quiet", action="store_true")
+    sp.set_defaults(func=cmd_pub)
