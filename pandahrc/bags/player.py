@@ -196,6 +196,7 @@ class Player(Node):
             if not self.loop or bag0 is None:
                 break
         stats.wall_s = (time.perf_counter_ns() - wall0) * 1e-9
+        stats.damage = self.bag.damage  # reading can find a damaged chunk the summary did not show
         self._result = stats
         return stats
 

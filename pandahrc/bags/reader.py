@@ -301,7 +301,8 @@ class BagReader:
     # -- summary ---------------------------------------------------------------------------
     @property
     def damage(self) -> str | None:
-        """``None`` for intact files, else one line per damaged file joined by ``'; '``."""
+        """``None`` for intact files, else one line per damaged file joined by ``'; '`` (a damaged
+        chunk behind an intact summary is found while reading: ask again after iterating)."""
         notes = [f.damage for f in self.files if f.damage]
         return "; ".join(notes) if notes else None
 
@@ -376,9 +377,17 @@ class BagReader:
                 reader = make_reader(stream)
                 topic_names = sorted({ch.topic for ch in channels.values()})
                 found = reader.iter_messages(topics=topic_names, starting_at=start_ns, log_time_order=True)
-                for _, ch, m in found:
-                    yield RawMessage(
-                        ch.topic, types.get(ch.id, ""), m.log_time, m.publish_time, bytes(m.data)
+                try:
+                    for _, ch, m in found:
+                        yield RawMessage(
+                            ch.topic, types.get(ch.id, ""), m.log_time, m.publish_time, bytes(m.data)
+                        )
+                except Exception as exc:  # noqa: BLE001 - a chunk the summary points to is damaged
+                    # (bit rot, a bogus size in its header): keep what was read before it
+                    reason = " ".join(str(exc).split())[:200] or "unreadable"
+                    f.damage = (
+                        f"{f.path.name}: chunk damaged ({type(exc).__name__}: {reason}), "
+                        "messages after it not read"
                     )
             return
         yield from self._recovered_messages(f, channels, types, start_ns)

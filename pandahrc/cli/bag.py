@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from pandahrc.bags.errors import BagError
+from pandahrc.cli.argument_types import non_negative_float, positive_float
 from pandahrc.cli.errors import fail
 
 EXIT_DAMAGED = 1
@@ -129,16 +130,18 @@ def register(subparsers: Any) -> None:
     rec.add_argument("topics", nargs="*", metavar="TOPIC", help="topics to record")
     rec.add_argument("-a", "--all", action="store_true", help="record every (non-hidden) topic")
     rec.add_argument("-x", "--exclude", metavar="REGEX", help="skip topics matching this regular expression")
-    rec.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (wall time)")
+    rec.add_argument("--duration", type=positive_float, metavar="S", help="stop after S seconds (wall time)")
     rec.add_argument("--use-sim-time", action="store_true", help="log_time = latest /clock (simulated time)")
     rec.set_defaults(func=_guarded(run_record))
 
     ply = sub.add_parser("play", help="republish a bag with its recorded timing")
     ply.add_argument("path", metavar="PATH")
-    ply.add_argument("-r", "--rate", type=float, default=1.0, metavar="R", help="playback speed factor")
+    ply.add_argument(
+        "-r", "--rate", type=positive_float, default=1.0, metavar="R", help="playback speed factor"
+    )
     ply.add_argument(
         "--clock",
-        type=float,
+        type=positive_float,
         nargs="?",
         const=40.0,
         default=None,
@@ -149,11 +152,15 @@ def register(subparsers: Any) -> None:
     ply.add_argument("--remap", nargs="+", action="extend", metavar="FROM:=TO", help="rename topics")
     ply.add_argument("-l", "--loop", action="store_true", help="play again and again")
     ply.add_argument(
-        "--start-offset", type=float, default=0.0, metavar="S", help="start S seconds after the bag start"
+        "--start-offset",
+        type=non_negative_float,
+        default=0.0,
+        metavar="S",
+        help="start S seconds after the bag start",
     )
     ply.add_argument(
         "--wait-for-subscribers",
-        type=float,
+        type=non_negative_float,
         default=2.0,
         metavar="S",
         help="before playing, wait up to S seconds until every topic has a subscriber "

@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from pandahrc.cli.argument_types import positive_float
 from pandahrc.cli.errors import CliError
 
 DEFAULT_SCENE = "teach_cell"
@@ -92,7 +93,7 @@ def register(subparsers: Any) -> None:
         "interactive", help="push the simulated robot in MuJoCo's viewer (impedance + classifier + CBF)"
     )
     p.add_argument("scene", nargs="?", default=DEFAULT_SCENE, help="scene YAML file or name (teach_cell)")
-    p.add_argument("--speed", type=float, default=1.0, help="simulated time per wall time, 0.1-10")
+    p.add_argument("--speed", type=positive_float, default=1.0, help="simulated time per wall time, 0.1-10")
     p.add_argument("--no-viewer", action="store_true", help="the same nodes without a window")
-    p.add_argument("--duration", type=float, default=None, help="stop after this simulated time [s]")
+    p.add_argument("--duration", type=positive_float, default=None, help="stop after this simulated time [s]")
     p.set_defaults(func=cmd_interactive)

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from typing import NoReturn
 
+from pandahrc.bags.errors import BagError
 from pandahrc.cli.errors import CliError, fail
 from pandahrc.cli.verbs import register_modules
 
@@ -25,8 +27,16 @@ VERB_MODULES = (
 )
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line on stderr (exit code 2) like every other refusal;
+    ``-h`` still prints the usage. Sub-command parsers are made of this class too."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} ({self.prog} -h shows the usage)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pandahrc", description=__doc__)
+    parser = OneLineParser(prog="pandahrc", description=__doc__)
     register_modules(parser.add_subparsers(dest="verb", required=True), VERB_MODULES)
     return parser
 
@@ -41,6 +51,8 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except CliError as exc:
         return fail(str(exc), exc.code)
+    except BagError as exc:  # a bag that cannot be used as asked (e.g. a --record path that exists)
+        return fail(str(exc))
     except (ValueError, OSError) as exc:
         # a value or a file the library refused, with its reason (every validation raises
         # ValueError); the traceback is for developers

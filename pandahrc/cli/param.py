@@ -12,6 +12,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 
+from pandahrc.cli.argument_types import positive_float
 from pandahrc.cli.errors import CliError
 from pandahrc.cli.ros_context import cli_node
 from pandahrc.ros.parameters import as_declared
@@ -107,5 +108,5 @@ def register(subparsers: Any) -> None:
         sp.add_argument("node", help="node name, e.g. /cartesian_impedance_controller")
         for e in extra:
             sp.add_argument(e)
-        sp.add_argument("--timeout", type=float, default=5.0)
+        sp.add_argument("--timeout", type=positive_float, default=5.0, help="wait for the node [s]")
         sp.set_defaults(func=fn)

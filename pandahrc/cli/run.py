@@ -17,6 +17,8 @@ import subprocess
 import sys
 from typing import Any
 
+import yaml
+
 from pandahrc.cli.errors import CliError
 from pandahrc.nodes.launch_file import (
     LaunchFileError,
@@ -27,12 +29,60 @@ from pandahrc.nodes.launch_file import (
 )
 from pandahrc.nodes.registry import NODE_TYPES, node_class, node_main
 
+#: ROS arguments that take the next argument as their value
+_ROS_FLAGS_WITH_VALUE = {
+    "-r": "a remap FROM:=TO",
+    "--remap": "a remap FROM:=TO",
+    "-p": "a parameter NAME:=VALUE",
+    "--param": "a parameter NAME:=VALUE",
+    "--params-file": "a parameter file",
+    "-e": "an enclave",
+    "--enclave": "an enclave",
+    "--log-level": "a log level",
+    "--log-config-file": "a log configuration file",
+}
+
+
+def check_ros_arguments(ros_args: list[str]) -> None:
+    """What rcl would refuse with a traceback-shaped error, refused first in one line: a flag with
+    nothing after it, a remap or parameter without ``:=``, a parameter file that is missing or not
+    YAML."""
+    from pandahrc.ros.yaml_values import load_yaml
+
+    in_ros = False
+    for i, arg in enumerate(ros_args):
+        if arg in ("--ros-args", "--"):
+            in_ros = arg == "--ros-args"
+            continue
+        if not in_ros or arg not in _ROS_FLAGS_WITH_VALUE:
+            continue
+        value = ros_args[i + 1] if i + 1 < len(ros_args) else None
+        if value is None or value in ("--ros-args", "--"):
+            raise CliError(f"{arg} needs {_ROS_FLAGS_WITH_VALUE[arg]} after it")
+        if arg in ("-r", "--remap", "-p", "--param") and ":=" not in value:
+            raise CliError(f"{arg} takes {_ROS_FLAGS_WITH_VALUE[arg]}, got {value!r}")
+        if arg == "--params-file":
+            try:
+                with open(value, "rb") as f:
+                    load_yaml(f)
+            except OSError as exc:
+                raise CliError(f"parameter file {value!r}: {exc.strerror}") from None
+            except yaml.YAMLError as exc:
+                problem = getattr(exc, "problem", None) or type(exc).__name__
+                raise CliError(f"parameter file {value!r} is not YAML ({problem})") from None
+
 
 def cmd_run(args: argparse.Namespace) -> int:
     try:
         main = node_main(args.node)
     except KeyError as exc:
         raise CliError(str(exc.args[0])) from None
+    if args.ros_args and args.ros_args[0] != "--ros-args":
+        raise CliError(
+            f"{args.node} takes only ROS arguments, after --ros-args (got {args.ros_args[0]!r}), "
+            "e.g. pandahrc run hardware_node --ros-args -p clock_mode:=realtime"
+        )
+    check_ros_arguments(args.ros_args)
     main([sys.argv[0], *args.ros_args])
     return 0
 
@@ -84,7 +134,7 @@ def run_composed(plan: LaunchPlan, until_finished: bool = False) -> int:
     (with ``until_finished``, also once a node with ``finished`` (the hardware at ``max_sim_time``) is)."""
     import rclpy
 
-    from pandahrc.nodes.composition import spin_until_shutdown
+    from pandahrc.nodes.composition import rcl_error_text, spin_until_shutdown
     from pandahrc.nodes.process_settings import freeze_after_start_up, scheduling_from_environment
     from pandahrc.ros.environment import configure_dds_environment
 
@@ -99,6 +149,11 @@ def run_composed(plan: LaunchPlan, until_finished: bool = False) -> int:
         for n in plan.nodes:
             instances.append(node_class(n.executable)(cli_args=list(n.ros_args), use_global_arguments=False))
         freeze_after_start_up(settings)
+    except RuntimeError as exc:  # rcl refused the node's ROS arguments
+        for node in instances:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        raise CliError(rcl_error_text(exc)) from None
     except ValueError as exc:
         for node in instances:
             node.destroy_node()

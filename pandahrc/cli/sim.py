@@ -17,6 +17,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from std_srvs.srv import SetBool, Trigger
 
+from pandahrc.cli.argument_types import positive_float
 from pandahrc.cli.errors import CliError
 from pandahrc.cli.ros_context import cli_node
 from pandahrc.ros import topics
@@ -58,19 +59,21 @@ def _set_parameter(node: Any, name: str, value: Any, timeout: float) -> None:
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
+    if args.action == "step" and (args.value is None or args.value != int(args.value)):
+        raise CliError("step takes a whole number of cycles >= 1, e.g. pandahrc sim step 10")
+    if args.action == "speed" and args.value is None:
+        raise CliError("speed takes a factor, e.g. pandahrc sim speed 0.5")
+    if args.action in ("pause", "resume") and args.value is not None:
+        raise CliError(f"{args.action} takes no value")
     with cli_node() as node:
         if args.action in ("pause", "resume"):
             response = _call(
                 node, SetBool, topics.PAUSE, SetBool.Request(data=args.action == "pause"), args.timeout
             )
         elif args.action == "step":
-            if args.value is None or args.value < 1:
-                raise CliError("step takes a positive number of cycles, e.g. pandahrc sim step 10")
             _set_parameter(node, "step_count", int(args.value), args.timeout)
             response = _call(node, Trigger, topics.STEP, Trigger.Request(), args.timeout)
         else:
-            if args.value is None:
-                raise CliError("speed takes a factor, e.g. pandahrc sim speed 0.5")
             _set_parameter(node, "speed_factor", float(args.value), args.timeout)
             print(f"speed_factor {float(args.value):g}")
             return 0
@@ -83,6 +86,6 @@ def cmd_sim(args: argparse.Namespace) -> int:
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser("sim", help="pause / resume / step / speed of the realtime hardware node")
     p.add_argument("action", choices=("pause", "resume", "step", "speed"))
-    p.add_argument("value", nargs="?", type=float, help="step: cycles; speed: factor (0.1-10)")
-    p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the node [s]")
+    p.add_argument("value", nargs="?", type=positive_float, help="step: cycles; speed: factor (0.1-10)")
+    p.add_argument("--timeout", type=positive_float, default=10.0, help="seconds to wait for the node [s]")
     p.set_defaults(func=cmd_sim)

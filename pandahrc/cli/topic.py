@@ -15,7 +15,7 @@ from typing import Any
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from pandahrc.cli.argument_types import non_negative_float, positive_float, positive_int
+from pandahrc.cli.argument_types import non_negative_float, non_negative_int, positive_float, positive_int
 from pandahrc.cli.errors import CliError
 from pandahrc.cli.ros_context import cli_node, message_class
 
@@ -135,18 +135,18 @@ def register(subparsers: Any) -> None:
     sub = p.add_subparsers(dest="topic_cmd", required=True)
     sp = sub.add_parser("list")
     sp.add_argument("-t", "--show-types", action="store_true")
-    sp.add_argument("--wait", type=float, default=2.0, help="discovery time [s] (loopback: 0-3 s)")
+    sp.add_argument("--wait", type=positive_float, default=2.0, help="discovery time [s] (loopback: 0-3 s)")
     sp.set_defaults(func=cmd_list)
     sp = sub.add_parser("echo")
     sp.add_argument("topic")
-    sp.add_argument("--count", type=int, default=0, help="stop after N messages (0: never)")
-    sp.add_argument("--timeout", type=float, default=0.0, help="stop after S seconds (0: never)")
-    sp.add_argument("--wait", type=float, default=3.0)
+    sp.add_argument("--count", type=non_negative_int, default=0, help="stop after N messages (0: never)")
+    sp.add_argument("--timeout", type=non_negative_float, default=0.0, help="stop after S seconds (0: never)")
+    sp.add_argument("--wait", type=positive_float, default=3.0, help="wait for the topic [s]")
     sp.set_defaults(func=cmd_echo)
     sp = sub.add_parser("hz")
     sp.add_argument("topic")
-    sp.add_argument("--window", type=float, default=3.0)
-    sp.add_argument("--wait", type=float, default=3.0)
+    sp.add_argument("--window", type=positive_float, default=3.0, help="measure for S seconds")
+    sp.add_argument("--wait", type=positive_float, default=3.0, help="wait for the topic [s]")
     sp.set_defaults(func=cmd_hz)
     sp = sub.add_parser("pub")
     sp.add_argument("topic")

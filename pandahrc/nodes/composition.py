@@ -9,6 +9,7 @@ latency differs between layouts. SIGINT/SIGTERM end the spin cleanly and every n
 from __future__ import annotations
 
 import gc
+import re
 import signal
 import sys
 import time
@@ -145,6 +146,13 @@ def spin_until_shutdown(nodes: Sequence[Node], until: Callable[[], bool] | None 
         executor.shutdown()
 
 
+def rcl_error_text(exc: BaseException) -> str:
+    """rcl's error as one line, without its C source locations (``, at /path/file.c:123``)."""
+    text = " ".join(str(exc).split())
+    text = re.sub(r",? at [^ ,]+\.c:\d+", "", text)
+    return f"ROS arguments refused: {text.removeprefix('failed to initialize rcl: ')}"
+
+
 def run_single(factory: NodeFactory, args: Sequence[str] | None = None) -> None:
     """Console-script entry: ``<node> [--ros-args ...]``."""
     configure_dds_environment()
@@ -154,7 +162,11 @@ def run_single(factory: NodeFactory, args: Sequence[str] | None = None) -> None:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
-    rclpy.init(args=argv)
+    try:
+        rclpy.init(args=argv)
+    except RuntimeError as exc:  # rcl's RCLError: the ROS arguments (a rule, a params file) are bad
+        print(f"error: {rcl_error_text(exc)}", file=sys.stderr)
+        raise SystemExit(2) from None
     try:
         node = factory()
         freeze_after_start_up(settings)

@@ -175,4 +175,5 @@ def load(path: str | Path, decode: Iterable[str]) -> BagData:
             a.add(t, deserialize_message(raw.data, classes[raw.topic]))
     data.arrivals = {k: np.asarray(v) for k, v in arrivals.items()}
     data.series = {k: a.series() for k, a in acc.items()}
+    data.damage = bag.damage  # reading can find a damaged chunk the summary did not show
     return data
