@@ -19,6 +19,7 @@ BENCH_MODULES = (
     "pandahrc.bench.irlc_ilc",
     "pandahrc.bench.bag_play",
     "pandahrc.bench.sensing",
+    "pandahrc.bench.soak",
 )
 
 

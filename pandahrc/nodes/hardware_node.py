@@ -761,6 +761,8 @@ class HardwareNode(Node):
             "current_errors": ",".join(sorted(self.plant.current_errors)),
             "last_motion_errors": ",".join(sorted(self.plant.last_motion_errors)),
             "rejected_commands": str(self.rejected),
+            "cycles": str(self.cycles),  # stepped cycles, and those with a fresh command (soak bench)
+            "fresh_cycles": str(self.fresh_cycles),
             "time": f"{s.time_ns // 1_000_000_000}.{s.time_ns % 1_000_000_000:09d}",
             "clock_mode": self.clock_mode,
             "paused": str(self.paused).lower(),

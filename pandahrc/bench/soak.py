@@ -1,0 +1,685 @@
+"""``pandahrc bench soak --minutes M --json FILE``: the realtime chain under faults, for M minutes.
+
+Runs the realtime hardware node, the Cartesian impedance controller, the contact classifier, the
+CBF safety filter (between the controller and the hardware, with the launch file's obstacle) and
+a bag recorder as separate ``pandahrc run`` / ``pandahrc bag record`` processes. This process
+watches ``/hardware/status`` (robot mode, stepped and fresh-command cycles, refused commands),
+publishes a counter the recorder records, samples every process's resident memory (RSS) once
+a second, and injects one fault after another, cycling through:
+
+- ``controller_kill``: SIGKILL of the controller; the watchdog must latch a reflex, the controller
+  is started again and ``/hardware/error_recovery`` called until the robot moves again;
+- ``bad_commands``: a burst of 10 torque commands with NaN and 10 of the wrong length on
+  ``/hardware/torque_command``; every one must be refused (counted) and none may cause a reflex;
+- ``parameter_storm``: 60 parameter sets at once to the controller, the classifier and the filter,
+  valid ones (each node's own value again) and harmful ones (1e12 stiffness, NaN, a 100000-sample
+  window) that must be refused; afterwards every value is what it was;
+- ``recorder_kill``: SIGKILL of the recorder; its bag is read back up to the damage and every
+  counter message between the first and the last one in it must be there; a new recorder starts.
+
+A fault is *recovered* when the robot moves again without a reflex that was not injected (and,
+per kind, the check above holds). Reported (JSON): ``rss_growth_mb`` (summed over the processes,
+from the end of each one's warm-up to the end), ``faults_injected``, ``faults_recovered``,
+``unexpected_reflexes``, ``success_rate_outside_faults`` (fresh-command cycles over stepped
+cycles, after warm-up, outside every fault's window), ``bag_messages_lost``, ``time_to_recover_s``
+per fault kind, ``commands_refused`` and the machine (``pandahrc.bench.machine``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pandahrc.bench.machine import machine_info
+from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float
+
+COUNTER_TOPIC = "/soak/counter"
+COUNTER_HZ = 200.0
+OBSTACLE = "[0.55, 0.25, 0.35, 0.05]"  # the sphere of launch/cbf_safety_filter.launch.yaml
+NOMINAL_K = "[250.0, 250.0, 250.0, 10.0, 10.0, 10.0]"  # the filter's nominal gains are the controller's
+FAULT_KINDS = ("controller_kill", "bad_commands", "parameter_storm", "recorder_kill")
+WINDOW_BEFORE_S, WINDOW_AFTER_S = 0.2, 1.0  # a fault's window around injection .. recovery
+RECOVER_TIMEOUT_S = 120.0
+BURST_GAP_S = 0.025  # between bad commands: the command topic keeps the last 10 (STATE_QOS)
+
+
+def _ros_run(node: str, *params: str) -> list[str]:
+    args = [sys.executable, "-m", "pandahrc.cli.main", "run", node, "--ros-args"]
+    for p in params:
+        args += ["-p", p]
+    return args
+
+
+def process_commands(speed_factor: float = 1.0) -> dict[str, list[str]]:
+    """The command line of each node process of the soak (``speed_factor``: the hardware's
+    simulated time per wall time; 1 is the real robot's wall-clock 1 kHz)."""
+    return {
+        "hardware": _ros_run("hardware_node", "clock_mode:=realtime", f"speed_factor:={speed_factor}"),
+        "controller": [
+            *_ros_run(
+                "cartesian_impedance_controller", f"stiffness:={NOMINAL_K}", "nullspace_stiffness:=10.0"
+            ),
+            "-r",
+            "/hardware/torque_command:=/cbf_safety_filter/nominal_torque",
+        ],
+        "classifier": _ros_run("contact_classifier"),
+        "filter": _ros_run(
+            "cbf_safety_filter",
+            "dof:=7",
+            f"stiffness:={NOMINAL_K}",
+            "nullspace_stiffness:=10.0",
+            f"sphere_obstacles:={OBSTACLE}",
+        ),
+    }
+
+
+def rss_mb(pid: int) -> float | None:
+    """Resident set size of ``pid`` [MB] from /proc (None once it is gone)."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+@dataclass
+class Proc:
+    """One child process and its memory samples ``(monotonic time, MB)`` since it started."""
+
+    role: str
+    command: list[str]
+    log: Path
+    popen: subprocess.Popen[bytes] | None = None
+    started: float = 0.0
+    incarnation: int = 0
+    samples: list[tuple[float, float]] = field(default_factory=list)
+    growth_before: float = 0.0  # growth of earlier incarnations (after their warm-up) [MB]
+
+    def start(self, warmup_s: float, soak_start: float = math.inf) -> None:
+        if self.popen is not None:
+            self.growth_before += self.growth(warmup_s, soak_start)
+        self.incarnation += 1
+        with open(self.log, "ab") as out:
+            out.write(f"--- start {self.incarnation} ---\n".encode())
+            out.flush()
+            self.popen = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT)
+        self.started = time.monotonic()
+        self.samples = []
+
+    def sample(self) -> None:
+        if self.popen is not None and self.popen.poll() is None:
+            mb = rss_mb(self.popen.pid)
+            if mb is not None:
+                self.samples.append((time.monotonic(), mb))
+
+    def growth(self, warmup_s: float, soak_start: float) -> float:
+        """RSS growth of this incarnation from the end of its warm-up (``warmup_s`` after it started
+        and after ``soak_start``, when the robot first moved) to its last sample [MB]."""
+        after = [mb for t, mb in self.samples if t >= max(self.started, soak_start) + warmup_s]
+        return after[-1] - after[0] if len(after) >= 2 else 0.0
+
+    def kill(self) -> None:
+        if self.popen is not None and self.popen.poll() is None:
+            self.popen.send_signal(signal.SIGKILL)
+            self.popen.wait(timeout=10)
+
+    def stop(self) -> None:
+        if self.popen is None or self.popen.poll() is not None:
+            return
+        self.popen.send_signal(signal.SIGINT)
+        try:
+            self.popen.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            self.popen.kill()
+            self.popen.wait(timeout=10)
+
+
+class Monitor:
+    """This process's ROS side: status, the counter, recovery and parameter clients, bad commands."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticStatus
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.parameter_client import AsyncParameterClient
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Int64
+        from std_srvs.srv import Trigger
+
+        from pandahrc.ros import topics
+
+        self.node = rclpy.create_node(f"pandahrc_soak_{os.getpid()}")
+        self.lock = threading.Lock()
+        self.mode = ""
+        self.errors = ""
+        self.rejected = 0
+        self.status_count = 0
+        self.samples: list[tuple[float, int, int]] = []  # (time, cycles, fresh cycles), 10 Hz
+        self.reflexes: list[dict[str, Any]] = []
+        self.published = 0
+        self.node.create_subscription(DiagnosticStatus, topics.HARDWARE_STATUS, self._on_status, 100)
+        counter_qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.counter_pub = self.node.create_publisher(Int64, COUNTER_TOPIC, counter_qos)
+        self._counter_msg = Int64()
+        self.node.create_timer(1.0 / COUNTER_HZ, self._publish_counter)
+        self.command_pub = self.node.create_publisher(JointState, topics.TORQUE_COMMAND, 10)
+        self.recovery = self.node.create_client(Trigger, topics.ERROR_RECOVERY)
+        self.trigger_request = Trigger.Request
+        self.params = {
+            name: AsyncParameterClient(self.node, name)
+            for name in ("/cartesian_impedance_controller", "/contact_classifier", "/cbf_safety_filter")
+        }
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def _on_status(self, msg: Any) -> None:
+        values = {kv.key: kv.value for kv in msg.values}
+        now = time.monotonic()
+        with self.lock:
+            mode = values.get("robot_mode", "")
+            if mode == "reflex" and self.mode != "reflex":
+                self.reflexes.append({"t": now, "errors": values.get("current_errors", "")})
+            self.mode, self.errors = mode, values.get("current_errors", "")
+            self.rejected = int(values.get("rejected_commands", "0"))
+            self.status_count += 1
+            if "cycles" in values and self.status_count % 10 == 0:
+                self.samples.append((now, int(values["cycles"]), int(values["fresh_cycles"])))
+
+    def _publish_counter(self) -> None:
+        self._counter_msg.data = self.published
+        self.counter_pub.publish(self._counter_msg)
+        self.published += 1
+
+    def state(self) -> tuple[str, int, int]:
+        with self.lock:
+            return self.mode, self.rejected, len(self.reflexes)
+
+    def wait(self, condition: Callable[[], bool], timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if condition():
+                return True
+            time.sleep(0.01)
+        return condition()
+
+    def result(self, future: Any, timeout: float) -> Any:
+        return future.result() if self.wait(future.done, timeout) else None
+
+    def recover(self) -> bool:
+        """One ``/hardware/error_recovery`` call; True when the hardware cleared its errors."""
+        if not self.recovery.wait_for_service(timeout_sec=5.0):
+            return False
+        response = self.result(self.recovery.call_async(self.trigger_request()), 10.0)
+        return bool(response is not None and response.success)
+
+    def bad_command(self, effort: list[float]) -> None:
+        from sensor_msgs.msg import JointState
+
+        self.command_pub.publish(JointState(effort=effort))
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+
+
+class Soak:
+    """The processes, the monitor and the fault schedule of one soak run."""
+
+    def __init__(
+        self, duration_s: float, warmup_s: float, fault_period_s: float, workdir: Path, speed_factor: float
+    ) -> None:
+        self.duration_s, self.warmup_s, self.fault_period_s = duration_s, warmup_s, fault_period_s
+        self.workdir, self.speed_factor = workdir, speed_factor
+        commands = process_commands(speed_factor)
+        self.procs = {
+            role: Proc(role, command, workdir / f"{role}.log") for role, command in commands.items()
+        }
+        self.recorder_bags: list[Path] = []
+        self.procs["recorder"] = Proc("recorder", [], workdir / "recorder.log")
+        self.faults: list[dict[str, Any]] = []
+        self.monitor: Monitor | None = None
+        self.t0 = 0.0
+
+    # -- processes ------------------------------------------------------------------------------
+    def _start_recorder(self) -> Path:
+        bag = self.workdir / f"bag_{len(self.recorder_bags)}"
+        rec = self.procs["recorder"]
+        rec.command = [
+            sys.executable,
+            "-m",
+            "pandahrc.cli.main",
+            "bag",
+            "record",
+            "-o",
+            str(bag),
+            COUNTER_TOPIC,
+        ]
+        rec.start(self.warmup_s, self.t0)
+        self.recorder_bags.append(bag)
+        return bag
+
+    def start(self) -> None:
+        import rclpy
+
+        rclpy.init(args=[])
+        self.monitor = Monitor()
+        for role in ("controller", "classifier", "filter"):
+            self.procs[role].start(self.warmup_s)
+        time.sleep(2.0)  # the controller first, so the hardware's first state is answered
+        self.procs["hardware"].start(self.warmup_s)
+        self._start_recorder()
+        self.t0 = time.monotonic()
+
+    def stop(self) -> None:
+        import rclpy
+
+        for proc in self.procs.values():
+            proc.stop()
+        if self.monitor is not None:
+            self.monitor.close()
+        rclpy.try_shutdown()
+
+    def sample(self) -> None:
+        for proc in self.procs.values():
+            proc.sample()
+
+    def exited(self) -> list[str]:
+        return [r for r, p in self.procs.items() if p.popen is not None and p.popen.poll() is not None]
+
+    # -- waiting ------------------------------------------------------------------------------------
+    def idle(self, seconds: float, tick: Callable[[], None]) -> None:
+        """Sample memory and tick the progress bar for ``seconds``."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.sample()
+            tick()
+            self._recover_unexpected()
+            time.sleep(min(1.0, max(0.0, end - time.monotonic())))
+
+    def wait_moving(self, timeout: float, recover: bool) -> float | None:
+        """Until the robot moves (calling error recovery while it is in a reflex, with ``recover``);
+        the time it was seen moving, or None."""
+        assert self.monitor is not None
+        end = time.monotonic() + timeout
+        last_call = 0.0
+        while time.monotonic() < end:
+            mode = self.monitor.state()[0]
+            if mode == "move":
+                return time.monotonic()
+            if mode == "reflex" and recover and time.monotonic() - last_call > 1.0:
+                last_call = time.monotonic()
+                self.monitor.recover()
+            self.sample()
+            time.sleep(0.01)
+        return None
+
+    # -- faults -----------------------------------------------------------------------------------
+    def controller_kill(self) -> dict[str, Any]:
+        assert self.monitor is not None
+        m = self.monitor
+        reflexes_before = m.state()[2]
+        t0 = time.monotonic()
+        self.procs["controller"].kill()
+        detected = m.wait(lambda: m.state()[2] > reflexes_before, 10.0)
+        latch_s = (m.reflexes[-1]["t"] - t0) if detected else None
+        errors = m.reflexes[-1]["errors"] if detected else ""
+        self.procs["controller"].start(self.warmup_s, self.t0)
+        moving = self.wait_moving(RECOVER_TIMEOUT_S, recover=True)
+        return {
+            "detected": detected,
+            "latch_s": latch_s,
+            "errors": errors,
+            "recovered": bool(detected and moving is not None and "communication_constraints" in errors),
+            "t_end": moving,
+            "time_to_recover_s": (moving - t0) if moving is not None else None,
+            "expected_reflexes": m.state()[2] - reflexes_before,
+        }
+
+    def bad_commands(self) -> dict[str, Any]:
+        assert self.monitor is not None
+        m = self.monitor
+        _mode, rejected_before, reflexes_before = m.state()
+        t0 = time.monotonic()
+        for i in range(20):
+            m.bad_command([math.nan] * 7 if i % 2 == 0 else [0.0] * 6)
+            time.sleep(BURST_GAP_S)
+        refused = m.wait(lambda: m.state()[1] >= rejected_before + 20, 10.0)
+        t_seen = time.monotonic()
+        time.sleep(0.5)  # a reflex would follow within the watchdog's cycles
+        mode, rejected, reflexes = m.state()
+        return {
+            "detected": refused,
+            "refused": rejected - rejected_before,
+            "recovered": bool(refused and reflexes == reflexes_before and mode == "move"),
+            "t_end": t_seen,
+            "time_to_recover_s": t_seen - t0 if refused else None,
+        }
+
+    def parameter_storm(self) -> dict[str, Any]:
+        from rclpy.parameter import Parameter
+
+        assert self.monitor is not None
+        m = self.monitor
+        reflexes_before = m.state()[2]
+        names = {
+            "/cartesian_impedance_controller": "translational_stiffness",
+            "/contact_classifier": "gamma",
+            "/cbf_safety_filter": "stiffness",
+        }
+        harmful = {
+            "/cartesian_impedance_controller": [
+                Parameter("translational_stiffness", value=1e12),
+                Parameter("translational_stiffness", value=math.nan),
+                Parameter("q_nullspace", value=[1e12] * 7),
+            ],
+            "/contact_classifier": [Parameter("N", value=100000), Parameter("gamma", value=math.nan)],
+            "/cbf_safety_filter": [Parameter("stiffness", value=[1e12] * 6)],
+        }
+        t0 = time.monotonic()
+        before: dict[str, Any] = {}
+        for node, name in names.items():
+            reply = m.result(m.params[node].get_parameters([name]), 10.0)
+            if reply is None or not reply.values:
+                return {"detected": False, "recovered": False, "t_end": None, "why": f"{node} did not answer"}
+            from rclpy.parameter import parameter_value_to_python
+
+            before[node] = parameter_value_to_python(reply.values[0])
+        futures: list[tuple[bool, Any]] = []
+        for round_ in range(10):
+            for node, name in names.items():
+                futures.append((True, m.params[node].set_parameters([Parameter(name, value=before[node])])))
+            bad = [p for ps in harmful.values() for p in ps]
+            node_of = {id(p): n for n, ps in harmful.items() for p in ps}
+            p = bad[round_ % len(bad)]
+            futures.append((False, m.params[node_of[id(p)]].set_parameters([p])))
+        answers = [(ok, m.result(f, 30.0)) for ok, f in futures]
+        answered = all(a is not None for _ok, a in answers)
+        as_expected = answered and all(
+            a.results[0].successful == ok for ok, a in answers if a is not None and a.results
+        )
+        unchanged = True
+        for node, name in names.items():
+            reply = m.result(m.params[node].get_parameters([name]), 10.0)
+            from rclpy.parameter import parameter_value_to_python
+
+            value = parameter_value_to_python(reply.values[0]) if reply is not None else None
+            unchanged &= value is not None and list(_flat(value)) == list(_flat(before[node]))
+        t_done = time.monotonic()
+        mode, _rejected, reflexes = m.state()
+        return {
+            "detected": answered,
+            "requests": len(futures),
+            "harmful_refused": sum(
+                1 for ok, a in answers if not ok and a is not None and not a.results[0].successful
+            ),
+            "harmful_sent": sum(1 for ok, _a in answers if not ok),
+            "recovered": bool(as_expected and unchanged and reflexes == reflexes_before and mode == "move"),
+            "t_end": t_done,
+            "time_to_recover_s": t_done - t0,
+        }
+
+    def recorder_kill(self) -> dict[str, Any]:
+        from pandahrc.bags.errors import BagError
+        from pandahrc.bags.reader import BagReader
+
+        assert self.monitor is not None
+        m = self.monitor
+        reflexes_before = m.state()[2]
+        bag = self.recorder_bags[-1]
+        t0 = time.monotonic()
+        published = m.published
+        self.procs["recorder"].kill()
+        values: list[int] = []
+        readable = True
+        try:
+            from rclpy.serialization import deserialize_message
+            from std_msgs.msg import Int64
+
+            for raw in BagReader(bag).messages():
+                values.append(int(deserialize_message(raw.data, Int64).data))
+        except BagError:
+            readable = False
+        lost = (max(values) - min(values) + 1 - len(set(values))) if values else None
+        new_bag = self._start_recorder()
+        recording = m.wait(lambda: _bag_messages(new_bag) > 0, 60.0)
+        t_done = time.monotonic()
+        mode, _rejected, reflexes = m.state()
+        return {
+            "detected": readable and bool(values),
+            "messages_in_bag": len(values),
+            "published_before_kill": published,
+            "lost": lost,
+            "recovered": bool(
+                readable and lost == 0 and recording and reflexes == reflexes_before and mode == "move"
+            ),
+            "t_end": t_done,
+            "time_to_recover_s": t_done - t0 if recording else None,
+        }
+
+    # -- the run ------------------------------------------------------------------------------------
+    def run(self, progress: bool) -> dict[str, Any]:
+        assert self.monitor is not None
+        bar = _bar(self.duration_s, progress)
+        done = {"s": 0}
+
+        def tick() -> None:
+            elapsed = int(min(self.duration_s, time.monotonic() - self.t0))
+            if bar is not None and elapsed > done["s"]:
+                bar.update(elapsed - done["s"])
+                done["s"] = elapsed
+                recovered = sum(f["recovered"] for f in self.faults)
+                bar.set_postfix_str(f"faults {recovered}/{len(self.faults)}")
+
+        started = self.wait_moving(180.0, recover=True)  # a reflex before this is unexpected too
+        if started is None:
+            raise RuntimeError(f"the robot never moved: see the logs in {self.workdir}")
+        self.t0 = started
+        self.idle(self.warmup_s, tick)
+        kind = 0
+        next_fault = time.monotonic()
+        while time.monotonic() - self.t0 < self.duration_s:
+            if time.monotonic() < next_fault:
+                self.idle(min(1.0, next_fault - time.monotonic()), tick)
+                continue
+            name = FAULT_KINDS[kind % len(FAULT_KINDS)]
+            kind += 1
+            t_inject = time.monotonic()
+            entry: dict[str, Any] = {"kind": name, "t": t_inject - self.t0}
+            entry.update(getattr(self, name)())
+            entry["t_end"] = (entry.get("t_end") or time.monotonic()) - self.t0
+            self.faults.append(entry)
+            tick()
+            next_fault = t_inject + self.fault_period_s
+        if bar is not None:
+            bar.close()
+        return self.summary()
+
+    def _recover_unexpected(self) -> None:
+        """A reflex between faults is unexpected: counted (in the summary), and recovered so the
+        soak goes on."""
+        assert self.monitor is not None
+        if self.monitor.state()[0] == "reflex":
+            self.wait_moving(RECOVER_TIMEOUT_S, recover=True)
+
+    def summary(self) -> dict[str, Any]:
+        assert self.monitor is not None
+        m = self.monitor
+        windows = [(f["t"] - WINDOW_BEFORE_S, f["t_end"] + WINDOW_AFTER_S) for f in self.faults]
+
+        def in_fault(t: float) -> bool:
+            return any(a <= t - self.t0 <= b for a, b in windows)
+
+        expected_windows = [(f["t"], f["t_end"]) for f in self.faults if f["kind"] == "controller_kill"]
+        reflexes = []
+        for r in m.reflexes:
+            t = r["t"] - self.t0
+            reflexes.append(
+                {"t": t, "errors": r["errors"], "injected": any(a <= t <= b for a, b in expected_windows)}
+            )
+        cycles = fresh = 0
+        samples = [s for s in m.samples if s[0] - self.t0 >= self.warmup_s]
+        for (ta, ca, fa), (tb, cb, fb) in zip(samples, samples[1:], strict=False):
+            if not in_fault(ta) and not in_fault(tb) and cb >= ca:
+                cycles += cb - ca
+                fresh += fb - fa
+        by_kind: dict[str, list[float]] = {}
+        for f in self.faults:
+            if f.get("time_to_recover_s") is not None:
+                by_kind.setdefault(f["kind"], []).append(round(float(f["time_to_recover_s"]), 4))
+        growth = {
+            role: round(p.growth_before + p.growth(self.warmup_s, self.t0), 3)
+            for role, p in self.procs.items()
+        }
+        lost = [f["lost"] for f in self.faults if f["kind"] == "recorder_kill"]
+        return {
+            "duration_s": round(time.monotonic() - self.t0, 3),
+            "warmup_s": self.warmup_s,
+            "fault_period_s": self.fault_period_s,
+            "speed_factor": self.speed_factor,
+            "rss_growth_mb": round(sum(growth.values()), 3),
+            "rss_growth_mb_by_process": growth,
+            "rss_mb_end": {r: (p.samples[-1][1] if p.samples else None) for r, p in self.procs.items()},
+            "faults_injected": len(self.faults),
+            "faults_recovered": sum(bool(f["recovered"]) for f in self.faults),
+            "faults_by_kind": {k: sum(f["kind"] == k for f in self.faults) for k in FAULT_KINDS},
+            "unexpected_reflexes": sum(not r["injected"] for r in reflexes),
+            "reflexes": reflexes,
+            "success_rate_outside_faults": fresh / cycles if cycles else None,
+            "cycles_outside_faults": cycles,
+            "commands_refused": m.state()[1],
+            "bag_messages_lost": sum(x for x in lost if x is not None) if lost else 0,
+            "bag_messages_lost_unknown": sum(x is None for x in lost),
+            "time_to_recover_s": {k: {"max": max(v), "all": v} for k, v in by_kind.items()},
+            "faults": [{k: _rounded(v) for k, v in f.items()} for f in self.faults],
+            "process_exits": [r for r in self.exited() if r != "recorder"],
+            "logs": str(self.workdir),
+        }
+
+
+def _flat(value: Any) -> list[Any]:
+    return list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else [value]
+
+
+def _rounded(v: Any) -> Any:
+    return round(v, 4) if isinstance(v, float) else v
+
+
+def _bag_messages(bag: Path) -> int:
+    """Messages in the complete chunks of a bag that is being written (0 before the first)."""
+    from pandahrc.bags.errors import BagError
+    from pandahrc.bags.info import bag_info
+
+    if not any(bag.glob("*.mcap")):
+        return 0
+    try:
+        return bag_info(bag).message_count
+    except BagError:
+        return 0
+
+
+def _bar(total: float, progress: bool) -> Any:
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=int(total), desc="soak", unit="s", leave=False)
+
+
+def soak(
+    minutes: float,
+    warmup_s: float | None = None,
+    fault_period_s: float = 60.0,
+    speed_factor: float = 1.0,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run the soak for ``minutes`` (after the robot first moves); the JSON-ready results."""
+    duration = minutes * 60.0
+    warmup = min(120.0, max(10.0, 0.1 * duration)) if warmup_s is None else warmup_s
+    workdir = Path(tempfile.mkdtemp(prefix="pandahrc_soak_"))
+    results: dict[str, Any] = {"machine": machine_info(), "minutes": minutes}
+    run = Soak(duration, warmup, fault_period_s, workdir, speed_factor)
+    try:
+        run.start()
+        results.update(run.run(progress))
+    finally:
+        run.stop()
+    results["machine"]["load_average_1min_at_end"] = os.getloadavg()[0]
+    for bag in run.recorder_bags:  # the bags were read back; the logs stay for a look
+        shutil.rmtree(bag, ignore_errors=True)
+    return results
+
+
+def handler(args: argparse.Namespace) -> int:
+    from pandahrc.ros.environment import configure_dds_environment
+
+    configure_dds_environment()
+    results = soak(
+        args.minutes, args.warmup, args.fault_period, args.speed_factor, progress=not args.no_progress
+    )
+    text = json.dumps(results, indent=2, default=float)
+    print(text)
+    if args.json:
+        Path(args.json).write_text(text + "\n")
+    return 0
+
+
+def speed_factor(text: str) -> float:
+    """The hardware node's ``speed_factor`` range, 0.1-10."""
+    value = positive_float(text)
+    if not 0.1 <= value <= 10.0:
+        raise argparse.ArgumentTypeError(f"must be in [0.1, 10], got {text}")
+    return value
+
+
+def register(bench_subparsers: Any) -> None:
+    p = bench_subparsers.add_parser(
+        "soak", help="realtime chain as processes under injected faults: memory, recoveries, success rate"
+    )
+    p.add_argument(
+        "--minutes", type=positive_float, default=30.0, help="soak time after the robot first moves"
+    )
+    p.add_argument("--json", type=output_file, metavar="FILE")
+    p.add_argument(
+        "--fault-period", type=positive_float, default=60.0, help="seconds between fault injections [s]"
+    )
+    p.add_argument(
+        "--warmup",
+        type=non_negative_float,
+        default=None,
+        help="seconds before memory growth and the success rate count (default 10%% of the run, 10-120 s)",
+    )
+    p.add_argument(
+        "--speed-factor",
+        type=speed_factor,
+        default=1.0,
+        help="the hardware's simulated time per wall time, 0.1-10 (1: the robot's wall-clock 1 kHz; "
+        "below 1 for a machine too loaded to run the chain at 1 kHz)",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=handler)
