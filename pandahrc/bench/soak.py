@@ -11,9 +11,10 @@ a second, and injects one fault after another, cycling through:
   is started again and ``/hardware/error_recovery`` called until the robot moves again;
 - ``bad_commands``: a burst of 10 torque commands with NaN and 10 of the wrong length on
   ``/hardware/torque_command``; every one must be refused (counted) and none may cause a reflex;
-- ``parameter_storm``: 60 parameter sets at once to the controller, the classifier and the filter,
-  valid ones (each node's own value again) and harmful ones (1e12 stiffness, NaN, a 100000-sample
-  window) that must be refused; afterwards every value is what it was;
+- ``parameter_storm``: 60 parameter sets, as fast as they are answered, to the controller, the
+  classifier and the filter: valid ones (each node's own value again) and harmful ones (1e12
+  stiffness, NaN, a 100000-sample window) that must be refused; afterwards every value is what it
+  was;
 - ``recorder_kill``: SIGKILL of the recorder; its bag is read back up to the damage and every
   counter message between the first and the last one in it must be there; a new recorder starts.
 
@@ -53,6 +54,7 @@ NOMINAL_K = "[250.0, 250.0, 250.0, 10.0, 10.0, 10.0]"  # the filter's nominal ga
 FAULT_KINDS = ("controller_kill", "bad_commands", "parameter_storm", "recorder_kill")
 WINDOW_BEFORE_S, WINDOW_AFTER_S = 0.2, 1.0  # a fault's window around injection .. recovery
 RECOVER_TIMEOUT_S = 120.0
+STORM_ROUNDS = 15
 BURST_GAP_S = 0.025  # between bad commands: the command topic keeps the last 10 (STATE_QOS)
 
 
@@ -109,11 +111,13 @@ class Proc:
     started: float = 0.0
     incarnation: int = 0
     samples: list[tuple[float, float]] = field(default_factory=list)
+    ready: float = math.inf  # when this incarnation was seen doing its job (robot moving, bag growing)
     growth_before: float = 0.0  # growth of earlier incarnations (after their warm-up) [MB]
 
-    def start(self, warmup_s: float, soak_start: float = math.inf) -> None:
+    def start(self, warmup_s: float) -> None:
         if self.popen is not None:
-            self.growth_before += self.growth(warmup_s, soak_start)
+            self.growth_before += self.growth(warmup_s)
+        self.ready = math.inf
         self.incarnation += 1
         with open(self.log, "ab") as out:
             out.write(f"--- start {self.incarnation} ---\n".encode())
@@ -128,10 +132,10 @@ class Proc:
             if mb is not None:
                 self.samples.append((time.monotonic(), mb))
 
-    def growth(self, warmup_s: float, soak_start: float) -> float:
-        """RSS growth of this incarnation from the end of its warm-up (``warmup_s`` after it started
-        and after ``soak_start``, when the robot first moved) to its last sample [MB]."""
-        after = [mb for t, mb in self.samples if t >= max(self.started, soak_start) + warmup_s]
+    def growth(self, warmup_s: float) -> float:
+        """RSS growth of this incarnation from the end of its warm-up (``warmup_s`` after it was
+        seen doing its job) to its last sample [MB]."""
+        after = [mb for t, mb in self.samples if t >= self.ready + warmup_s]
         return after[-1] - after[0] if len(after) >= 2 else 0.0
 
     def kill(self) -> None:
@@ -153,7 +157,7 @@ class Proc:
 class Monitor:
     """This process's ROS side: status, the counter, recovery and parameter clients, bad commands."""
 
-    def __init__(self) -> None:
+    def __init__(self, sample_every: int) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticStatus
         from rclpy.executors import SingleThreadedExecutor
@@ -171,7 +175,8 @@ class Monitor:
         self.errors = ""
         self.rejected = 0
         self.status_count = 0
-        self.samples: list[tuple[float, int, int]] = []  # (time, cycles, fresh cycles), 10 Hz
+        self.sample_every = sample_every
+        self.samples: list[tuple[float, int, int]] = []  # (time, cycles, fresh cycles), ~10 Hz
         self.reflexes: list[dict[str, Any]] = []
         self.published = 0
         self.node.create_subscription(DiagnosticStatus, topics.HARDWARE_STATUS, self._on_status, 100)
@@ -206,7 +211,7 @@ class Monitor:
             self.mode, self.errors = mode, values.get("current_errors", "")
             self.rejected = int(values.get("rejected_commands", "0"))
             self.status_count += 1
-            if "cycles" in values and self.status_count % 10 == 0:
+            if "cycles" in values and self.status_count % self.sample_every == 0:
                 self.samples.append((now, int(values["cycles"]), int(values["fresh_cycles"])))
 
     def _publish_counter(self) -> None:
@@ -280,7 +285,7 @@ class Soak:
             str(bag),
             COUNTER_TOPIC,
         ]
-        rec.start(self.warmup_s, self.t0)
+        rec.start(self.warmup_s)
         self.recorder_bags.append(bag)
         return bag
 
@@ -288,7 +293,7 @@ class Soak:
         import rclpy
 
         rclpy.init(args=[])
-        self.monitor = Monitor()
+        self.monitor = Monitor(sample_every=max(1, int(10 * self.speed_factor)))  # status: 100 Hz simulated
         for role in ("controller", "classifier", "filter"):
             self.procs[role].start(self.warmup_s)
         time.sleep(2.0)  # the controller first, so the hardware's first state is answered
@@ -349,8 +354,9 @@ class Soak:
         detected = m.wait(lambda: m.state()[2] > reflexes_before, 10.0)
         latch_s = (m.reflexes[-1]["t"] - t0) if detected else None
         errors = m.reflexes[-1]["errors"] if detected else ""
-        self.procs["controller"].start(self.warmup_s, self.t0)
+        self.procs["controller"].start(self.warmup_s)
         moving = self.wait_moving(RECOVER_TIMEOUT_S, recover=True)
+        self.procs["controller"].ready = moving or math.inf
         return {
             "detected": detected,
             "latch_s": latch_s,
@@ -410,15 +416,18 @@ class Soak:
             from rclpy.parameter import parameter_value_to_python
 
             before[node] = parameter_value_to_python(reply.values[0])
-        futures: list[tuple[bool, Any]] = []
-        for round_ in range(10):
-            for node, name in names.items():
-                futures.append((True, m.params[node].set_parameters([Parameter(name, value=before[node])])))
-            bad = [p for ps in harmful.values() for p in ps]
-            node_of = {id(p): n for n, ps in harmful.items() for p in ps}
-            p = bad[round_ % len(bad)]
-            futures.append((False, m.params[node_of[id(p)]].set_parameters([p])))
-        answers = [(ok, m.result(f, 30.0)) for ok, f in futures]
+        # rounds of one request per node and one harmful one: a service keeps only its last 10
+        # requests (the default service QoS), so a storm of more at once would lose some
+        bad = [(node, p) for node, ps in harmful.items() for p in ps]
+        answers: list[tuple[bool, Any]] = []
+        for round_ in range(STORM_ROUNDS):
+            sent = [
+                (True, m.params[n].set_parameters([Parameter(name, value=before[n])]))
+                for n, name in names.items()
+            ]
+            node, p = bad[round_ % len(bad)]
+            sent.append((False, m.params[node].set_parameters([p])))
+            answers += [(ok, m.result(f, 30.0)) for ok, f in sent]
         answered = all(a is not None for _ok, a in answers)
         as_expected = answered and all(
             a.results[0].successful == ok for ok, a in answers if a is not None and a.results
@@ -434,7 +443,7 @@ class Soak:
         mode, _rejected, reflexes = m.state()
         return {
             "detected": answered,
-            "requests": len(futures),
+            "requests": len(answers),
             "harmful_refused": sum(
                 1 for ok, a in answers if not ok and a is not None and not a.results[0].successful
             ),
@@ -450,7 +459,6 @@ class Soak:
 
         assert self.monitor is not None
         m = self.monitor
-        reflexes_before = m.state()[2]
         bag = self.recorder_bags[-1]
         t0 = time.monotonic()
         published = m.published
@@ -469,15 +477,15 @@ class Soak:
         new_bag = self._start_recorder()
         recording = m.wait(lambda: _bag_messages(new_bag) > 0, 60.0)
         t_done = time.monotonic()
-        mode, _rejected, reflexes = m.state()
+        self.procs["recorder"].ready = t_done if recording else math.inf
         return {
             "detected": readable and bool(values),
             "messages_in_bag": len(values),
             "published_before_kill": published,
             "lost": lost,
-            "recovered": bool(
-                readable and lost == 0 and recording and reflexes == reflexes_before and mode == "move"
-            ),
+            # the recorder is not in the control loop: a reflex meanwhile is counted as unexpected
+            # (in the summary), not against the recorder
+            "recovered": bool(readable and lost == 0 and recording),
             "t_end": t_done,
             "time_to_recover_s": t_done - t0 if recording else None,
         }
@@ -500,6 +508,8 @@ class Soak:
         if started is None:
             raise RuntimeError(f"the robot never moved: see the logs in {self.workdir}")
         self.t0 = started
+        for proc in self.procs.values():
+            proc.ready = started
         self.idle(self.warmup_s, tick)
         kind = 0
         next_fault = time.monotonic()
@@ -552,10 +562,7 @@ class Soak:
         for f in self.faults:
             if f.get("time_to_recover_s") is not None:
                 by_kind.setdefault(f["kind"], []).append(round(float(f["time_to_recover_s"]), 4))
-        growth = {
-            role: round(p.growth_before + p.growth(self.warmup_s, self.t0), 3)
-            for role, p in self.procs.items()
-        }
+        growth = {role: round(p.growth_before + p.growth(self.warmup_s), 3) for role, p in self.procs.items()}
         lost = [f["lost"] for f in self.faults if f["kind"] == "recorder_kill"]
         return {
             "duration_s": round(time.monotonic() - self.t0, 3),
