@@ -244,9 +244,13 @@ def _bag_names() -> list[str]:
 BAG_NAMES = _bag_names()
 
 
-def _assert_bag_answer(code: int, err: str, name: str) -> None:
+def _assert_bag_answer(code: int, err: str, name: str, play: bool = False) -> None:
     """0 (the damage is not in what was read, e.g. a header size the index makes unneeded),
-    1 (damaged, used up to the damage) or 2 (not a bag): never anything else, one line."""
+    1 (damaged, used up to the damage) or 2 (not a bag; for ``play``, also a bag whose damage
+    leaves no topic to play): never anything else, one line."""
+    if play and code == 2 and "the bag has no topics" in err:
+        assert_one_line(code, err, 2)
+        return
     assert "Traceback" not in err, err
     assert code in (0, 1, 2), (name, code, err)
     if code:
@@ -396,4 +400,4 @@ def test_bag_play_on_damaged_files(
 ) -> None:
     args = ["bag", "play", str(bad_bags[name]), "--rate", "50", "--wait-for-subscribers", "0"]
     code, _out, err = run_main(args, capfd)
-    _assert_bag_answer(code, err, name)
+    _assert_bag_answer(code, err, name, play=True)

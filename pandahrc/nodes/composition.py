@@ -9,9 +9,11 @@ latency differs between layouts. SIGINT/SIGTERM end the spin cleanly and every n
 from __future__ import annotations
 
 import gc
+import os
 import re
 import signal
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -153,6 +155,26 @@ def rcl_error_text(exc: BaseException) -> str:
     return f"ROS arguments refused: {text.removeprefix('failed to initialize rcl: ')}"
 
 
+def _init_holding_stderr(argv: Sequence[str]) -> tuple[RuntimeError | None, bytes]:
+    """``rclpy.init(argv)`` with stderr (file descriptor 2) held: rcl logs its own lines about bad
+    ROS arguments before it raises, so a refusal can be one line and a success passes them on.
+    Returns rcl's error (None on success) and what it wrote."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as held:
+        os.dup2(held.fileno(), 2)
+        error: RuntimeError | None = None
+        try:
+            rclpy.init(args=list(argv))
+        except RuntimeError as exc:  # rcl's RCLError: a rule or a params file it cannot parse
+            error = exc
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        held.seek(0)
+        return error, held.read()
+
+
 def run_single(factory: NodeFactory, args: Sequence[str] | None = None) -> None:
     """Console-script entry: ``<node> [--ros-args ...]``."""
     configure_dds_environment()
@@ -162,11 +184,12 @@ def run_single(factory: NodeFactory, args: Sequence[str] | None = None) -> None:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
-    try:
-        rclpy.init(args=argv)
-    except RuntimeError as exc:  # rcl's RCLError: the ROS arguments (a rule, a params file) are bad
-        print(f"error: {rcl_error_text(exc)}", file=sys.stderr)
+    error, rcl_output = _init_holding_stderr(argv)
+    if error is not None:
+        print(f"error: {rcl_error_text(error)}", file=sys.stderr)
         raise SystemExit(2) from None
+    if rcl_output:
+        os.write(2, rcl_output)
     try:
         node = factory()
         freeze_after_start_up(settings)
