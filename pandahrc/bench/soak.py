@@ -352,14 +352,16 @@ class Soak:
         t0 = time.monotonic()
         self.procs["controller"].kill()
         detected = m.wait(lambda: m.state()[2] > reflexes_before, 10.0)
-        latch_s = (m.reflexes[-1]["t"] - t0) if detected else None
+        # as this process saw it (its status subscription on a loaded machine), not the hardware's
+        # own latch time (20 cycles), which its log has
+        seen_s = (m.reflexes[-1]["t"] - t0) if detected else None
         errors = m.reflexes[-1]["errors"] if detected else ""
         self.procs["controller"].start(self.warmup_s)
         moving = self.wait_moving(RECOVER_TIMEOUT_S, recover=True)
         self.procs["controller"].ready = moving or math.inf
         return {
             "detected": detected,
-            "latch_s": latch_s,
+            "reflex_seen_s": seen_s,
             "errors": errors,
             "recovered": bool(detected and moving is not None and "communication_constraints" in errors),
             "t_end": moving,
@@ -517,6 +519,7 @@ class Soak:
             if time.monotonic() < next_fault:
                 self.idle(min(1.0, next_fault - time.monotonic()), tick)
                 continue
+            self._recover_unexpected()  # each fault starts from a moving robot
             name = FAULT_KINDS[kind % len(FAULT_KINDS)]
             kind += 1
             t_inject = time.monotonic()
