@@ -9,6 +9,7 @@ nothing up to its kill.
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -35,6 +36,7 @@ def test_short_soak_recovers_every_fault(monkeypatch: pytest.MonkeyPatch, tmp_pa
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     out = soak(0.6, warmup_s=10.0, fault_period_s=3.0, speed_factor=0.1, progress=False)
     (tmp_path / "soak.json").write_text(json.dumps(out, default=float))
+    shutil.rmtree(out["logs"], ignore_errors=True)
     assert all(k in out for k in KEYS), sorted(out)
     # the schedule starts with the controller kill, whatever else fits in the time
     assert out["faults"][0]["kind"] == "controller_kill" and out["faults_injected"] >= 2, out["faults"]
