@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pandahrc.mpvi.force_prediction import ForcePredictor
-from pandahrc.mpvi.scenarios import force_prediction_mae
+from pandahrc.experiments.mpvi.force_metrics import force_prediction_mae
 
 LEADS = 0.1 * np.arange(10)
 
@@ -156,7 +156,7 @@ def test_jerk_model_is_not_a_controller_predictor():
 @pytest.fixture(scope="module")
 def force_prediction_short():
     """mpvi_force_prediction_pull shortened to 3 s (+1 s settle): the pull at 0.5 / 1.0 / 1.5 s."""
-    from pandahrc.mpvi.scenarios import force_prediction
+    from pandahrc.experiments.mpvi.force_prediction import force_prediction
     from pandahrc.scenarios.context import ScenarioContext
     from pandahrc.scenarios.loader import load_scenario
 
@@ -213,7 +213,7 @@ def test_slow_drift_away_from_the_path_lets_linear_beat_constant_at_every_lead()
     rises with the displacement through K, so the 1 s extrapolation of its slope beats holding it
     at every lead, and the zero model is the worst at every lead (Fig. 9's ordering).
     """
-    from pandahrc.mpvi.scenarios import force_prediction
+    from pandahrc.experiments.mpvi.force_prediction import force_prediction
     from pandahrc.scenarios.context import ScenarioContext
     from pandahrc.scenarios.loader import load_scenario
 

@@ -97,6 +97,24 @@ class StictionLink(StageLink):
         plant.submit(out.interface, out.command, state.time_ns)
 
 
+class MpviLink(StageLink):
+    """Reads what the node subscribes: the state and the external wrench (libfranka's sign on
+    the topic, flipped back to the force on the robot)."""
+
+    def step(self, state: RobotState, plant: SimulatedPanda, bus: dict[str, Any]) -> None:
+        from pandahrc.stages.mpvi_controller import MpviInput
+
+        force = libfranka_sign(libfranka_sign(state.wrench_ext_hat))[:3]
+        out = self.stage.step(MpviInput(state.time_ns, state.q, state.dq, force))
+        plant.submit("torque", out.tau, state.time_ns)
+
+
+def _mpvi(values: Mapping[str, Any]) -> StageLink:
+    from pandahrc.stages.mpvi_controller import MpviStage
+
+    return MpviLink(MpviStage(values), commands=True)
+
+
 def _impedance(values: Mapping[str, Any]) -> StageLink:
     return ImpedanceLink(CartesianImpedanceStage(values), commands=True)
 
@@ -121,6 +139,7 @@ def _stiction(values: Mapping[str, Any]) -> StageLink:
 STAGES: dict[str, StageFactory] = {
     "cartesian_impedance_controller": _impedance,
     "human_operator": _operator,
+    "mpvi_controller": _mpvi,
     "stiction_nullspace_controller": _stiction,
 }
 """Node type -> ``factory(parameter values) -> link`` (the stage and how it meets the plant)."""

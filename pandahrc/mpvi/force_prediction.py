@@ -14,7 +14,7 @@
   ``(J_t M^-1 J_t^T)^-1`` passed per update, or a fixed ``effective_mass``). It needs the
   acceleration in :meth:`ForcePredictor.update`, which :class:`pandahrc.mpvi.MpviController` does
   not pass, so it is not one of the node's ``predictor`` values (``PREDICTORS``): it is evaluated
-  offline on a run's recorded motion (``pandahrc.mpvi.scenarios``).
+  offline on a run's recorded motion (:mod:`pandahrc.experiments.mpvi.force_metrics`).
 
 Reading of Eq. 77 (documented choice): the paper fits the slope of the recorded signal over the
 last ``N_r = 10`` samples "as a moving average to avoid the detrimental effects of measurement

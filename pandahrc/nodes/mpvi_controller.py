@@ -1,8 +1,9 @@
 """``mpvi_controller``: model predictive variable impedance (Paper VI) as a torque controller node.
 
 Subscribes ``/joint_states`` and answers every state with a torque command stamped like it
-(lockstep-ready): ``tau = J^T F + null-space posture + C dq`` with ``F`` the reference
-impedance force plus the MPVI correction (:class:`pandahrc.mpvi.MpviController`; with
+(lockstep-ready; a resent state gets the same answer): ``tau = J^T F + null-space posture + C dq``
+with ``F`` the reference impedance force plus the MPVI correction, computed by
+:class:`pandahrc.stages.mpvi_controller.MpviStage` (:class:`pandahrc.mpvi.MpviController`; with
 ``mode = one_step`` the 1-step SCBF baseline of Paper IV in the same shell).
 
 Inputs:
@@ -29,7 +30,6 @@ callback never creates a solver.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -37,11 +37,8 @@ from nav_msgs.msg import Path
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
-from pandahrc.geometry import Sphere
-from pandahrc.model.dynamics import RobotModel
-from pandahrc.mpvi.controller import MpviController, MpviInputs, OneStepController, orientation_of
-from pandahrc.mpvi.parameters import LINEARIZATIONS, PREDICTORS, MpviParameters
-from pandahrc.mpvi.reference import PathReference
+from pandahrc.mpvi.controller import MpviController
+from pandahrc.mpvi.parameters import LINEARIZATIONS, PREDICTORS
 from pandahrc.nodes.step_times import StepTimes
 from pandahrc.ros import topics
 from pandahrc.ros.codecs import (
@@ -66,12 +63,17 @@ from pandahrc.ros.parameters import (
     Check,
     ParameterSpec,
     declare_parameters,
-    finite_array,
     finite_in,
     integer_in,
     one_of,
 )
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
+from pandahrc.stages.mpvi_controller import (
+    MpviCommand,
+    MpviInput,
+    MpviStage,
+    obstacle_array_reason,
+)
 
 STATUS_LABELS = (
     "F_x,F_y,F_z,F_ref_x,F_ref_y,F_ref_z,dF_x,dF_y,dF_z,h,F_hat_end_x,F_hat_end_y,F_hat_end_z,"
@@ -87,16 +89,8 @@ def _magnitude(hi: float) -> Check:
     return finite_in(-hi, hi)
 
 
-MAX_OBSTACLES = 64
-
-
 def _obstacle_array(v: Any) -> str | None:
-    values = list(v)
-    if len(values) % 4:
-        return f"needs [x, y, z, radius] per obstacle (a multiple of 4 values), got {len(values)}"
-    if len(values) > 4 * MAX_OBSTACLES:
-        return f"needs at most {MAX_OBSTACLES} obstacles (one barrier row each), got {len(values) // 4}"
-    return finite_array(len(values), -10.0, 10.0)(values) if values else None
+    return obstacle_array_reason(list(v))
 
 
 PARAMETERS = (
@@ -170,61 +164,15 @@ PARAMETERS = (
 )
 
 
-def _spheres(values: list[float]) -> tuple[Sphere, ...]:
-    arr = np.asarray(values, dtype=float).reshape(-1, 4)
-    return tuple(Sphere(f"obstacle{i}", row[:3], float(row[3])) for i, row in enumerate(arr))
-
-
-def parameters_from_values(values: dict[str, Any]) -> MpviParameters:
-    """The node's ROS parameters -> :class:`MpviParameters` (not yet validated)."""
-    dt, dr = float(values["translational_damping"]), float(values["rotational_damping"])
-    mc = float(values["max_correction"])
-    return MpviParameters(
-        horizon=values["horizon"],
-        step=float(values["step"]),
-        q_position=float(values["q_position"]),
-        q_velocity=float(values["q_velocity"]),
-        r_input=float(values["r_input"]),
-        gamma=float(values["gamma"]),
-        safety_distance=float(values["safety_distance"]),
-        obstacles=_spheres(values["obstacles"]),
-        predictor=str(values["predictor"]),
-        slope_samples=values["slope_samples"],
-        slope_sample_period=float(values["slope_sample_period"]),
-        linearization=str(values["linearization"]),
-        max_correction=math.inf if mc == 0.0 else mc,
-        instant_constraint=bool(values["instant_constraint"]),
-        instant_gain=float(values["instant_gain"]),
-        instant_margin=float(values["instant_margin"]),
-        model_tolerance=float(values["model_tolerance"]),
-        translational_stiffness=float(values["translational_stiffness"]),
-        translational_damping=None if dt == 0.0 else dt,
-        rotational_stiffness=float(values["rotational_stiffness"]),
-        rotational_damping=None if dr == 0.0 else dr,
-        nullspace_stiffness=float(values["nullspace_stiffness"]),
-        delta_tau_max=float(values["delta_tau_max"]),
-        baseline_braking_acceleration=float(values["baseline_braking_acceleration"]),
-        baseline_exponent=values["baseline_exponent"],
-        baseline_realization=str(values["baseline_realization"]),
-        baseline_max_gain_factor=float(values["baseline_max_gain_factor"]),
-        baseline_min_stiffness_fraction=float(values["baseline_min_stiffness_fraction"]),
-        reference_velocity_feedforward=bool(values["reference_velocity_feedforward"]),
-    )
-
-
 class MpviControllerNode(Node):
+    """Subscribe, :meth:`MpviStage.step`, publish; parameters and targets go to the stage."""
+
     def __init__(self, name: str = "mpvi_controller", **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self._values = declare_parameters(self, PARAMETERS, self._apply)
-        params = parameters_from_values(self._values).check()  # ValueError at start-up: refused
-        self._mode = str(self._values["mode"])
-        self.law: MpviController = self._new_law(params)
-        self.model = RobotModel()
-        self._started = False
-        self._reference: PathReference | None = None
-        self._ref_orientations: np.ndarray | None = None
-        self._orientation = np.array([0.0, 0.0, 0.0, 1.0])
+        self.stage = MpviStage(self._values)  # ValueError at start-up: refused
         self._force = np.zeros(3)
+        self._last: MpviCommand | None = None  # the last answer (a resent state gets it again)
         self.step_times = StepTimes()
         self.refused_messages = 0
 
@@ -233,7 +181,7 @@ class MpviControllerNode(Node):
         status = Float64MultiArrayCodec(18, ((STATUS_LABELS, 18, 18),))
         self.pub_status = Outlet(self, status, "~/status", STATE_QOS, fast)
         self.pub_prediction = Outlet(
-            self, _prediction_codec(params.horizon), "~/predicted_external_force", STATE_QOS, fast
+            self, _prediction_codec(self.law.params.horizon), "~/predicted_external_force", STATE_QOS, fast
         )
         subscribe(
             self,
@@ -265,30 +213,19 @@ class MpviControllerNode(Node):
         self.create_subscription(Path, "~/reference_trajectory", self._on_reference, 5)
         self.create_subscription(Float64MultiArray, "~/obstacles", self._on_obstacles, 20)
 
-    def _new_law(self, params: MpviParameters) -> MpviController:
-        return OneStepController(params) if self._mode == "one_step" else MpviController(params)
+    @property
+    def law(self) -> MpviController:
+        """The stage's control law (MPVI or the 1-step baseline)."""
+        return self.stage.law
 
     # -- parameters (outside the 1 kHz path) ------------------------------------------------
     def _apply(self, changed: dict[str, Any]) -> None:
-        values = {**self._values, **changed}
-        params = parameters_from_values(values)
-        reasons = params.validate()
-        if reasons:
-            raise ValueError("; ".join(reasons))
-        mode = str(values["mode"])
-        if mode != self._mode:
-            self._mode = mode
-            new_law = self._new_law(params)  # built first, swapped below
-            if self._started:
-                new_law.take_over(self.law)
-            self.law = new_law
-        else:
-            self.law.reconfigure(params)
-        self._values = values
-        if (
-            getattr(self.pub_prediction.codec, "length", None) != 3 * params.horizon
-        ):  # a Float64MultiArrayCodec
-            self.pub_prediction.set_codec(_prediction_codec(params.horizon))
+        if hasattr(self, "stage"):
+            self.stage.configure(changed)  # raises ValueError with the reasons; nothing changes then
+            horizon = self.law.params.horizon
+            if getattr(self.pub_prediction.codec, "length", None) != 3 * horizon:
+                self.pub_prediction.set_codec(_prediction_codec(horizon))
+        self._values = {**self._values, **changed}
 
     # -- inputs -----------------------------------------------------------------------------
     def _refuse(self, what: str, exc: Exception) -> None:
@@ -303,13 +240,9 @@ class MpviControllerNode(Node):
 
     def _on_equilibrium(self, msg: PoseSample) -> None:
         try:
-            p, q = pose_vectors(msg)
+            self.stage.set_equilibrium(*pose_vectors(msg))
         except MessageRejected as exc:
             self._refuse("equilibrium pose", exc)
-            return
-        self._reference = PathReference.fixed(p)
-        self._ref_orientations = None
-        self._orientation = q
 
     def _on_reference(self, msg: Path) -> None:
         try:
@@ -318,26 +251,17 @@ class MpviControllerNode(Node):
             times, positions, orientations = [], [], []
             for ps in msg.poses:
                 sample = pose_sample(ps)
-                times.append(sample.stamp_ns * 1e-9)
                 p, q = pose_vectors(sample)
+                times.append(sample.stamp_ns)
                 positions.append(p)
                 orientations.append(q)
-            reference = PathReference(np.array(times), np.array(positions))
+            self.stage.set_reference(times, positions, orientations)
         except (MessageRejected, ValueError) as exc:
             self._refuse("reference trajectory", exc)
-            return
-        self._reference = reference
-        self._ref_orientations = np.array(orientations)
 
     def _on_obstacles(self, msg: Float64MultiArray) -> None:
-        values = list(msg.data)
-        reason = _obstacle_array(values)
-        if reason is not None:
-            self._refuse("obstacles", ValueError(reason))
-            return
-        params = self.law.params.with_changes(obstacles=_spheres(values))
         try:
-            self.law.reconfigure(params)
+            self.stage.set_obstacles(list(msg.data))
         except ValueError as exc:
             self._refuse("obstacles", exc)
 
@@ -349,36 +273,14 @@ class MpviControllerNode(Node):
         except MessageRejected as exc:
             self._refuse("joint state", exc)
             return
-        stamp = msg.stamp_ns
-        t = stamp * 1e-9
-        dyn = self.model.compute(q, dq)
-        if not self._started:
-            if self._reference is None:
-                self._reference = PathReference.fixed(dyn.position.copy())
-                self._orientation = orientation_of(dyn)
-            self.law.reset(MpviInputs(q, dq, dyn, t, self._reference, self._orientation, self._force))
-            self._started = True
-        if self._ref_orientations is not None and self._reference is not None:
-            i = int(np.searchsorted(self._reference.times, t, side="right")) - 1
-            self._orientation = self._ref_orientations[max(i, 0)]
-        assert self._reference is not None  # set on the first state above
-        out = self.law.compute(MpviInputs(q, dq, dyn, t, self._reference, self._orientation, self._force))
-        self.pub.publish(stamp, effort=out.tau)
-        status = [
-            *out.force[:3].tolist(),
-            *out.force_reference[:3].tolist(),
-            *out.correction.tolist(),
-            out.h,
-            *out.predicted_force[-1].tolist(),
-            float(int(out.status)),
-            out.solve_time,
-            out.step_time,
-            float(out.iterations),
-            float(out.fallbacks),
-        ]
-        self.pub_status.publish(np.asarray(status, dtype=float))
-        self.pub_prediction.publish(out.predicted_force.reshape(-1))
-        self.step_times.append(out.step_time)
+        if self._last is not None and msg.stamp_ns == self._last.stamp_ns:
+            self.pub.publish(self._last.stamp_ns, effort=self._last.tau)  # a lockstep resend: same answer
+            return
+        out = self._last = self.stage.step(MpviInput(msg.stamp_ns, q, dq, self._force))
+        self.pub.publish(out.stamp_ns, effort=out.tau)
+        self.pub_status.publish(out.status())
+        self.pub_prediction.publish(out.law.predicted_force.reshape(-1))
+        self.step_times.append(out.law.step_time)
 
 
 def _prediction_codec(horizon: int) -> Float64MultiArrayCodec:

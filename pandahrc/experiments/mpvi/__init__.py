@@ -1,0 +1,1 @@
+"""Paper VI (model predictive variable impedance) experiments: one module per experiment."""
