@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from pandahrc.mpvi.force_prediction import ForcePredictor
 from pandahrc.experiments.mpvi.force_metrics import force_prediction_mae
+from pandahrc.mpvi.force_prediction import ForcePredictor
 
 LEADS = 0.1 * np.arange(10)
 
@@ -163,7 +163,7 @@ def force_prediction_short():
     spec = load_scenario("mpvi_force_prediction_pull")
     spec["duration"] = 3.0
     spec["pull"].update({"engage_time": 0.5, "return_time": 1.0, "release_time": 1.5})
-    ctx = ScenarioContext("mpvi_force_prediction_pull", spec, seed=0, progress=False)
+    ctx = ScenarioContext("mpvi_force_prediction_pull", spec, seed=0, progress=False, via="direct")
     return force_prediction(ctx).metrics
 
 
@@ -222,7 +222,9 @@ def test_slow_drift_away_from_the_path_lets_linear_beat_constant_at_every_lead()
     assert spec["pull"]["return_time"] is None and spec["pull"]["release_time"] is None
     spec["duration"] = 4.0
     spec["pull"]["engage_time"] = 0.5
-    m = force_prediction(ScenarioContext("mpvi_force_prediction", spec, seed=0, progress=False)).metrics
+    m = force_prediction(
+        ScenarioContext("mpvi_force_prediction", spec, seed=0, progress=False, via="direct")
+    ).metrics
     per = m["force_mae_per_step"]
     assert m["linear_beats_constant"] and m["linear_better_steps"] == list(range(1, 11))
     assert m["zero_better_than_constant_steps"] == []

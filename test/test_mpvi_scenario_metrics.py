@@ -1,6 +1,7 @@
-"""The Paper VI scenarios through the runner (issue 6's done-when keys): the double integrator,
-free motion at gamma = 5 (full 10 s: the baseline's behaviour near the sphere needs it), the
-Eq. 79 guidance (full), and the assembly with the camera shortened to 3 s (keys only)."""
+"""The Paper VI scenarios through the runner on the direct closed loop (the nodes give the same
+answer: test_experiments_mpvi.py): the double integrator, free motion at gamma = 5 (full 10 s:
+the baseline's behaviour near the sphere needs it), the Eq. 79 guidance (full), and the assembly
+with the camera shortened to 3 s (keys only)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ def test_double_integrator_keeps_out_of_the_obstacle():
 @pytest.mark.slow
 @pytest.mark.timeout(600)
 def test_free_motion_mpvi_safe_and_better_than_the_one_step_baseline():
-    m = run_scenario("mpvi_free_motion", progress=False, overrides=["gammas=[5.0]"])["metrics"]
+    m = run_scenario("mpvi_free_motion", progress=False, overrides=["gammas=[5.0]"], via="direct")["metrics"]
     for key in ("mae_mpvi", "mae_baseline", "mae_reduction", "min_h", *TIMING_KEYS):
         assert key in m, key
     assert m["min_h"] >= 0.0  # MPVI never enters the safety sphere
@@ -33,7 +34,7 @@ def test_free_motion_mpvi_safe_and_better_than_the_one_step_baseline():
 @pytest.mark.slow
 @pytest.mark.timeout(600)
 def test_guidance_mpvi_passes_and_the_compliance_baseline_gets_stuck():
-    m = run_scenario("mpvi_guidance", progress=False)["metrics"]
+    m = run_scenario("mpvi_guidance", progress=False, via="direct")["metrics"]
     for key in ("mpvi_passed", "baseline_passed", "min_h", *TIMING_KEYS):
         assert key in m, key
     assert m["mpvi_passed"] is True
@@ -42,7 +43,9 @@ def test_guidance_mpvi_passes_and_the_compliance_baseline_gets_stuck():
 
 
 def test_assembly_camera_reports_the_predictor_errors():
-    m = run_scenario("mpvi_assembly_camera", progress=False, overrides=["duration=3.0"])["metrics"]
+    m = run_scenario("mpvi_assembly_camera", progress=False, overrides=["duration=3.0"], via="direct")[
+        "metrics"
+    ]
     for key in ("min_h", "force_mae_zero", "force_mae_constant", "force_mae_linear", "linear_beats_constant"):
         assert key in m, key
     assert m["min_h"] >= 0.0

@@ -49,50 +49,59 @@ def _stats(values: list[float] | np.ndarray) -> dict[str, float | None]:
 def record(
     sim_time: float, seed: int = 0, progress: bool = True
 ) -> tuple[list[tuple[Any, ...]], dict[str, Any]]:
-    """Closed-loop MPVI run; returns the recorded problems and the step-time breakdown."""
+    """Closed-loop MPVI run on the direct closed loop (the ``mpvi_controller`` stage on the
+    plant, :func:`pandahrc.experiments.closed_loop.run_closed_loop`); returns the recorded
+    problems and the step-time breakdown."""
+    from pandahrc.experiments.closed_loop import run_closed_loop
     from pandahrc.geometry import Sphere
     from pandahrc.model.dynamics import RobotModel
-    from pandahrc.mpvi import MpviController, MpviInputs, MpviParameters, PathReference, QpStatus
+    from pandahrc.mpvi import MpviParameters, QpStatus
     from pandahrc.mpvi.controller import orientation_of
     from pandahrc.mpvi.inverse_kinematics import ee_start_configuration
-    from pandahrc.plant.simulated_panda import PlantConfig, SimulatedPanda
+    from pandahrc.stages.mpvi_controller import values_from_parameters
 
     rho0 = np.array([0.358, -0.2, 0.395])
     delta = np.array([0.1, 0.5, 0.1])
     start = rho0 + 0.3 * delta
-    reference = PathReference.linear_ramp(start, rho0 + delta, 7.0)
     params = MpviParameters(obstacles=(Sphere("obstacle", np.array([0.4, 0.0, 0.45]), 0.0),), gamma=5.0)
     model = RobotModel()
-    plant = SimulatedPanda(PlantConfig(q0=ee_start_configuration(model, start), seed=seed))
-    law = MpviController(params)
-    law.timings = {}
-    law._problem.recorded = []
-    s = plant.state
-    dyn = model.compute(s.q, s.dq)
-    orientation = orientation_of(dyn)
-    law.reset(MpviInputs(s.q, s.dq, dyn, 0.0, reference, orientation, np.zeros(3)))
+    q0 = ee_start_configuration(model, start)
+    orientation = orientation_of(model.compute(q0, np.zeros(7)))
     n = int(round(sim_time * 1000))
     status, dyn_times, cpu_times = np.zeros(n, dtype=int), np.zeros(n), np.zeros(n)
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    got: dict[str, Any] = {}
 
-        bar = tqdm(total=n, desc="recording MPVI problems", unit="ms", leave=False)
-    for k in range(n):
-        t0 = time.perf_counter()
-        dyn = model.compute(s.q, s.dq)
-        dyn_times[k] = time.perf_counter() - t0
-        c0 = time.thread_time()
-        out = law.compute(MpviInputs(s.q, s.dq, dyn, k * 1e-3, reference, orientation, s.wrench_ext_hat[:3]))
-        cpu_times[k] = time.thread_time() - c0
-        status[k] = int(out.status)
-        plant.submit("torque", out.tau)
-        s = plant.step()
-        if bar is not None and k % 200 == 0:
-            bar.update(200)
-    if bar is not None:
-        bar.close()
-    timings = {key: np.asarray(v) for key, v in law.timings.items()}
+    def prepare(stages: dict[str, Any]) -> None:
+        stage = stages["mpvi_controller"]
+        stage.set_reference([0, 7_000_000_000], [start, rho0 + delta], [orientation, orientation])
+        stage.law.timings = {}
+        stage.law._problem.recorded = []
+        got["stage"] = stage
+        step = stage.step
+
+        def tapped(inputs: Any) -> Any:
+            out = step(inputs)
+            k = len(got.setdefault("cycles", []))
+            got["cycles"].append(k)
+            if k < n:
+                status[k] = int(out.law.status)
+                dyn_times[k] = out.dynamics_time
+                cpu_times[k] = out.law.step_cpu_time
+            return out
+
+        stage.step = tapped
+
+    hardware = {"q0": [float(v) for v in q0], "seed": int(seed), "clock_mode": "lockstep"}
+    run_closed_loop(
+        hardware,
+        [("mpvi_controller", values_from_parameters(params))],
+        sim_time,
+        progress=progress,
+        prepare=prepare,
+    )
+    law = got["stage"].law
+    # the states the plant stepped from (the last state is answered too, never stepped)
+    timings = {key: np.asarray(v[:n]) for key, v in law.timings.items()}
     active = status == int(QpStatus.SOLVED)
     breakdown = {
         "all_steps": {key: _stats(v) for key, v in timings.items()},

@@ -1,0 +1,100 @@
+"""Paper VI's experiments through the node suite: ``--via nodes`` (the real ``mpvi_controller``
+and the hardware over loopback DDS, the operator in an input node) and ``--via direct`` (the
+same stage and inputs on the direct closed loop) give the same joint-state digest and metrics,
+and the paper's claims hold on the shortened scenarios (h >= 0; MPVI passes the obstacle under
+the guidance force where the 1-step compliance baseline stays stuck; MPVI's MAE to the
+reference impedance path below the baseline's)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from pandahrc.scenarios.runner import run_scenario
+
+WALL_CLOCK = ("step_time", "solve_time", "cpu_time", "law_time", "dynamics_time")
+
+
+def _untimed(value: Any) -> Any:
+    """The metrics without their wall-clock figures (the only ones two runs of a seed differ in)."""
+    if isinstance(value, dict):
+        return {k: _untimed(v) for k, v in value.items() if not any(w in k for w in WALL_CLOCK)}
+    return value
+
+
+def _both(name: str, overrides: list[str]) -> dict[str, dict[str, Any]]:
+    return {
+        via: run_scenario(name, progress=False, overrides=overrides, via=via) for via in ("direct", "nodes")
+    }
+
+
+def _assert_same(runs: dict[str, dict[str, Any]]) -> None:
+    direct, nodes = runs["direct"], runs["nodes"]
+    assert direct["via"] == "direct" and nodes["via"] == "nodes"
+    assert direct["digest"] and len(direct["digest"]) == 64
+    assert nodes["digest"] == direct["digest"]
+    assert _untimed(nodes["metrics"]) == _untimed(direct["metrics"])
+    assert direct["sim_duration"] == nodes["sim_duration"]
+
+
+def test_the_stage_takes_the_node_values_of_the_scenario_parameters():
+    from pandahrc.geometry import Sphere
+    from pandahrc.mpvi.parameters import MpviParameters
+    from pandahrc.stages.mpvi_controller import parameters_from_values, values_from_parameters
+
+    p = MpviParameters(
+        obstacles=(Sphere("camera", np.array([0.38, 0.0, 0.33]), 0.01),),
+        gamma=2.5,
+        horizon=7,
+        max_correction=40.0,
+    )
+    back = parameters_from_values(values_from_parameters(p, "one_step"))
+    assert back.gamma == 2.5 and back.horizon == 7 and back.max_correction == 40.0
+    np.testing.assert_array_equal(back.obstacles[0].center, [0.38, 0.0, 0.33])
+    assert back.obstacles[0].radius == 0.01
+    assert parameters_from_values(values_from_parameters(MpviParameters())) == MpviParameters()
+    with pytest.raises(ValueError, match="solver_eps"):
+        values_from_parameters(MpviParameters(solver_eps=1e-3))
+
+
+@pytest.fixture(scope="module")
+def assembly_short():
+    """mpvi_assembly_camera shortened to 1.2 s: the operator grips at 0.5 s, MPVI first corrects
+    at ~0.75 s (the camera's 0.2 m sphere)."""
+    return _both("mpvi_assembly_camera", ["duration=1.2"])
+
+
+def test_assembly_camera_gives_the_same_digest_and_metrics_both_ways(assembly_short):
+    _assert_same(assembly_short)
+
+
+def test_assembly_camera_keeps_the_peg_out_of_the_camera_sphere_while_correcting(assembly_short):
+    m = assembly_short["direct"]["metrics"]
+    assert m["min_h"] >= 0.0 and m["fallbacks"] == 0 and m["robot_errors"] == []
+    assert m["first_correction"] is not None and 0.5 < m["first_correction"]["time"] < 1.2
+    assert m["time_modified"] > 0.1  # the barrier acted for more than 0.1 s
+    assert m["peak_operator_force"] > 5.0  # the operator pushed
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)
+def test_guidance_short_same_both_ways_and_mpvi_passes_where_the_baseline_sticks():
+    # the ramp over 6 s (the sphere's top reached at ~2.9 s), Eq. 79's half sine from 1.2 to 2.7 s
+    runs = _both("mpvi_guidance", ["duration=6.0", "settle=1.0", "force.start=1.2", "force.end=2.7"])
+    _assert_same(runs)
+    m = runs["nodes"]["metrics"]
+    assert m["mpvi_passed"] is True and m["baseline_passed"] is False
+    assert m["min_h_mpvi"] >= 0.0 > m["min_h_baseline"]
+    assert m["final_distance_mpvi"] < 0.02 < m["final_distance_baseline"]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)
+def test_free_motion_short_reduces_the_mae_to_the_reference_impedance_path():
+    runs = _both("mpvi_free_motion", ["gammas=[5.0]", "duration=6.0"])
+    _assert_same(runs)
+    m = runs["direct"]["metrics"]
+    assert m["min_h_mpvi"] >= 0.0 > m["min_h_baseline"]
+    assert m["mae_mpvi"] < m["mae_baseline"] and m["mae_reduction"] > 0.5
