@@ -40,8 +40,8 @@ def test_refusals() -> None:
         run_scenario("impedance_push", mode="realtime", via="direct", progress=False)
     with pytest.raises(ScenarioError, match="via must be one of nodes, direct"):
         run_scenario("impedance_push", via="sideways", progress=False)
-    with pytest.raises(ValueError, match="this scenario also has mpvi_controller"):
-        run_closed_loop({}, [("mpvi_controller", {})], 0.01)
+    with pytest.raises(ValueError, match="this scenario also has viewer"):
+        run_closed_loop({}, [("viewer", {})], 0.01)
     with pytest.raises(ValueError, match="no parameter 'stifness'"):
         checked_values("cartesian_impedance_controller", {"stifness": 1.0})
     with pytest.raises(ValueError, match=r"translational_stiffness must be in \[0.0, 5000.0\], got 1e\+20"):
@@ -74,7 +74,7 @@ def test_cli_via_direct_writes_via(tmp_path: Path) -> None:
         "pandahrc.cli.main",
         "scenario",
         "run",
-        "mpvi_free_motion",
+        "mpvi_double_integrator",  # model only: no plant to run through the nodes
         "--via",
         "direct",
     ]
