@@ -5,9 +5,11 @@ for an operator moving the robot away from its nominal trajectory. In simulation
 depends on how fast the hand moves. This benchmark runs the ``mpvi_force_prediction`` scenario
 (operator_1, hand at the TCP, 0.2 m below the moving Sec. 6.2 reference, held to the end) with the
 hand's minimum-jerk move duration overridden to each of ``--durations``, for each of ``--seeds``.
-It reports, per duration, the Eq. 78 MAE along z (mean over the leads j = 1..h_p) of the zero,
-constant, linear and jerk models, the ratio linear / constant per seed, the leads where linear
-is better on every seed, and the force's 10-90 % rise time.
+Every run is the scenario on the direct closed loop (``--via direct``: the same digest and
+metrics as through the nodes, tested). It reports, per duration, the Eq. 78 MAE along z (mean
+over the leads j = 1..h_p) of the zero, constant, linear and jerk models, the ratio linear /
+constant per seed, the leads where linear is better on every seed, and the force's 10-90 % rise
+time.
 
 ``crossover_duration`` is where the seed-mean ratio crosses 1, found by linear interpolation
 between the swept durations (``None`` if it does not cross). operator_1 as shipped draws its
@@ -37,7 +39,7 @@ def run_one(duration: float, seed: int) -> dict[str, Any]:
     from pandahrc.scenarios.runner import run_scenario
 
     override = f"operator.overrides={{move_duration: [{duration}, {duration}]}}"
-    m = run_scenario(SCENARIO, seed=seed, overrides=[override], progress=False)["metrics"]
+    m = run_scenario(SCENARIO, seed=seed, overrides=[override], progress=False, via="direct")["metrics"]
     return {
         "mae": {k: float(m[f"force_mae_{k}"]) for k in MODELS},
         "mae_per_lead": {k: [float(v) for v in m["force_mae_per_step"][k]] for k in MODELS},
@@ -145,6 +147,7 @@ def handler(args: argparse.Namespace) -> int:
     out = {
         "benchmark": "mpvi-predictor",
         "scenario": SCENARIO,
+        "via": "direct",
         "machine": info,
         "seeds": args.seeds,
         "wall_time": time.perf_counter() - t0,

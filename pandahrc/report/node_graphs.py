@@ -2,7 +2,9 @@
 
 ``python -m pandahrc.report.node_graphs doc/node_graphs.png`` draws the figure the README shows.
 The graphs are the chains the scenarios build (:func:`pandahrc.scenarios.chain.run_chain`, the
-stiction experiments' :func:`pandahrc.experiments.stiction.motion.run_motion`, the teaching
+stiction experiments' :func:`pandahrc.experiments.stiction.motion.run_motion`, Paper VI's
+:func:`pandahrc.experiments.mpvi.run.run_mpvi` (its reference goes to the node's
+``~/reference_trajectory`` before the first state), the teaching
 session's :func:`pandahrc.session.teach_session.chain_spec`); every topic name comes from
 :mod:`pandahrc.ros.topics` or the node that owns it.
 """
@@ -54,6 +56,16 @@ GRAPHS = (
                 "stiction_nullspace_controller",
                 "/contact_classifier/state (scripted label)",
             ),
+        ),
+    ),
+    Graph(
+        "mpvi_* (Paper VI)",
+        {HW: (0.2, 0.5), "mpvi_controller": (0.75, 0.75), "experiment_person": (0.75, 0.25)},
+        (
+            (HW, "mpvi_controller", f"{topics.JOINT_STATES}, external_wrench"),
+            ("mpvi_controller", HW, topics.TORQUE_COMMAND),
+            (HW, "experiment_person", f"{topics.JOINT_STATES}, current_pose"),
+            ("experiment_person", HW, topics.APPLIED_WRENCH),
         ),
     ),
     Graph(

@@ -41,22 +41,6 @@ from pandahrc.scenarios.loader import ScenarioError
 NODE = "mpvi_controller"
 SERIES = (topics.JOINT_STATES, topics.GT_APPLIED_WRENCH)
 
-TIMING_KEYS = (
-    "step_time_median",
-    "step_time_p99",
-    "step_cpu_time_median",
-    "step_cpu_time_p99",
-    "law_time_median",
-    "law_time_p99",
-    "solve_time_median",
-    "solve_time_p99",
-    "dynamics_time_median",
-    "dynamics_time_p99",
-    "step_time_active_median",
-    "step_time_active_p99",
-)
-"""Wall-clock figures: the only metrics that differ between two runs of one seed."""
-
 
 @dataclass
 class MpviRun:
