@@ -40,6 +40,12 @@ follow from the cached row norms without forming the rows first.
 
 The effective input during the current control period is ``u_0 = u^r_0 - u_tilde_0``: the force
 added to the reference impedance force is ``-V u_tilde_0`` ("first input applied").
+
+The solution is rounded to :data:`SOLUTION_QUANTUM_DECIMALS` (1e-9 N, three orders below the solver's
+tolerance): proxsuite's dense solve returns results that differ in the last bits for the same
+problem depending on where its workspace lands in memory (SIMD alignment), and the rounding makes
+the command stream independent of that, so a run repeats bit for bit in any process (the
+scenario digests, ``--via nodes`` against ``--via direct``).
 """
 
 from __future__ import annotations
@@ -57,6 +63,8 @@ from pandahrc.mpvi.impedance_model import ModalModel
 from pandahrc.mpvi.prediction import CondensedPrediction, Prediction
 
 _INF = 1e20
+SOLUTION_QUANTUM_DECIMALS = 9
+"""The QP solution is rounded to 10^-9 N (see the module docstring)."""
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _PRIMAL_INFEASIBLE = proxsuite.proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
 
@@ -458,7 +466,7 @@ class MpviProblem:
         if info.status != _SOLVED:
             status = QpStatus.INFEASIBLE if info.status == _PRIMAL_INFEASIBLE else QpStatus.NOT_CONVERGED
             return MpviSolution(np.zeros(self.dim), status, iters, solve_time, rho_r.copy(), self._zero_dev)
-        Ut = np.array(qp.results.x).reshape(self.dim, h)
+        Ut = np.round(np.array(qp.results.x), SOLUTION_QUANTUM_DECIMALS).reshape(self.dim, h)
         return MpviSolution(-(V @ Ut[:, 0]), QpStatus.SOLVED, iters, solve_time, rho_r.copy(), Ut)
 
     def _skipped(self, rho_r: np.ndarray) -> MpviSolution:
