@@ -16,6 +16,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from pandahrc.ros import topics
 
 Edge = tuple[str, str, str]  # publisher node, subscriber node, topic
@@ -87,6 +89,17 @@ GRAPHS = (
         ),
     ),
     Graph(
+        "irlc / bench irlc-ilc (Paper III)",
+        {HW: (0.2, 0.5), "cartesian_impedance_controller": (0.75, 0.75), "experiment_person": (0.75, 0.25)},
+        (
+            (HW, "cartesian_impedance_controller", f"{topics.JOINT_STATES}, current_pose"),
+            ("cartesian_impedance_controller", HW, topics.TORQUE_COMMAND),
+            ("experiment_person", "cartesian_impedance_controller", "reference_trajectory (learned, once)"),
+            (HW, "experiment_person", f"{topics.JOINT_STATES}, current_pose"),
+            ("experiment_person", HW, f"{topics.APPLIED_WRENCH} (demonstrator / detent)"),
+        ),
+    ),
+    Graph(
         "teach_session (all papers, make demo)",
         {
             HW: (0.12, 0.55),
@@ -114,15 +127,22 @@ GRAPHS = (
 )
 
 
+COLUMNS = 4
+
+
 def draw(path: Path) -> Path:
-    """Draw :data:`GRAPHS` side by side into ``path`` (PNG)."""
+    """Draw :data:`GRAPHS` in rows of :data:`COLUMNS` into ``path`` (PNG)."""
     from matplotlib.patches import FancyArrowPatch
 
     from pandahrc.report.plotting import new_figure, save
 
-    fig = new_figure(6.0 * len(GRAPHS), 6.5)
-    axes = fig.subplots(1, len(GRAPHS))
-    for ax, graph in zip(axes, GRAPHS, strict=True):
+    columns = min(COLUMNS, len(GRAPHS))
+    rows = -(-len(GRAPHS) // columns)
+    fig = new_figure(6.0 * columns, 6.5 * rows)
+    axes = np.atleast_1d(fig.subplots(rows, columns)).ravel()
+    for ax in axes[len(GRAPHS) :]:
+        ax.set_axis_off()
+    for ax, graph in zip(axes, GRAPHS, strict=False):
         ax.set_axis_off()
         ax.set_xlim(0, 1)
         ax.set_ylim(0, 1)
