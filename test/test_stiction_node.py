@@ -152,13 +152,13 @@ def test_goal_as_ee_pose_is_solved_off_the_control_path(ros79, monkeypatch):
     from pandahrc.nodes import stiction_nullspace_controller as node_module
 
     ik_threads: list[str] = []
-    solve_ik = node_module.solve_ik
+    solve_redundant = node_module.solve_redundant
 
     def recording_solve_ik(*args, **kwargs):
         ik_threads.append(threading.current_thread().name)
-        return solve_ik(*args, **kwargs)
+        return solve_redundant(*args, **kwargs)
 
-    monkeypatch.setattr(node_module, "solve_ik", recording_solve_ik)
+    monkeypatch.setattr(node_module, "solve_redundant", recording_solve_ik)
 
     hw = HardwareNode(
         use_global_arguments=False,

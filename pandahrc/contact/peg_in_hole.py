@@ -38,9 +38,10 @@ from typing import Any
 
 import numpy as np
 
-from pandahrc.control.orientation import orientation_error
+from pandahrc.control.orientation import matrix_from_quat
 from pandahrc.model.dynamics import RobotModel
-from pandahrc.model.limits import PANDA_LIMITS, Q_READY
+from pandahrc.model.inverse_kinematics import solve_pose
+from pandahrc.model.limits import Q_READY
 from pandahrc.operator.minimum_jerk import minimum_jerk
 
 TRAJECTORIES = ("approach", "ideal", "rim", "top", "top_slide", "side")
@@ -174,23 +175,31 @@ def solve_ik(
     q_seed: np.ndarray | None = None,
     iterations: int = 200,
 ) -> np.ndarray:
-    """Joint angles placing the TCP at ``position`` with ``orientation`` [x,y,z,w] (damped least squares).
+    """Joint angles placing the TCP at ``position`` with ``orientation`` [x,y,z,w], near ``Q_READY``
+    (:func:`pandahrc.model.inverse_kinematics.solve_pose` from ``q_seed``, default ``Q_READY``).
 
     Raises :class:`ValueError` if the pose is not reached within 0.1 mm / 1 mrad inside the limits.
     """
-    q = np.array(Q_READY if q_seed is None else q_seed, dtype=float)
+    start = np.array(Q_READY if q_seed is None else q_seed, dtype=float)
     target = np.asarray(position, dtype=float)
-    for _ in range(iterations):
-        p, R = model.ee_pose(q)
-        err = np.concatenate([p - target, orientation_error(R, orientation)])
-        if np.linalg.norm(err[:3]) < 1e-4 and np.linalg.norm(err[3:]) < 1e-3:
-            return q
-        J = model.jacobian(q)
-        step = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), err)
-        # mild pull toward the seed keeps the posture (null space)
-        null = (np.eye(7) - np.linalg.pinv(J) @ J) @ (Q_READY - q)
-        q = np.clip(q - step + 0.05 * null, PANDA_LIMITS.q_min + 0.05, PANDA_LIMITS.q_max - 0.05)
-    raise ValueError(f"IK did not reach TCP {target.tolist()} (residual {np.linalg.norm(err):.2e})")
+    got = solve_pose(
+        model,
+        target,
+        matrix_from_quat(np.asarray(orientation, dtype=float)),
+        start,
+        Q_READY,
+        iterations=iterations,
+        damping=0.01,
+        margin=0.05,
+        stop=(1e-4, 1e-3),
+        tolerance=(1e-4, 1e-3),
+    )
+    if not got.converged:
+        raise ValueError(
+            f"IK did not reach TCP {target.tolist()} (residual {got.position_error:.2e} m, "
+            f"{got.orientation_error:.2e} rad)"
+        )
+    return got.q
 
 
 __all__ = [

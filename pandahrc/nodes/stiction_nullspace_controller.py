@@ -45,7 +45,9 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_msgs.msg import String
 
+from pandahrc.control.orientation import matrix_from_quat
 from pandahrc.model.dynamics import RobotModel
+from pandahrc.model.inverse_kinematics import solve_redundant
 from pandahrc.nodes.step_times import StepTimes
 from pandahrc.ros import topics
 from pandahrc.ros.codecs import JointStateCodec, JointStateSample, PoseSample, PoseStampedCodec, UInt8Codec
@@ -62,7 +64,6 @@ from pandahrc.ros.parameters import (
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
 from pandahrc.stages.stiction_nullspace import SOLVERS, StictionInput, StictionNullspaceStage
 from pandahrc.stiction.dual_mode import Mode
-from pandahrc.stiction.inverse_kinematics import solve_ik
 
 COOP_STATE = 2  # pandahrc.contact.state_machine.ContactState.COOP
 
@@ -282,7 +283,7 @@ class StictionNullspaceControllerNode(Node):
 
         def solve() -> None:
             with self._ik_lock:
-                ik = solve_ik(self._ik_model, position, quat, q_now, prefer=prefer)
+                ik = solve_redundant(self._ik_model, position, matrix_from_quat(quat), q_now, prefer=prefer)
             if not ik.converged:
                 self.get_logger().warning(
                     f"goal pose refused: IK did not converge (error {ik.position_error:.4f} m, "

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from pandahrc.model.dynamics import RobotModel
+from pandahrc.model.inverse_kinematics import rotation_error
 from pandahrc.model.limits import PANDA_LIMITS
 
 
@@ -41,7 +42,7 @@ class MidRangePosture:
         m, d = self.model, self.data
         pin.framesForwardKinematics(m, d, q)
         oMf = d.oMf[self.fid]
-        e = np.concatenate([p_d - oMf.translation, pin.log3(R_d @ oMf.rotation.T)])
+        e = np.concatenate([p_d - oMf.translation, rotation_error(oMf.rotation, R_d)])
         J = pin.computeFrameJacobian(m, d, q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         return e, J
 

@@ -9,6 +9,5 @@
 - :mod:`~pandahrc.stiction.lead_through` — HRI mode tau = tau_ext, bumpless (Eq. 21)
 - :mod:`~pandahrc.stiction.dual_mode` — Algorithm 1, the per-cycle controller
 - :mod:`~pandahrc.stiction.solver_worker` — re-solves off the control path (thread / inline)
-- :mod:`~pandahrc.stiction.inverse_kinematics` — joint goal from an EE pose (Eq. 1)
 - :mod:`~pandahrc.stiction.friction_estimate` — Eq. 24 friction estimate, velocity-binned spread
 """
