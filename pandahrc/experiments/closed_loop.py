@@ -38,6 +38,7 @@ from pandahrc.ros import topics
 from pandahrc.ros.conventions import libfranka_sign
 from pandahrc.scenarios.probe import Series
 from pandahrc.stages.cartesian_impedance import CartesianImpedanceStage, JointStateInput
+from pandahrc.stages.cbf_safety_filter import SafetyFilterInput, SafetyFilterStage
 from pandahrc.stages.stiction_nullspace import StictionInput, StictionNullspaceStage
 
 StageFactory = Callable[[Mapping[str, Any]], "StageLink"]
@@ -60,6 +61,7 @@ class ImpedanceLink(StageLink):
     def step(self, state: RobotState, plant: SimulatedPanda, bus: dict[str, Any]) -> None:
         out = self.stage.step(JointStateInput(state.time_ns, state.q, state.dq))
         plant.submit("torque", out.tau, state.time_ns)
+        bus["impedance"] = out  # a safety filter after it reads this command as its nominal
 
 
 class OperatorLink(StageLink):
@@ -97,6 +99,33 @@ class StictionLink(StageLink):
         plant.submit(out.interface, out.command, state.time_ns)
 
 
+class SafetyFilterLink(StageLink):
+    """Reads what the node subscribes: the impedance stage's command of this state (its
+    ``~/nominal_torque``), the state, the external torque (libfranka's sign on the topic,
+    flipped back) and the impedance status of the previous state (the node uses the newest
+    status received, which in lockstep answers the previous state)."""
+
+    def __init__(self, stage: Any) -> None:
+        super().__init__(stage, commands=True)
+        self._pose_error: np.ndarray | None = None
+
+    def step(self, state: RobotState, plant: SimulatedPanda, bus: dict[str, Any]) -> None:
+        nominal = bus.get("impedance")
+        if nominal is None or nominal.stamp_ns != state.time_ns:
+            raise ValueError("cbf_safety_filter: --via direct filters the cartesian_impedance_controller")
+        tau_ext = libfranka_sign(libfranka_sign(state.tau_ext_hat_filtered))
+        out = self.stage.step(
+            SafetyFilterInput(state.time_ns, nominal.tau, state.q, state.dq, tau_ext, self._pose_error)
+        )
+        plant.submit("torque", out.tau, state.time_ns)
+        if np.all(np.isfinite(nominal.error)):
+            self._pose_error = -nominal.error  # dxi = xi_d - xi, as the node reads the status
+
+
+def _safety_filter(values: Mapping[str, Any]) -> StageLink:
+    return SafetyFilterLink(SafetyFilterStage(values))
+
+
 def _impedance(values: Mapping[str, Any]) -> StageLink:
     return ImpedanceLink(CartesianImpedanceStage(values), commands=True)
 
@@ -120,6 +149,7 @@ def _stiction(values: Mapping[str, Any]) -> StageLink:
 
 STAGES: dict[str, StageFactory] = {
     "cartesian_impedance_controller": _impedance,
+    "cbf_safety_filter": _safety_filter,
     "human_operator": _operator,
     "stiction_nullspace_controller": _stiction,
 }
@@ -216,11 +246,13 @@ def run_closed_loop(
     prepare: Callable[[dict[str, Any]], None] | None = None,
     inputs: list[Any] | None = None,
     series: tuple[str, ...] = PROBE_SERIES,
+    observe: Callable[[RobotState], None] | None = None,
 ) -> tuple[Trace, DirectHardware]:
     """Run ``duration`` s of lockstep cycles of the plant and the ``nodes``' stages;
     ``prepare(stages_by_node_type)`` is called once they exist (an experiment's tap); ``inputs``
     are an experiment's own stages answering every state with an applied wrench (a scripted
-    person), after the nodes' stages; ``series`` the topics the trace keeps (:data:`ROWS`)."""
+    person), after the nodes' stages; ``series`` the topics the trace keeps (:data:`ROWS`);
+    ``observe(state)`` sees every state the plant steps to (an experiment's metrics)."""
     from pandahrc.nodes.hardware_node import plant_config_from
 
     stages: list[StageLink] = []
@@ -259,6 +291,8 @@ def run_closed_loop(
             w = wrench(state.time_ns * 1e-9)
             plant.apply_wrench(wrench_body, w[:3], w[3:])
         state = plant.step(fresh=commanding)
+        if observe is not None:
+            observe(state)
         trace.cycles += 1
         trace.fresh_cycles += commanding
         hw.trace(state)

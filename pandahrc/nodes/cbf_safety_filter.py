@@ -61,7 +61,6 @@ from rclpy.node import Node
 from visualization_msgs.msg import Marker, MarkerArray
 
 from pandahrc.geometry import Capsule, Sphere
-from pandahrc.model.dynamics import RobotModel
 from pandahrc.nodes.step_times import StepTimes
 from pandahrc.ros import topics
 from pandahrc.ros.codecs import (
@@ -92,46 +91,14 @@ from pandahrc.ros.parameters import (
     text,
 )
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, ArrayOutlet, Outlet, subscribe
-from pandahrc.safety.capsules import RobotCapsules
-from pandahrc.safety.cartesian_filter import CartesianFilterInputs, CartesianSafetyFilter
-from pandahrc.safety.nullspace_filter import NullspaceFilterInputs, NullspaceSafetyFilter
-from pandahrc.safety.obstacle_tracking import ObstacleTracker, obstacles_from_flat
-from pandahrc.safety.parameters import (
-    BarrierParameters,
-    CartesianFilterParameters,
-    FallbackParameters,
-    NullspaceFilterParameters,
-    TankParameters,
+from pandahrc.safety.protected import CHOICES
+from pandahrc.stages.cbf_safety_filter import (
+    QP_STATUS_CODES,
+    STATE_LABELS,
+    SafetyFilterInput,
+    SafetyFilterOutput,
+    SafetyFilterStage,
 )
-from pandahrc.safety.posture import MidRangePosture
-from pandahrc.safety.protected import CHOICES, hand_geometry
-
-#: Fixed leading entries of ``~/state``; ``h`` of every barrier follows.
-STATE_LABELS = (
-    "h_min",
-    "active",
-    "fallback",
-    "qp_status",
-    "solve_time",
-    "tank_energy",
-    "K_x",
-    "K_y",
-    "K_z",
-    "K_rx",
-    "K_ry",
-    "K_rz",
-    "D_x",
-    "D_y",
-    "D_z",
-    "D_rx",
-    "D_ry",
-    "D_rz",
-    "k_n",
-    "d_n",
-    "fallback_count",
-)
-#: ``qp_status`` codes in ``~/state``.
-QP_STATUS_CODES = {"disabled": -1.0, "inactive": 0.0, "solved": 1.0}  # anything else (a failure): 2
 
 
 def _int_check(lo: int, hi: int):
@@ -243,73 +210,18 @@ PARAMETERS = (
 )
 
 
-def _filter_parameters(
-    v: dict[str, Any], urdf: str | None = None
-) -> tuple[CartesianFilterParameters, NullspaceFilterParameters, FallbackParameters]:
-    """Build and validate the core parameter dataclasses; ``ValueError`` lists every reason.
-
-    ``protected_geometry`` ``hand`` takes the capsules of ``urdf`` (default: the package's Panda).
-    """
-    barrier = BarrierParameters(
-        float(v["gamma"]), v["exponent"], float(v["safety_distance"]), float(v["braking_acceleration"])
-    )
-    tank = TankParameters(float(v["tank_initial_energy"]), float(v["tank_floor"]), float(v["tank_ceiling"]))
-    damping = np.asarray(v["damping"], dtype=float)
-    is_hand = v["protected_geometry"] == "hand"
-    cart = CartesianFilterParameters(
-        barrier=barrier,
-        tank=tank,
-        dof=int(v["dof"]),
-        stiffness=np.asarray(v["stiffness"], dtype=float),
-        damping=None if damping.size == 0 else damping,
-        protected=hand_geometry(urdf, float(v["protection_clearance"])) if is_hand else None,
-    )
-    d_n = float(v["nullspace_damping"])
-    ns = NullspaceFilterParameters(
-        barrier=barrier,
-        tank=tank,
-        nullspace_stiffness=float(v["nullspace_stiffness"]),
-        nullspace_damping=None if d_n < 0 else d_n,
-        beta=float(v["beta"]),
-        activation_distance=float(v["activation_distance"]),
-    )
-    fb = FallbackParameters(
-        np.asarray(v["fallback_joint_damping"], dtype=float), float(v["fallback_nullspace_damping"])
-    )
-    reasons = cart.validate() + [r for r in ns.validate() if r not in cart.validate()] + fb.validate()
-    if reasons:
-        raise ValueError("; ".join(dict.fromkeys(reasons)))
-    return cart, ns, fb
-
-
-def _parameter_obstacles(v: dict[str, Any]) -> list[Any]:
-    names = [str(n) for n in v["obstacle_names"] if str(n)]
-    n_s, n_c = len(v["sphere_obstacles"]) // 4, len(v["capsule_obstacles"]) // 7
-    if names and len(names) != n_s + n_c:
-        raise ValueError(f"obstacle_names lists {len(names)} names for {n_s + n_c} obstacles")
-    spheres = obstacles_from_flat("sphere", list(v["sphere_obstacles"]), names[:n_s] or None)
-    capsules = obstacles_from_flat("capsule", list(v["capsule_obstacles"]), names[n_s:] or None)
-    return spheres + capsules
-
-
 class CbfSafetyFilterNode(Node):
+    """Subscribe, :meth:`SafetyFilterStage.step`, publish; parameters go to the stage."""
+
     def __init__(self, name: str = "cbf_safety_filter", **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self._values = declare_parameters(self, PARAMETERS, self._apply)
-        self.model = RobotModel()
-        self.capsules = RobotCapsules(self.model)
-        self.posture = MidRangePosture(self.model)
-        self._build(self._values)  # raises ValueError on invalid start-up parameters
-        self.tracker = ObstacleTracker(_parameter_obstacles(self._values))
+        self.stage = SafetyFilterStage(self._values)  # raises ValueError on invalid start-up parameters
         self._tau_ext = np.zeros(7)
         self._pose_error: np.ndarray | None = None
-        self._q_D: np.ndarray | None = None
         self._states: deque[tuple[int, np.ndarray, np.ndarray]] = deque(maxlen=8)
         self._pending: deque[JointStateSample] = deque(maxlen=8)
         self.step_times = StepTimes()
-        self.pass_through = 0
-        self.filtered = 0
-        self._last_status_wall = 0.0
         self._last_qp_status = "inactive"
         self._last_h_min = float("inf")
 
@@ -339,28 +251,44 @@ class CbfSafetyFilterNode(Node):
         self._refresh_pose_subscriptions()
         self.create_timer(0.1, self._publish_status)
 
-    # -- parameters ----------------------------------------------------------------------
-    def _build(self, values: dict[str, Any]) -> None:
-        cart, ns, fb = _filter_parameters(values, self.model.description.urdf)
-        self.enabled = bool(values["enabled"])
-        self.mode = str(values["mode"])
-        self.cartesian = CartesianSafetyFilter(cart, fb, model=self.model)
-        self.nullspace = NullspaceSafetyFilter(ns, self.capsules, fb)
-        q_d = np.asarray(values["q_desired"], dtype=float)
-        self.q_desired_param = q_d if q_d.size else None
+    # -- the stage's parts (read by tests and tools) ---------------------------------------
+    @property
+    def cartesian(self) -> Any:
+        return self.stage.cartesian
 
+    @property
+    def nullspace(self) -> Any:
+        return self.stage.nullspace
+
+    @property
+    def tracker(self) -> Any:
+        return self.stage.tracker
+
+    @property
+    def enabled(self) -> bool:
+        return self.stage.enabled
+
+    @property
+    def mode(self) -> str:
+        return self.stage.mode
+
+    @property
+    def pass_through(self) -> int:
+        return self.stage.pass_through
+
+    @property
+    def filtered(self) -> int:
+        return self.stage.filtered
+
+    @property
+    def fallback_count(self) -> int:
+        return self.stage.fallback_count
+
+    # -- parameters ----------------------------------------------------------------------
     def _apply(self, changed: dict[str, Any]) -> None:
-        values = {**self._values, **changed}
-        obstacles = None
-        if {"sphere_obstacles", "capsule_obstacles", "obstacle_names"} & set(changed):
-            obstacles = _parameter_obstacles(values)  # ValueError -> refused
-        self._build(values)  # ValueError (with reasons) -> refused, nothing changed
-        self._values = values
-        if obstacles is not None:
-            self.tracker.clear()
-            for o in obstacles:
-                self.tracker.set(o)
-            self._refresh_pose_subscriptions()
+        self.stage.configure(changed)  # ValueError (with reasons) -> refused, nothing changed
+        self._values = {**self._values, **changed}
+        self._refresh_pose_subscriptions()
 
     def _refresh_pose_subscriptions(self) -> None:
         for name in self.tracker.names:
@@ -388,7 +316,7 @@ class CbfSafetyFilterNode(Node):
     def _on_pose(self, name: str, msg: PoseSample) -> None:
         try:
             pos, _ = pose_vectors(msg)
-            self.tracker.update_center(name, pos, msg.stamp_ns)
+            self.stage.move_obstacle(name, pos, msg.stamp_ns)
         except (MessageRejected, KeyError) as exc:
             self.get_logger().warning(f"obstacle pose refused: {exc}", throttle_duration_sec=1.0)
 
@@ -404,7 +332,7 @@ class CbfSafetyFilterNode(Node):
                     c = np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z])
                     r = 0.5 * float(m.scale.x)
                     if name in self.tracker.names and np.isclose(self.tracker_radius(name), r):
-                        self.tracker.update_center(name, c, stamp_to_ns(m.header.stamp))
+                        self.stage.move_obstacle(name, c, stamp_to_ns(m.header.stamp))
                     else:
                         self.tracker.set(Sphere(name, c, r))
                 elif m.type == Marker.LINE_STRIP and len(m.points) == 2:
@@ -450,139 +378,42 @@ class CbfSafetyFilterNode(Node):
             self.get_logger().warning(f"nominal torque refused: {exc}", throttle_duration_sec=1.0)
             return
         stamp = msg.stamp_ns
-        obstacles = self.tracker.snapshot()
-        if not self.enabled or not obstacles:
-            self.pass_through += 1
-            self.pub_cmd.publish(stamp, effort=tau_nom)
-            self._publish_state(
-                float("inf"),
-                False,
-                False,
-                "disabled" if not self.enabled else "inactive",
-                0.0,
-                None,
-                None,
-                (),
-                t0,
-            )
+        q = dq = None
+        if self.stage.needs_state:
+            state = self._state_for(stamp)
+            if state is None:
+                self._pending.append(msg)  # its joint state has not arrived yet
+                return
+            q, dq = state
+        out = self.stage.step(SafetyFilterInput(stamp, tau_nom, q, dq, self._tau_ext, self._pose_error))
+        self.pub_cmd.publish(stamp, effort=out.tau)
+        self._last_h_min = out.h_min
+        self.pub_state.publish(out.state)
+        self.step_times.append(time.perf_counter() - t0)
+        if q is None:
             return
-        state = self._state_for(stamp)
-        if state is None:
-            self._pending.append(msg)  # its joint state has not arrived yet
-            return
-        q, dq = state
-        dyn = self.model.compute(q, dq, drift=True)
-        tau = tau_nom
-        h_all: list[float] = []
-        active = fell_back = False
-        status = "inactive"
-        solve = 0.0
-        cart_out = ns_out = None
-        if self.mode in ("cartesian", "both"):
-            cart_out = self.cartesian.compute(
-                CartesianFilterInputs(q, dq, dyn, tau, self._tau_ext, obstacles, self._pose_error)
-            )
-            tau = cart_out.tau
-            h_all += cart_out.h.tolist()
-            active |= cart_out.active
-            fell_back |= cart_out.fallback
-            status = cart_out.qp_status
-            solve += cart_out.solve_time
-        if self.mode in ("nullspace", "both"):
-            q_D = self._desired_posture(q, dyn)
-            ns_out = self.nullspace.compute(
-                NullspaceFilterInputs(q, dq, dyn, tau, self._tau_ext, q_D, obstacles)
-            )
-            tau = ns_out.tau
-            h_all += ns_out.h.tolist()
-            active |= ns_out.active
-            fell_back |= ns_out.fallback
-            if ns_out.qp_status != "inactive":
-                status = ns_out.qp_status
-            solve += ns_out.solve_time
-        if active or fell_back:
-            self.filtered += 1
-            self.pub_cmd.publish(stamp, effort=tau)
-        else:
-            self.pass_through += 1
-            self.pub_cmd.publish(stamp, effort=tau_nom)  # the nominal torque, unchanged
-        self._publish_state(
-            min(h_all, default=float("inf")), active, fell_back, status, solve, cart_out, ns_out, h_all, t0
-        )
-        if fell_back and status != self._last_qp_status:
+        if out.fallback and out.qp_status != self._last_qp_status:
             self._publish_status(force=True)
-        self._last_qp_status = status
-        self._maybe_publish_markers(
-            stamp, obstacles, "fallback" if fell_back else "active" if active else "inactive"
-        )
+        self._last_qp_status = out.qp_status
+        self._maybe_publish_markers(out)
 
-    def _maybe_publish_markers(self, stamp: int, obstacles: Any, state: str) -> None:
+    def _maybe_publish_markers(self, out: SafetyFilterOutput) -> None:
         """Obstacle shells every ``marker_rate`` of simulated time, only while someone listens."""
+        stamp = out.stamp_ns
         if not self._marker_period_ns or stamp < self._next_marker_ns:
             return
         self._next_marker_ns = stamp + self._marker_period_ns
         if not self.pub_markers.get_subscription_count():
             return
         margin = float(self._values["safety_distance"])
-        msg = safety_markers(obstacles, BASE_FRAME, margin, state)
+        state = "fallback" if out.fallback else "active" if out.active else "inactive"
+        msg = safety_markers(out.obstacles, BASE_FRAME, margin, state)
         sec, nanosec = divmod(stamp, 1_000_000_000)
         for m in msg.markers:
             m.header.stamp.sec, m.header.stamp.nanosec = sec, nanosec
         self.pub_markers.publish(msg)
 
-    def _desired_posture(self, q: np.ndarray, dyn: Any) -> np.ndarray:
-        if self.q_desired_param is not None:
-            return self.q_desired_param
-        start = q if self._q_D is None else self._q_D
-        iterations = 20 if self._q_D is None else 2
-        self._q_D = self.posture.track(dyn.position, dyn.rotation, start, iterations).q
-        return self._q_D
-
     # -- outputs ---------------------------------------------------------------------------
-    @property
-    def fallback_count(self) -> int:
-        return self.cartesian.fallback_count + self.nullspace.fallback_count
-
-    def _publish_state(
-        self,
-        h_min: float,
-        active: bool,
-        fell_back: bool,
-        status: str,
-        solve: float,
-        cart: Any,
-        ns: Any,
-        h_all: Any,
-        t0: float,
-    ) -> None:
-        K = cart.stiffness if cart is not None else self.cartesian.planner.K
-        D = cart.damping if cart is not None else self.cartesian.planner.D
-        tank = (
-            ns.tank.energy
-            if ns is not None
-            else (cart.tank_energy if cart is not None else self.cartesian.tank.energy)
-        )
-        k_n = ns.stiffness if ns is not None else self.nullspace.k_n
-        d_n = ns.damping if ns is not None else self.nullspace.d_n
-        code = QP_STATUS_CODES.get(status, 2.0)
-        self._last_h_min = h_min
-        data = [
-            h_min,
-            float(active),
-            float(fell_back),
-            code,
-            solve,
-            tank,
-            *K,
-            *D,
-            k_n,
-            d_n,
-            float(self.fallback_count),
-            *h_all,
-        ]
-        self.pub_state.publish(np.asarray(data, dtype=float))
-        self.step_times.append(time.perf_counter() - t0)
-
     def _publish_status(self, force: bool = False) -> None:
         msg = DiagnosticStatus()
         msg.name = self.get_name()
@@ -590,7 +421,7 @@ class CbfSafetyFilterNode(Node):
         count = self.fallback_count
         msg.level = DiagnosticStatus.WARN if count else DiagnosticStatus.OK
         msg.message = f"{self.mode}, {'enabled' if self.enabled else 'disabled'}, fallbacks {count}"
-        reasons = self.cartesian.fallback.counter.reasons + self.nullspace.fallback.counter.reasons
+        reasons = self.stage.fallback_reasons
         values = {
             "enabled": str(self.enabled).lower(),
             "mode": self.mode,
@@ -612,4 +443,4 @@ def main(args: list[str] | None = None) -> None:
     run_single(CbfSafetyFilterNode, args)
 
 
-__all__ = ["CbfSafetyFilterNode", "PARAMETERS", "STATE_LABELS", "main"]
+__all__ = ["CbfSafetyFilterNode", "PARAMETERS", "QP_STATUS_CODES", "STATE_LABELS", "main"]

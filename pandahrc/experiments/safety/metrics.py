@@ -1,0 +1,53 @@
+"""What the safety experiments measure of a run: the filter's outputs per cycle and their statistics."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from pandahrc.safety.parameters import TankParameters
+
+
+def stats(values: list[float], prefix: str) -> dict[str, float | None]:
+    """``{prefix}_median``, ``_p99`` and ``_max`` of ``values`` (None for none)."""
+    arr = np.asarray(values, dtype=float)
+    if not arr.size:
+        return {f"{prefix}_median": None, f"{prefix}_p99": None, f"{prefix}_max": None}
+    return {
+        f"{prefix}_median": float(np.median(arr)),
+        f"{prefix}_p99": float(np.percentile(arr, 99)),
+        f"{prefix}_max": float(arr.max()),
+    }
+
+
+def tank_parameters(p: dict[str, Any]) -> TankParameters:
+    """The scenario's ``params.tank``; the node sets ``T(0)``, floor and ceiling, so ``alpha_fraction``
+    and ``coriolis_bound`` must keep the paper's values (``ValueError`` otherwise)."""
+    tank = TankParameters(**{k: float(v) for k, v in (p.get("tank") or {}).items()})
+    default = TankParameters()
+    for key in ("alpha_fraction", "coriolis_bound"):
+        if getattr(tank, key) != getattr(default, key):
+            raise ValueError(f"params.tank.{key}: the cbf_safety_filter node uses {getattr(default, key)}")
+    return tank
+
+
+class FilterTap:
+    """Wraps the filter stage's ``step`` to keep every cycle's filter outputs."""
+
+    def __init__(self) -> None:
+        self.cartesian: list[Any] = []
+        self.nullspace: list[Any] = []
+
+    def attach(self, stage: Any) -> None:
+        step = stage.step
+
+        def tapped(inputs: Any) -> Any:
+            out = step(inputs)
+            if out.cartesian is not None:
+                self.cartesian.append(out.cartesian)
+            if out.nullspace is not None:
+                self.nullspace.append(out.nullspace)
+            return out
+
+        stage.step = tapped
