@@ -82,12 +82,13 @@ def start_distance(spec: dict[str, Any]) -> float:
 
 def run_placement(job: dict[str, Any]) -> dict[str, Any]:
     """One scenario run (``job``: ``spec``, ``seed``, ``offset``, ``geometry``); its figures."""
-    from pandahrc.safety.scenarios import run_egg
+    from pandahrc.experiments.safety.egg import egg_trial
     from pandahrc.scenarios.context import ScenarioContext
 
     spec = job["spec"]
     t0 = time.perf_counter()
-    m = run_egg(ScenarioContext(SCENARIO, spec, seed=int(job["seed"]), progress=False), True)
+    ctx = ScenarioContext(SCENARIO, spec, seed=int(job["seed"]), progress=False)
+    m = egg_trial(ctx, True, job.get("via", "direct"))
     return {
         "offset": list(job["offset"]),
         "geometry": job["geometry"],

@@ -33,14 +33,15 @@ Solver = Callable[[RecordedProblem], np.ndarray]
 
 def record_problems(duration: float, seed: int, progress: bool) -> list[RecordedProblem]:
     """The QPs the Cartesian filter solved in one ``cbf_egg_guidance`` run (``duration`` s)."""
-    from pandahrc.safety.scenarios import run_egg
+    from pandahrc.experiments.safety.egg import bench_tap, egg_trial
     from pandahrc.scenarios.context import ScenarioContext
     from pandahrc.scenarios.loader import load_scenario
 
     spec = load_scenario("cbf_egg_guidance")
     spec["duration"] = float(duration)
     record: list[RecordedProblem] = []
-    run_egg(ScenarioContext("cbf_egg_guidance", spec, seed=seed, progress=progress), True, record=record)
+    ctx = ScenarioContext("cbf_egg_guidance", spec, seed=seed, progress=progress)
+    egg_trial(ctx, True, "direct", bench_tap(record=record))
     return record
 
 

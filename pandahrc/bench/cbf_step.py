@@ -100,6 +100,9 @@ def _replay(
 
 
 def run(egg_duration: float, head_duration: float, seed: int, progress: bool) -> dict[str, Any]:
+    from pandahrc.experiments.safety.egg import bench_tap, egg_trial, papers_parameters
+    from pandahrc.experiments.safety.head import run_head
+    from pandahrc.experiments.safety.settings import barrier_parameters, tank_parameters
     from pandahrc.model.dynamics import RobotModel
     from pandahrc.safety.capsules import RobotCapsules
     from pandahrc.safety.cartesian_filter import CartesianSafetyFilter
@@ -107,7 +110,6 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
     from pandahrc.safety.parameters import CartesianFilterParameters, NullspaceFilterParameters
     from pandahrc.safety.protected import protected_geometry
     from pandahrc.safety.reference import ReferenceCartesianFilter, ReferenceNullspaceFilter
-    from pandahrc.safety.scenarios import _barrier_params, _tank_params, papers_parameters, run_egg, run_head
     from pandahrc.scenarios.context import ScenarioContext
     from pandahrc.scenarios.loader import load_scenario
 
@@ -120,8 +122,8 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
     K = np.asarray(p.get("stiffness", [250.0] * 3 + [10.0] * 3), dtype=float)
     D = np.asarray(p["damping"], dtype=float) if p.get("damping") else None
     cparams = CartesianFilterParameters(
-        barrier=_barrier_params(p),
-        tank=_tank_params(p),
+        barrier=barrier_parameters(p),
+        tank=tank_parameters(p),
         dof=int(p.get("dof", 6)),
         stiffness=K,
         damping=D,
@@ -130,12 +132,12 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
     ctx = ScenarioContext("cbf_egg_guidance", spec, seed=seed, progress=progress)
     trace: list[Any] = []
     # both runs keep a trace (its copying is part of the loop's cache traffic in both)
-    before = _in_loop(run_egg(ctx, True, trace=[], reference=True))
-    after = _in_loop(run_egg(ctx, True, trace=trace))
+    before = _in_loop(egg_trial(ctx, True, "direct", bench_tap(trace=[], reference=True)))
+    after = _in_loop(egg_trial(ctx, True, "direct", bench_tap(trace=trace)))
     # the same scenario with the hand and finger capsules protected: three rows per obstacle
     hand_spec = {**spec, "protect": {**spec["protect"], "robot": "hand"}}
     hand_ctx = ScenarioContext("cbf_egg_guidance", hand_spec, seed=seed, progress=progress)
-    hand = _in_loop(run_egg(hand_ctx, True, trace=[]))
+    hand = _in_loop(egg_trial(hand_ctx, True, "direct", bench_tap(trace=[])))
     out["cartesian"] = {
         "scenario": "cbf_egg_guidance",
         "duration": egg_duration,
@@ -159,8 +161,8 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
     p = dict(spec["params"])
     k_n = float(p.get("nullspace_stiffness", 10.0))
     nparams = NullspaceFilterParameters(
-        barrier=_barrier_params(p),
-        tank=_tank_params(p),
+        barrier=barrier_parameters(p),
+        tank=tank_parameters(p),
         nullspace_stiffness=k_n,
         nullspace_damping=float(p.get("nullspace_damping", 2.0 * np.sqrt(k_n))),
         beta=float(p.get("beta", 1.0)),

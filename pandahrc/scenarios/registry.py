@@ -18,8 +18,8 @@ from pandahrc.scenarios.loader import ScenarioError
 #: experiment name -> "module:function" taking a ScenarioContext, returning a ScenarioOutcome
 EXPERIMENTS: dict[str, str] = {
     "chain": "pandahrc.scenarios.chain:run_chain",
-    "cbf_egg_guidance": "pandahrc.safety.scenarios:cbf_egg_guidance",
-    "cbf_head_nullspace": "pandahrc.safety.scenarios:cbf_head_nullspace",
+    "cbf_egg_guidance": "pandahrc.experiments.safety.egg:cbf_egg_guidance",
+    "cbf_head_nullspace": "pandahrc.experiments.safety.head:cbf_head_nullspace",
     "contact_peg_collision": "pandahrc.contact.scenarios:peg_collision",
     "contact_peg_cooperation": "pandahrc.contact.scenarios:peg_cooperation",
     "contact_coop_during_collision": "pandahrc.contact.scenarios:coop_during_collision",

@@ -22,6 +22,7 @@ baseline (the same graph, the filter passing the nominal through); ``params.comp
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from collections.abc import Callable
 from typing import Any
@@ -29,19 +30,23 @@ from typing import Any
 import numpy as np
 
 from pandahrc.control.orientation import quat_from_matrix
-from pandahrc.experiments.safety.metrics import FilterTap, stats, tank_parameters
+from pandahrc.experiments.safety.metrics import FilterTap, stats
 from pandahrc.experiments.safety.node_graph import NodeGraph, run_graph
 from pandahrc.experiments.safety.operators import GuidingOperator
+from pandahrc.experiments.safety.settings import tank_parameters
 from pandahrc.geometry import Obstacle, Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.operator import minimum_jerk
-from pandahrc.safety.parameters import CartesianFilterParameters
+from pandahrc.safety.cartesian_filter import CartesianFilterInputs
+from pandahrc.safety.parameters import CartesianFilterParameters, TankParameters
 from pandahrc.safety.protected import (
     ProtectedGeometry,
     ProtectionMonitor,
     protected_geometry,
     protected_objects,
 )
+from pandahrc.safety.qp_solver import RecordedProblem
+from pandahrc.safety.reference import ReferenceCartesianFilter
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
 
 IMPEDANCE = "cartesian_impedance_controller"
@@ -107,6 +112,11 @@ def filter_values(ctx: ScenarioContext, enabled: bool) -> dict[str, Any]:
     else:
         safety_distance, robot, clearance = float(p.get("safety_distance", 0.05)), "hand", geometry.clearance
     tank = tank_parameters(p)
+    for key in ("alpha_fraction", "coriolis_bound"):  # the node sets T(0), floor and ceiling only
+        if getattr(tank, key) != getattr(TankParameters(), key):
+            raise ValueError(
+                f"params.tank.{key}: the cbf_safety_filter node uses {getattr(TankParameters(), key)}"
+            )
     return {
         "enabled": bool(enabled),
         "mode": "cartesian",
@@ -140,6 +150,35 @@ def reference_path(
     return [k * 1_000_000 for k in times], poses
 
 
+def bench_tap(
+    record: list[RecordedProblem] | None = None,
+    trace: list[CartesianFilterInputs] | None = None,
+    reference: bool = False,
+) -> Callable[[Any], None]:
+    """A tap on the filter stage for the benches: ``record`` receives every QP it solves,
+    ``trace`` a copy of the Cartesian filter's inputs every cycle (``pandahrc bench cbf-step``
+    replays them), ``reference`` puts :class:`pandahrc.safety.reference.ReferenceCartesianFilter`
+    (the plain oracle implementation) in the stage instead of the filter."""
+
+    def tap(stage: Any) -> None:
+        if reference:
+            stage.cartesian = ReferenceCartesianFilter(
+                papers_parameters(stage.cartesian.params), record=record
+            )
+        elif record is not None:
+            stage.cartesian.qp.record = record
+        if trace is not None:
+            compute = stage.cartesian.compute
+
+            def traced(inputs: CartesianFilterInputs) -> Any:
+                trace.append(copy.deepcopy(inputs))
+                return compute(inputs)
+
+            stage.cartesian.compute = traced
+
+    return tap
+
+
 def egg_trial(
     ctx: ScenarioContext,
     filter_enabled: bool,
@@ -150,7 +189,7 @@ def egg_trial(
     ``baseline_*`` keys) and under ``_digest`` the hardware's digest of the joint-state stream.
 
     ``tap(stage)``, when given, sees the filter's stage before the first state (a bench that
-    records its QPs, traces its inputs or swaps in the reference filter).
+    records its QPs, traces its inputs or swaps in the reference filter: :func:`bench_tap`).
     """
     p = dict(ctx.get("params", {}) or {})
     duration = float(ctx.get("duration", 6.0))

@@ -6,8 +6,6 @@ from typing import Any
 
 import numpy as np
 
-from pandahrc.safety.parameters import TankParameters
-
 
 def stats(values: list[float], prefix: str) -> dict[str, float | None]:
     """``{prefix}_median``, ``_p99`` and ``_max`` of ``values`` (None for none)."""
@@ -19,17 +17,6 @@ def stats(values: list[float], prefix: str) -> dict[str, float | None]:
         f"{prefix}_p99": float(np.percentile(arr, 99)),
         f"{prefix}_max": float(arr.max()),
     }
-
-
-def tank_parameters(p: dict[str, Any]) -> TankParameters:
-    """The scenario's ``params.tank``; the node sets ``T(0)``, floor and ceiling, so ``alpha_fraction``
-    and ``coriolis_bound`` must keep the paper's values (``ValueError`` otherwise)."""
-    tank = TankParameters(**{k: float(v) for k, v in (p.get("tank") or {}).items()})
-    default = TankParameters()
-    for key in ("alpha_fraction", "coriolis_bound"):
-        if getattr(tank, key) != getattr(default, key):
-            raise ValueError(f"params.tank.{key}: the cbf_safety_filter node uses {getattr(default, key)}")
-    return tank
 
 
 class FilterTap:
