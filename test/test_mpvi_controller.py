@@ -20,10 +20,10 @@ from pandahrc.mpvi import (
 from pandahrc.mpvi.controller import impedance_gains, orientation_of
 from pandahrc.mpvi.impedance_model import modal_model, translational_mobility
 from pandahrc.mpvi.inverse_kinematics import ee_start_configuration
-from pandahrc.mpvi.one_step import compliance_realization, one_step_constraint, one_step_correction
 from pandahrc.mpvi.problem import MpviProblem
 from pandahrc.mpvi.torque import ImpedanceTorque
 from pandahrc.plant.simulated_panda import PlantConfig, SimulatedPanda
+from pandahrc.safety.one_step import compliance_realization, one_step_constraint, one_step_correction
 
 OBSTACLE = Sphere("obstacle", [0.4, 0.0, 0.45], 0.0)
 RHO0 = np.array([0.358, -0.2, 0.395])

@@ -15,7 +15,7 @@ Per cycle (:meth:`MpviController.compute`):
 
 Fallback (documented, counted in ``fallbacks``): when proxsuite reports the QP infeasible (only
 possible with a finite ``max_correction``) or not converged, the command is the 1-step SCBF
-filter of Paper IV (:mod:`pandahrc.mpvi.one_step`), which is always feasible; an unsolved QP
+filter of Paper IV (:mod:`pandahrc.safety.one_step`), which is always feasible; an unsolved QP
 never passes its (meaningless) iterate.
 
 Reconfiguration (:meth:`reconfigure`): a new :class:`MpviProblem` (new proxsuite QP) is built
@@ -38,11 +38,11 @@ from pandahrc.model.dynamics import Dynamics
 from pandahrc.mpvi.barrier import safety_radius
 from pandahrc.mpvi.force_prediction import ForcePredictor
 from pandahrc.mpvi.impedance_model import ModalModel, modal_model, translational_mobility
-from pandahrc.mpvi.one_step import compliance_realization, one_step_correction
 from pandahrc.mpvi.parameters import MpviParameters
 from pandahrc.mpvi.problem import MpviProblem, QpStatus
 from pandahrc.mpvi.reference import PathReference
 from pandahrc.mpvi.torque import ImpedanceTorque
+from pandahrc.safety.one_step import compliance_realization, one_step_correction
 
 
 class MpviInputs(NamedTuple):

@@ -62,7 +62,7 @@ class MpviParameters:
     baseline_exponent: int = 1  # Z of Paper IV kappa(h) = gamma h^Z (1: the class-K function of Eq. 28)
     # how the 1-step baseline applies its QP force: "force" (added as computed) or "compliance"
     # (as Paper IV's diagonal stiffness/damping variation, Eqs. 48-51: clipped to what K' >= 0.05 K,
-    # dD >= 0 can produce; see pandahrc.mpvi.one_step.compliance_realization)
+    # dD >= 0 can produce; see pandahrc.safety.one_step.compliance_realization)
     baseline_realization: str = "compliance"
     baseline_max_gain_factor: float = 10.0  # compliance realization: K' <= f K, D' <= f D (a reading)
     baseline_min_stiffness_fraction: float = 0.05  # compliance realization: K' >= f K (S++, Eq. 49)

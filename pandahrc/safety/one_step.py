@@ -1,4 +1,4 @@
-"""The 1-step SCBF formulation of Paper IV (Eqs. 31, 40-47): MPVI's baseline and its fallback.
+"""The 1-step SCBF formulation of Paper IV (Eqs. 31, 40-47) on translation: MPVI's baseline and fallback.
 
 A minimal equivalent of Paper IV's Cartesian filter, on translation (joint-space Coriolis
 compensated, so Paper IV's ``Phi = (M_xi^-1 C_xi)_tt`` reduces to the neglected drift and is 0;

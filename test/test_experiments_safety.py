@@ -1,0 +1,43 @@
+"""Paper IV's egg experiment through the nodes and on the direct loop: same digest, same
+metrics (but the filter's wall-clock solve times), and the result the paper claims: the
+filtered run keeps h >= 0 and never touches the egg, while the baseline presses on it."""
+
+from __future__ import annotations
+
+import pytest
+
+from pandahrc.scenarios.runner import run_scenario
+
+SHORT = ["duration=1.0", "params.compare_baseline=false"]
+
+
+def _without_wall_clock(metrics: dict) -> dict:
+    return {k: v for k, v in metrics.items() if "solve_time" not in k and "solve_cpu_time" not in k}
+
+
+def _both_ways(overrides: list[str]) -> tuple[dict, dict]:
+    direct = run_scenario("cbf_egg_guidance", overrides=overrides, progress=False, via="direct")
+    nodes = run_scenario("cbf_egg_guidance", overrides=overrides, progress=False, via="nodes")
+    assert (direct["via"], nodes["via"]) == ("direct", "nodes")
+    assert direct["digest"] == nodes["digest"] and len(direct["digest"]) == 64
+    assert _without_wall_clock(direct["metrics"]) == _without_wall_clock(nodes["metrics"])
+    return direct, nodes
+
+
+def test_egg_same_digest_and_metrics_both_ways() -> None:
+    direct, _ = _both_ways(SHORT)
+    m = direct["metrics"]
+    assert m["filter_enabled"] and m["protected_geometry"] == "hand"
+    assert m["qp_solves"] == m["constraint_active_time"] * 1000  # a QP exactly on the active cycles
+    assert m["min_tank_energy"] >= m["tank_floor"] and m["fallback_count"] == 0
+
+
+@pytest.mark.slow
+def test_egg_filtered_run_keeps_off_the_egg_and_the_baseline_presses_it_both_ways() -> None:
+    direct, _ = _both_ways(["duration=2.6"])
+    m = direct["metrics"]
+    assert m["h_nonnegative"] and m["min_h"] >= 0.0 and m["contact_time"] == 0.0 and m["passed"]
+    assert m["constraint_active_time"] > 0.5 and m["fallback_count"] == 0
+    assert m["min_tank_energy"] >= m["tank_floor"]
+    assert m["baseline_contact_time"] > 0.1 and m["baseline_min_h"] < 0.0 and not m["baseline_passed"]
+    assert m["baseline_digest"] != direct["digest"]
