@@ -15,5 +15,8 @@
     nullspace_pinv_damping: 0.2      # lambda of the damped J^T pseudo-inverse in the null-space projector (franka: 0.2; 0 = exact, no posture torque leaks into the task) [-]
     nullspace_motion_amplitude: 0.0  # Paper I Eq. 18 alpha [rad/s]: null-space oscillation against joint stiction; 0 = off
     nullspace_motion_period: 1.0     # Paper I Eq. 18 T [s] (Exp. 1: 1 s)
+    nullspace_target: posture        # posture (franka: q_nullspace, or q at start) | mid_range (Paper V Eq. 15 toward q_D of Eq. 16 for the target pose, task force decoupled: the null-space safety filter's nominal)
+    nullspace_damping: -1.0          # d_n [Nm s/rad]; < 0 = 2 sqrt(k_n)
+    nullspace_ramp: []               # mid_range: k_n ramps in (raised cosine) from t0 over T: [t0, T] [s of sim time]; empty = none
     equilibrium_filter: 0.005        # per-cycle smoothing of equilibrium jumps (1 = none) [-]
     transport: fast                  # 1 kHz message path: fast (fixed-layout CDR bytes) or ordinary (rclpy messages); same bytes on the wire; without this file PANDAHRC_TRANSPORT sets the default (ro)

@@ -17,6 +17,7 @@
     damping: []                               # nominal D (6); empty = 2 sqrt(K) [Ns/m x3, Nms/rad x3]
     nullspace_stiffness: 10.0                 # nominal k_n of Eq. 15 [Nm/rad]
     nullspace_damping: -1.0                   # nominal d_n [Nm s/rad]; < 0 = 2 sqrt(k_n)
+    nullspace_ramp: []                        # the nominal's k_n ramps in (raised cosine) from t0 over T: [t0, T] [s of sim time]; empty = none
     beta: 1.0                                 # W_z = diag(1, beta) (Paper V Eq. 28) [-]
     activation_distance: 0.3                  # null space: links farther than this add no row [m]
     q_desired: []                             # q_D (7) [rad]; empty = Eq. 16 for the current EE pose

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from pandahrc.safety.scenarios import _barrier_params, _tank_params, run_head
 
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
@@ -16,7 +17,6 @@ from pandahrc.safety.parameters import NullspaceFilterParameters
 from pandahrc.safety.posture import MidRangePosture
 from pandahrc.safety.qp_solver import WarmStartedQP
 from pandahrc.safety.reference import ReferenceNullspaceFilter
-from pandahrc.safety.scenarios import _barrier_params, _tank_params, run_head
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import load_scenario
 

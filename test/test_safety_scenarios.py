@@ -8,8 +8,8 @@ from __future__ import annotations
 import copy
 
 import pytest
-
 from pandahrc.safety.scenarios import cbf_egg_guidance, egg_protection, run_egg
+
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import load_scenario
 

@@ -100,8 +100,8 @@ def _replay(
 
 
 def run(egg_duration: float, head_duration: float, seed: int, progress: bool) -> dict[str, Any]:
+    from pandahrc.experiments.safety import head
     from pandahrc.experiments.safety.egg import bench_tap, egg_trial, papers_parameters
-    from pandahrc.experiments.safety.head import run_head
     from pandahrc.experiments.safety.settings import barrier_parameters, tank_parameters
     from pandahrc.model.dynamics import RobotModel
     from pandahrc.safety.capsules import RobotCapsules
@@ -170,8 +170,8 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
     )
     ctx = ScenarioContext("cbf_head_nullspace", spec, seed=seed, progress=progress)
     trace = []
-    before = _in_loop(run_head(ctx, True, trace=[], reference=True))
-    after = _in_loop(run_head(ctx, True, trace=trace))
+    before = _in_loop(head.head_trial(ctx, True, via="direct", tap=head.bench_tap(trace=[], reference=True)))
+    after = _in_loop(head.head_trial(ctx, True, via="direct", tap=head.bench_tap(trace=trace)))
     model = RobotModel()
     out["nullspace"] = {
         "scenario": "cbf_head_nullspace",

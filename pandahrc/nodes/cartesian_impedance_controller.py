@@ -39,6 +39,7 @@ from pandahrc.ros.parameters import (
     finite_array,
     finite_in,
     joint_positions,
+    one_of,
     text,
 )
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
@@ -100,6 +101,20 @@ PARAMETERS = (
     ),
     ParameterSpec(
         "nullspace_motion_period", 1.0, "Paper I Eq. 18 T [s] (Exp. 1: 1 s)", finite_in(0.05, 100.0)
+    ),
+    ParameterSpec(
+        "nullspace_target",
+        "posture",
+        "posture (franka: q_nullspace, or q at start) | mid_range (Paper V Eq. 15 toward q_D of Eq. 16 "
+        "for the target pose, task force decoupled: the null-space safety filter's nominal)",
+        one_of("posture", "mid_range"),
+    ),
+    ParameterSpec("nullspace_damping", -1.0, "d_n [Nm s/rad]; < 0 = 2 sqrt(k_n)", finite_in(-1.0, 1000.0)),
+    ParameterSpec(
+        "nullspace_ramp",
+        [],
+        "mid_range: k_n ramps in (raised cosine) from t0 over T: [t0, T] [s of sim time]; empty = none",
+        finite_array((0, 2), 0.0, 1e4),
     ),
     ParameterSpec(
         "equilibrium_filter",

@@ -152,6 +152,12 @@ PARAMETERS = (
     ParameterSpec(
         "nullspace_damping", -1.0, "nominal d_n [Nm s/rad]; < 0 = 2 sqrt(k_n)", finite_in(-1e4, 1e4)
     ),
+    ParameterSpec(
+        "nullspace_ramp",
+        [],
+        "the nominal's k_n ramps in (raised cosine) from t0 over T: [t0, T] [s of sim time]; empty = none",
+        finite_array((0, 2), 0.0, 1e4),
+    ),
     ParameterSpec("beta", 1.0, "W_z = diag(1, beta) (Paper V Eq. 28)", finite_in(-1e6, 1e6)),
     ParameterSpec(
         "activation_distance",

@@ -7,7 +7,8 @@ moving one (a head) the physically consistent reading uses the velocity of the r
 exactly the paper's barrier.
 
 :class:`ObstacleTracker` keeps the newest pose of each named obstacle (updated at run time from
-a topic) and estimates its velocity by a low-pass-filtered finite difference of the poses.
+a topic) and estimates its velocity and acceleration by low-pass-filtered finite differences of
+the poses (a scripted head accelerates at a few m/s^2: the barrier's derivative needs ``a_o``).
 """
 
 from __future__ import annotations
@@ -77,6 +78,8 @@ class ObstacleTracker:
         self.velocity_filter = velocity_filter
         self._shapes: dict[str, Obstacle] = {}
         self._velocity: dict[str, np.ndarray] = {}
+        self._acceleration: dict[str, np.ndarray] = {}
+        self._raw_velocity: dict[str, np.ndarray] = {}
         self._stamp: dict[str, int] = {}
         self.updates = 0
         for obs in obstacles:
@@ -86,14 +89,16 @@ class ObstacleTracker:
         """Add or replace an obstacle (velocity reset to zero)."""
         self._shapes[obstacle.name] = obstacle
         self._velocity[obstacle.name] = np.zeros(3)
+        self._acceleration[obstacle.name] = np.zeros(3)
+        self._raw_velocity.pop(obstacle.name, None)
         self._stamp.pop(obstacle.name, None)
 
     def remove(self, name: str) -> None:
-        for d in (self._shapes, self._velocity, self._stamp):
+        for d in (self._shapes, self._velocity, self._acceleration, self._raw_velocity, self._stamp):
             d.pop(name, None)
 
     def clear(self) -> None:
-        for d in (self._shapes, self._velocity, self._stamp):
+        for d in (self._shapes, self._velocity, self._acceleration, self._raw_velocity, self._stamp):
             d.clear()
 
     def update_center(self, name: str, center: np.ndarray, stamp_ns: int) -> None:
@@ -110,6 +115,10 @@ class ObstacleTracker:
             raw = (np.asarray(new.center) - np.asarray(old.center)) / dt
             a = self.velocity_filter
             self._velocity[name] = a * raw + (1.0 - a) * self._velocity[name]
+            prev = self._raw_velocity.get(name)
+            if prev is not None:
+                self._acceleration[name] = a * (raw - prev) / dt + (1.0 - a) * self._acceleration[name]
+            self._raw_velocity[name] = raw
         self._shapes[name] = new
         self._stamp[name] = stamp_ns
         self.updates += 1
@@ -119,4 +128,7 @@ class ObstacleTracker:
         return tuple(self._shapes)
 
     def snapshot(self) -> tuple[MovingObstacle, ...]:
-        return tuple(MovingObstacle(s, self._velocity[n].copy()) for n, s in self._shapes.items())
+        return tuple(
+            MovingObstacle(s, self._velocity[n].copy(), self._acceleration[n].copy())
+            for n, s in self._shapes.items()
+        )

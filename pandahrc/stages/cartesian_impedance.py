@@ -11,7 +11,12 @@ Per joint state (stamp ``t``, ``q``, ``dq``), as franka_ros's
 3. with ``nullspace_motion_amplitude > 0``, Paper I's stiction-avoiding null-space motion
    (Eq. 18) on the torque interface: ``dq_NS = n alpha sin(2 pi (t - t0) / T)`` with ``n`` the
    unit null-space vector of ``J`` (Eq. 17), the posture target moved by ``int dq_NS dt``;
-4. the law (thesis Eq. 2.31, Paper II Eqs. 1-3, :class:`~pandahrc.control.CartesianImpedance`).
+4. the law (thesis Eq. 2.31, Paper II Eqs. 1-3, :class:`~pandahrc.control.CartesianImpedance`);
+   with ``nullspace_target: mid_range`` the law's own null-space term is off and Paper V's is
+   added (:class:`~pandahrc.safety.nullspace_impedance.PostureTask`: Eq. 15 toward ``q_D`` of
+   Eq. 16 for the target pose, tracked 2 iterations per cycle, and the task force decoupled
+   from the null-space motion), the nominal the null-space safety filter assumes; ``k_n`` may
+   ramp in (``nullspace_ramp``, a raised cosine, as the filter's parameter of the same name).
 """
 
 from __future__ import annotations
@@ -26,6 +31,8 @@ from pandahrc.control.cartesian_impedance import CartesianImpedance, ImpedanceGa
 from pandahrc.control.equilibrium import smoothed_equilibrium
 from pandahrc.control.orientation import quat_from_matrix
 from pandahrc.model.dynamics import RobotModel
+from pandahrc.safety.nullspace_impedance import PostureTask, ramp_gain, ramp_schedule
+from pandahrc.safety.posture import MidRangePosture
 from pandahrc.stages.base import Stage
 from pandahrc.trajectory.nullspace import NullSpaceMotion, NullSpaceSettings
 
@@ -57,12 +64,21 @@ def gains_from(values: Mapping[str, Any]) -> ImpedanceGains:
     D = np.asarray(values["damping"], dtype=float)
     if D.size not in (0, 6):
         raise ValueError("damping needs 6 values")
+    d_n = float(values["nullspace_damping"])
+    mid_range = values["nullspace_target"] == "mid_range"
     return ImpedanceGains(
         stiffness=K,
         damping=None if D.size == 0 else D,
-        nullspace_stiffness=float(values["nullspace_stiffness"]),
+        nullspace_stiffness=0.0 if mid_range else float(values["nullspace_stiffness"]),
+        nullspace_damping=0.0 if mid_range else (None if d_n < 0 else d_n),
         delta_tau_max=float(values["delta_tau_max"]),
     )
+
+
+def nullspace_damping(values: Mapping[str, Any]) -> float:
+    """``d_n`` [Nm s/rad]: the parameter, or ``2 sqrt(k_n)`` for a negative one."""
+    d_n = float(values["nullspace_damping"])
+    return 2.0 * float(np.sqrt(float(values["nullspace_stiffness"]))) if d_n < 0 else d_n
 
 
 class CartesianImpedanceStage(Stage[JointStateInput, ImpedanceCommand]):
@@ -76,6 +92,8 @@ class CartesianImpedanceStage(Stage[JointStateInput, ImpedanceCommand]):
         self._values: dict[str, Any] = {}
         self._q_ns: np.ndarray | None = None
         self._ns_motion: NullSpaceMotion | None = None
+        self.posture_task: PostureTask | None = None
+        self._task_reset = False
         self.configure(values)
         self._started = False
         self._target_p = self._target_q = np.zeros(0)
@@ -88,6 +106,11 @@ class CartesianImpedanceStage(Stage[JointStateInput, ImpedanceCommand]):
 
     def configure(self, values: Mapping[str, Any]) -> None:
         merged = {**self._values, **values}
+        mid_range = merged["nullspace_target"] == "mid_range"
+        if len(merged["nullspace_ramp"]) and not mid_range:
+            raise ValueError("nullspace_ramp needs nullspace_target mid_range")
+        if mid_range and float(merged["nullspace_motion_amplitude"]) > 0.0:
+            raise ValueError("nullspace_target mid_range has no null-space motion (amplitude must be 0)")
         gains = gains_from(merged)
         changed = set(values) if self._values else set(merged)
         self._values = merged
@@ -99,6 +122,19 @@ class CartesianImpedanceStage(Stage[JointStateInput, ImpedanceCommand]):
             self._q_ns = q if q.size else None
         if changed & {"nullspace_motion_amplitude", "nullspace_motion_period"}:
             self._ns_motion = None  # restarted (sine from 0) at the next state
+        self._ramp = ramp_schedule(merged["nullspace_ramp"])
+        self._k_n = float(merged["nullspace_stiffness"])
+        if not mid_range:
+            self.posture_task = None
+        elif self.posture_task is None:
+            task = PostureTask(
+                float(merged["nullspace_stiffness"]), nullspace_damping(merged), MidRangePosture(self.model)
+            )
+            self.posture_task = task  # q_D solved at the next state
+            self._task_reset = True
+        else:
+            self.posture_task.k_n = float(merged["nullspace_stiffness"])
+            self.posture_task.d_n = nullspace_damping(merged)
 
     def set_goal(self, position: np.ndarray, quaternion_xyzw: np.ndarray) -> None:
         """The equilibrium the filter moves toward (``~/equilibrium_pose``)."""
@@ -133,7 +169,8 @@ class CartesianImpedanceStage(Stage[JointStateInput, ImpedanceCommand]):
 
     def step(self, inputs: JointStateInput) -> ImpedanceCommand:
         q, dq, stamp = inputs.q, inputs.dq, inputs.stamp_ns
-        dyn = self.model.compute(q, dq)
+        task = self.posture_task
+        dyn = self.model.compute(q, dq, drift=task is not None)
         if not self._started:
             p0, q0 = dyn.position.copy(), quat_from_matrix(dyn.rotation)
             self._target_p, self._target_q = p0, q0
@@ -160,4 +197,11 @@ class CartesianImpedanceStage(Stage[JointStateInput, ImpedanceCommand]):
                 q, dq, dyn, self._target_p, self._target_q, q_nullspace=q_target, dq_nullspace=dq_target
             )
         )
-        return ImpedanceCommand(stamp, out.tau, out.error, out.force)
+        tau = out.tau
+        if task is not None:
+            if self._task_reset:
+                task.reset(q, self._target_p, self._target_q)
+                self._task_reset = False
+            task.k_n = self._k_n * ramp_gain(stamp * 1e-9, self._ramp)
+            tau = tau + task.torque(q, dq, dyn, self._target_p, self._target_q)[0]
+        return ImpedanceCommand(stamp, tau, out.error, out.force)

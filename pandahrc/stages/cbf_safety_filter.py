@@ -8,7 +8,9 @@ torque on the robot and the nominal impedance's pose error ``dxi = xi_d - xi``:
    :class:`~pandahrc.safety.cartesian_filter.CartesianSafetyFilter`) on ``tau_nom``;
 3. ``mode`` ``nullspace`` or ``both``: Paper V's filter (Eqs. 26-38,
    :class:`~pandahrc.safety.nullspace_filter.NullspaceSafetyFilter`) on the previous output, with
-   ``q_D`` = ``q_desired`` or Eq. 16 for the current EE pose (tracked 2 iterations per cycle);
+   ``q_D`` = ``q_desired`` or Eq. 16 for the current EE pose (tracked 2 iterations per cycle)
+   and the nominal's ``k_n`` (``nullspace_stiffness``, ramped in by ``nullspace_ramp`` as the
+   impedance controller's);
 4. the command: the filtered torque when a row was active or a filter fell back, else the
    nominal bit for bit; with it the ``~/state`` row (:data:`STATE_LABELS`, then every ``h``).
 
@@ -37,6 +39,7 @@ from pandahrc.safety.nullspace_filter import (
     NullspaceFilterOutputs,
     NullspaceSafetyFilter,
 )
+from pandahrc.safety.nullspace_impedance import ramp_gain, ramp_schedule
 from pandahrc.safety.obstacle_tracking import MovingObstacle, ObstacleTracker, obstacles_from_flat
 from pandahrc.safety.parameters import (
     BarrierParameters,
@@ -182,6 +185,7 @@ class SafetyFilterStage(Stage[SafetyFilterInput, SafetyFilterOutput]):
         self.mode = str(merged["mode"])
         self.cartesian = CartesianSafetyFilter(cart, fb, model=self.model)
         self.nullspace = NullspaceSafetyFilter(ns, self.capsules, fb)
+        self._ramp = ramp_schedule(merged["nullspace_ramp"])
         q_d = np.asarray(merged["q_desired"], dtype=float)
         self.q_desired_param = q_d if q_d.size else None
         self._values = merged
@@ -241,8 +245,11 @@ class SafetyFilterStage(Stage[SafetyFilterInput, SafetyFilterOutput]):
             solve += cart.solve_time
         if self.mode in ("nullspace", "both"):
             q_D = self._desired_posture(q, dyn)
+            k_n = None
+            if self._ramp is not None:
+                k_n = self.nullspace.k_n * ramp_gain(inputs.stamp_ns * 1e-9, self._ramp)
             ns = self.nullspace.compute(
-                NullspaceFilterInputs(q, dq, dyn, tau, inputs.tau_external, q_D, obstacles)
+                NullspaceFilterInputs(q, dq, dyn, tau, inputs.tau_external, q_D, obstacles, k_n)
             )
             tau = ns.tau
             h_all += ns.h.tolist()

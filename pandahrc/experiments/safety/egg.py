@@ -31,12 +31,11 @@ import numpy as np
 
 from pandahrc.control.orientation import quat_from_matrix
 from pandahrc.experiments.safety.metrics import FilterTap, stats
-from pandahrc.experiments.safety.node_graph import NodeGraph, run_graph
+from pandahrc.experiments.safety.node_graph import NodeGraph, reference_path, run_graph
 from pandahrc.experiments.safety.operators import GuidingOperator
 from pandahrc.experiments.safety.settings import tank_parameters
 from pandahrc.geometry import Obstacle, Sphere
 from pandahrc.model.dynamics import RobotModel
-from pandahrc.operator import minimum_jerk
 from pandahrc.safety.cartesian_filter import CartesianFilterInputs
 from pandahrc.safety.parameters import CartesianFilterParameters, TankParameters
 from pandahrc.safety.protected import (
@@ -136,20 +135,6 @@ def filter_values(ctx: ScenarioContext, enabled: bool) -> dict[str, Any]:
     }
 
 
-def reference_path(
-    q0: np.ndarray, traj: dict[str, Any], duration: float
-) -> tuple[list[int], list[tuple[np.ndarray, np.ndarray]]]:
-    """The impedance controller's reference: per ms to ``duration``, minimum jerk from the start
-    pose by ``offset`` over ``duration`` s from ``start``, the start orientation held."""
-    p0, R0 = RobotModel().ee_pose(q0)
-    quat0 = quat_from_matrix(R0)
-    p_end = p0 + np.asarray(traj.get("offset", [0.0, 0.25, 0.0]), dtype=float)
-    t_move, T_move = float(traj.get("start", 0.5)), float(traj.get("duration", 4.0))
-    times = list(range(0, int(round(duration * 1000)) + 1))
-    poses = [(minimum_jerk(p0, p_end, T_move, k * 1e-3 - t_move)[0], quat0) for k in times]
-    return [k * 1_000_000 for k in times], poses
-
-
 def bench_tap(
     record: list[RecordedProblem] | None = None,
     trace: list[CartesianFilterInputs] | None = None,
@@ -205,7 +190,8 @@ def egg_trial(
     truth = ProtectionMonitor(geometry, objects, fparams.barrier, model, bodies=bodies)
     n = fparams.dof
     person = GuidingOperator(dict(p.get("operator") or {}), ctx.seed, objects[0].center)
-    times, poses = reference_path(q0, dict(p.get("trajectory") or {}), duration)
+    p0, R0 = RobotModel().ee_pose(q0)
+    times, poses = reference_path(p0, quat_from_matrix(R0), dict(p.get("trajectory") or {}), duration)
     filter_tap = FilterTap()
 
     def prepare(stages: dict[str, Any]) -> None:

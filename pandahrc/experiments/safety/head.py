@@ -1,60 +1,46 @@
-"""Paper V Sec. 5: the null-space SCBF filter keeps the elbow off an operator's head.
+"""Paper V Sec. 5 on the node suite: the null-space SCBF filter keeps the elbow off an operator's head.
 
-7-DOF assembly-like EE motion with the null-space posture task of Eq. 15 toward ``q_D`` of
-Eq. 16 (:class:`pandahrc.safety.nullspace_impedance.NullspaceImpedance`, decoupled), while an
-operator's head (a moving sphere, :func:`~pandahrc.experiments.safety.operators.head_position`;
-not colliding in MuJoCo so the runs stay comparable: the baseline shows how deep the robot
-would enter it) comes near the elbow; the null-space filter varies ``k_n``, ``d_n``. The nominal
-ramps ``k_n`` in with the assembly step and hands the filter its ``k_n`` and ``q_D`` of every
-cycle, which the ``cbf_safety_filter`` node does not receive: this experiment steps the plant
-with the cores itself.
+The node graph: ``hardware_node`` -> ``cartesian_impedance_controller`` (a stiff 7-DOF
+assembly-like motion on a minimum-jerk path, ``nullspace_target: mid_range``: Paper V's nominal,
+Eq. 15 toward ``q_D`` of Eq. 16, decoupled) -> ``cbf_safety_filter`` (``mode: nullspace``: varies
+``k_n``, ``d_n``) -> the hardware, and the operator's head as a moving obstacle
+(:class:`~pandahrc.experiments.safety.operators.MovingHead`) whose pose the filter receives on
+``~/obstacle_poses/head`` (velocity estimated from the stamps). The head does not collide in
+MuJoCo, so the runs stay comparable: the baseline shows how deep the robot would enter it.
+``via`` nodes or direct as :mod:`pandahrc.experiments.safety.egg`: same seed, same digest.
 
 ``params.filter_enabled: false`` gives the unfiltered baseline; ``params.compare_baseline: true``
-(default) also runs the baseline (``baseline_*``) and the "no null-space motion" run. Truth for
-the metrics (``h``, distances) is computed from the plant state after each step.
+(default) also runs the baseline (``baseline_*``) and the "no null-space motion" run (``k_n`` = 0).
+Truth for the metrics (``h`` with the head's true velocity, distances) is computed from the
+plant state after each step.
 """
 
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from pandahrc.control.orientation import quat_from_matrix
-from pandahrc.experiments.safety.metrics import stats
-from pandahrc.experiments.safety.operators import head_position
+from pandahrc.experiments.safety.metrics import FilterTap, stats
+from pandahrc.experiments.safety.node_graph import NodeGraph, reference_path, run_graph
+from pandahrc.experiments.safety.operators import MovingHead, head_position
 from pandahrc.experiments.safety.settings import barrier_parameters, tank_parameters
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.model.limits import PANDA_LIMITS
-from pandahrc.operator import minimum_jerk
-from pandahrc.plant.simulated_panda import PlantConfig, SimulatedPanda
 from pandahrc.safety.barrier import barrier_value
 from pandahrc.safety.capsules import RobotCapsules
-from pandahrc.safety.nullspace_filter import NullspaceFilterInputs, NullspaceSafetyFilter
-from pandahrc.safety.nullspace_impedance import NullspaceImpedance
+from pandahrc.safety.nullspace_filter import NullspaceFilterInputs
 from pandahrc.safety.obstacle_tracking import MovingObstacle
-from pandahrc.safety.parameters import NullspaceFilterParameters
 from pandahrc.safety.qp_solver import RecordedProblem
 from pandahrc.safety.reference import ReferenceNullspaceFilter
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
 
-
-def _ramp(s: float) -> float:
-    """Raised cosine 0 -> 1 on ``s`` in [0, 1] (a step for a zero-length ramp)."""
-    if not np.isfinite(s):
-        return 1.0 if s > 0 else 0.0
-    s = min(max(s, 0.0), 1.0)
-    return float(0.5 - 0.5 * np.cos(np.pi * s))
-
-
-def progress_bar(ctx: ScenarioContext, total: int, desc: str) -> Any:
-    if not ctx.progress:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, unit="ms", leave=False)
+IMPEDANCE = "cartesian_impedance_controller"
+FILTER = "cbf_safety_filter"
 
 
 def swivel(model: RobotModel, q: np.ndarray, angle: float, steps: int = 200) -> np.ndarray:
@@ -81,112 +67,131 @@ def swivel(model: RobotModel, q: np.ndarray, angle: float, steps: int = 200) -> 
     return q
 
 
-def run_head(
-    ctx: ScenarioContext,
-    filter_enabled: bool,
-    nullspace_motion: bool = True,
+def start_configuration(p: dict[str, Any], model: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(q0, p_start, R_start)``: ``q_D`` of Eq. 16 for the pose of ``start.q_reference``, swivelled
+    along the null space by ``start.swivel`` (the elbow toward the head's path)."""
+    from pandahrc.safety.posture import MidRangePosture
+
+    start = dict(p.get("start") or {})
+    q_ref = np.asarray(start.get("q_reference", [0.0, -0.5, 0.0, -2.2, 0.0, 1.75, 0.785]), dtype=float)
+    p_start, R_start = model.ee_pose(q_ref)
+    q_D0 = MidRangePosture(model).solve(p_start, R_start, q_ref).q
+    return swivel(model, q_D0, float(start.get("swivel", 0.6))), p_start, R_start
+
+
+def filter_values(p: dict[str, Any], enabled: bool, head: MovingHead) -> dict[str, Any]:
+    """The ``cbf_safety_filter`` parameters of the head scenario (``mode: nullspace``)."""
+    k_n = float(p.get("nullspace_stiffness", 10.0))
+    tank = tank_parameters(p)
+    return {
+        "enabled": bool(enabled),
+        "mode": "nullspace",
+        "gamma": float(p.get("gamma", 1.0)),
+        "exponent": int(p.get("exponent", 3)),
+        "safety_distance": float(p.get("safety_distance", 0.05)),
+        "braking_acceleration": float(p.get("braking_acceleration", 10.0)),
+        "nullspace_stiffness": k_n,
+        "nullspace_damping": float(p.get("nullspace_damping", 2.0 * np.sqrt(k_n))),
+        "beta": float(p.get("beta", 1.0)),
+        "activation_distance": float(p.get("activation_distance", 0.6)),
+        "tank_initial_energy": tank.initial_energy,
+        "tank_floor": tank.floor,
+        "tank_ceiling": tank.ceiling,
+        "sphere_obstacles": [*map(float, head.at(0).position), head.radius],
+        "obstacle_names": [head.name],
+    }
+
+
+def bench_tap(
     record: list[RecordedProblem] | None = None,
     trace: list[NullspaceFilterInputs] | None = None,
     reference: bool = False,
-) -> dict[str, Any]:
-    """One run of the head scenario; returns metrics and the EE / joint traces under ``_trace``.
+) -> Callable[[Any], None]:
+    """A tap on the filter stage for the benches: ``record`` receives every QP, ``trace`` a copy of
+    the null-space filter's inputs every cycle, ``reference`` puts
+    :class:`pandahrc.safety.reference.ReferenceNullspaceFilter` in the stage instead."""
 
-    ``trace`` and ``reference`` as in :func:`run_egg` (with
-    :class:`pandahrc.safety.reference.ReferenceNullspaceFilter`).
+    def tap(stage: Any) -> None:
+        if reference:
+            flt = stage.nullspace
+            stage.nullspace = ReferenceNullspaceFilter(flt.params, flt.capsules, record=record)
+        elif record is not None:
+            stage.nullspace.qp.record = record
+        if trace is not None:
+            compute = stage.nullspace.compute
+
+            def traced(inputs: NullspaceFilterInputs) -> Any:
+                trace.append(copy.deepcopy(inputs))
+                return compute(inputs)
+
+            stage.nullspace.compute = traced
+
+    return tap
+
+
+def head_trial(
+    ctx: ScenarioContext,
+    filter_enabled: bool,
+    nullspace_motion: bool = True,
+    via: str | None = None,
+    tap: Callable[[Any], None] | None = None,
+) -> dict[str, Any]:
+    """One run of the head scenario ``via`` nodes or direct (default ``ctx.via``); its metrics, the
+    hardware's digest under ``_digest`` and the EE / joint traces under ``_trace``.
+
+    ``nullspace_motion`` false: the nominal's ``k_n`` is 0 (only its null-space damping acts);
+    ``tap(stage)`` sees the filter's stage before the first state (:func:`bench_tap`).
     """
     p = dict(ctx.get("params", {}) or {})
     duration = float(ctx.get("duration", 5.0))
+    ns_start = dict(p.get("nullspace_start") or {})
+    ramp = [float(ns_start.get("at", 0.0)), float(ns_start.get("ramp", 0.0))] if ns_start else []
     model = RobotModel()
-    K = np.asarray(p.get("stiffness", [800.0] * 3 + [40.0] * 3), dtype=float)
-    D = np.asarray(p["damping"], dtype=float) if p.get("damping") else None
+    q0, p_start, R_start = start_configuration(p, model)
+    K = [float(v) for v in p.get("stiffness", [800.0] * 3 + [40.0] * 3)]
     k_n = float(p.get("nullspace_stiffness", 10.0))
     d_n = float(p.get("nullspace_damping", 2.0 * np.sqrt(k_n)))
-    start = dict(p.get("start") or {})
-    from pandahrc.safety.posture import MidRangePosture
-
-    posture = MidRangePosture(model)
-    q_ref = np.asarray(start.get("q_reference", [0.0, -0.5, 0.0, -2.2, 0.0, 1.75, 0.785]), dtype=float)
-    p_start, R_start = model.ee_pose(q_ref)
-    q_D0 = posture.solve(p_start, R_start, q_ref).q
-    q0 = swivel(model, q_D0, float(start.get("swivel", 0.6)))
-    plant_spec = {**(ctx.get("plant") or {}), "seed": ctx.seed, "q0": q0.tolist()}
-    plant = SimulatedPanda(PlantConfig.from_mapping(plant_spec, scene=ctx.get("scene")))
-    nominal = NullspaceImpedance(
-        K, D, k_n if nullspace_motion else 0.0, d_n, posture, decouple=bool(p.get("decouple", True))
-    )
-    fparams = NullspaceFilterParameters(
-        barrier=barrier_parameters(p),
-        tank=tank_parameters(p),
-        nullspace_stiffness=k_n,
-        nullspace_damping=d_n,
-        beta=float(p.get("beta", 1.0)),
-        activation_distance=float(p.get("activation_distance", 0.6)),
-    )
-    flt = (ReferenceNullspaceFilter if reference else NullspaceSafetyFilter)(
-        fparams, RobotCapsules(model), record=record
-    )
-    probe = RobotCapsules(model)
-    head_spec = dict(p["head"])
-    head_radius = float(head_spec.get("radius", 0.1))
-    a_br = fparams.barrier.braking_acceleration
-    D_s = fparams.barrier.safety_distance
+    impedance: dict[str, Any] = {
+        "stiffness": K,
+        "nullspace_target": "mid_range",
+        "nullspace_stiffness": k_n if nullspace_motion else 0.0,
+        "nullspace_damping": d_n,
+        "nullspace_ramp": ramp,
+        "delta_tau_max": 10.0,  # the node's bound; the stiff task's first cycles change faster than 1 Nm/ms
+    }
+    if p.get("damping"):
+        impedance["damping"] = [float(v) for v in p["damping"]]
+    head = MovingHead(dict(p["head"]))
+    values = {**filter_values(p, filter_enabled, head), "nullspace_ramp": ramp}
+    barrier = barrier_parameters(p)
+    a_br, D_s = barrier.braking_acceleration, barrier.safety_distance
     traj = dict(p.get("trajectory") or {})
-    t_move, T_move = float(traj.get("start", 0.5)), float(traj.get("duration", 3.0))
-    s = plant.state
-    dyn = model.compute(s.q, s.dq, drift=True)
-    quat0 = quat_from_matrix(R_start)
-    p_end = p_start + np.asarray(traj.get("offset", [0.0, 0.15, -0.1]), dtype=float)
-    nominal.reset(s.q, s.dq, dyn, p_start, quat0)
-    movable = "head" in plant.scene.mocap_ids
-    ns_spec = dict(p.get("nullspace_start") or {})
-    t_ns, T_ns = float(ns_spec.get("at", 0.0)), float(ns_spec.get("ramp", 0.0))
+    times, poses = reference_path(p_start, quat_from_matrix(R_start), traj, duration)
+    probe = RobotCapsules(model)
+    h_min_t: list[float] = []
+    dist_t: list[float] = []
+    ttc_t: list[float] = []
+    ee: list[np.ndarray] = []
+    qdev: list[float] = []
+    filter_tap = FilterTap()
 
-    steps = int(round(duration * 1000))
-    h_min_t, dist_t, ttc_t, solve, solve_cpu, active_solve, tank = [], [], [], [], [], [], []
-    ee, qdev, kn_t, dn_t = [], [], [], []
-    active_steps = 0
-    bar = progress_bar(ctx, steps, "cbf_head" + ("" if filter_enabled else " (filter off)"))
-    for k in range(steps):
-        t = k * 1e-3
-        c, v_head, a_head = head_position(head_spec, t)
-        head = MovingObstacle(Sphere("head", c, head_radius), v_head, a_head)
-        if movable:
-            plant.set_object_pose("head", c)
-        p_ref, _ = minimum_jerk(p_start, p_end, T_move, t - t_move)
-        k_now = k_n * _ramp((t - t_ns) / T_ns) if nullspace_motion else 0.0
-        nominal.k_n = k_now
-        out = nominal.compute(s.q, s.dq, dyn, p_ref, quat0)
-        tau = out.tau
-        if filter_enabled:
-            f_in = NullspaceFilterInputs(
-                s.q, s.dq, dyn, out.tau, s.tau_ext_hat_filtered, out.q_desired, (head,), k_now, d_n
-            )
-            f = flt.compute(f_in)
-            if trace is not None:
-                trace.append(copy.deepcopy(f_in))
-            tau = f.tau
-            solve.append(f.solve_time)
-            solve_cpu.append(f.solve_cpu_time)
-            if f.active:
-                active_steps += 1
-                active_solve.append(f.solve_time)
-            tank.append(f.tank.energy)
-            kn_t.append(f.stiffness)
-            dn_t.append(f.damping)
-        plant.submit("torque", tau)
-        s = plant.step()
-        dyn = model.compute(s.q, s.dq, drift=True)
-        # truth after the step: per-link h, surface distance, time to collision
-        c1, v1, _ = head_position(head_spec, t + 1e-3)
-        head1 = MovingObstacle(Sphere("head", c1, head_radius), v1)
+    def prepare(stages: dict[str, Any]) -> None:
+        stages[IMPEDANCE].set_reference(times, poses)
+        if tap is not None:
+            tap(stages[FILTER])
+        filter_tap.attach(stages[FILTER])
+
+    def observe(s: Any) -> None:
+        """Truth after the step: per-link h, surface distance, time to collision, EE, q - q_mid."""
+        c1, v1, _ = head_position(head.spec, s.time_ns * 1e-9)
+        head1 = MovingObstacle(Sphere(head.name, c1, head.radius), v1)
         probe.update(s.q, s.dq)
-        pts = probe.closest_points(head1, s.dq)
         hs = []
         best = (np.inf, np.inf)
-        for lp in pts:
+        for lp in probe.closest_points(head1, s.dq):
             drho = lp.point - lp.obstacle_point
             vrel = lp.velocity - v1
-            hs.append(barrier_value(drho, vrel, D_s + lp.radius + head_radius, a_br))
+            hs.append(barrier_value(drho, vrel, D_s + lp.radius + head.radius, a_br))
             closing = -float(drho @ vrel) / float(np.linalg.norm(drho))
             ttc = lp.surface_distance / closing if closing > 1e-9 else np.inf
             if lp.surface_distance < best[0]:
@@ -194,12 +199,20 @@ def run_head(
         h_min_t.append(min(hs))
         dist_t.append(best[0])
         ttc_t.append(best[1])
-        ee.append(dyn.position.copy())
+        ee.append(model.ee_pose(s.q)[0].copy())
         qdev.append(float(np.linalg.norm(s.q - PANDA_LIMITS.q_mid)))
-        if bar is not None:
-            bar.update(1)
-    if bar is not None:
-        bar.close()
+
+    graph = NodeGraph(
+        nodes=[(IMPEDANCE, impedance), (FILTER, values)],
+        remap={IMPEDANCE: {"/hardware/torque_command": f"/{FILTER}/nominal_torque"}},
+        q0=q0,
+        scene=ctx.get("scene"),
+        sensing=str((ctx.get("plant") or {}).get("sensing", "ideal")),
+        duration=duration,
+        obstacle=head,
+    )
+    run = run_graph(ctx, graph, via or ctx.via, prepare, observe)
+    stage = run.stages[FILTER]
     i = int(np.argmin(h_min_t))
     metrics: dict[str, Any] = {
         "filter_enabled": filter_enabled,
@@ -212,24 +225,32 @@ def run_head(
         "min_surface_distance": float(np.min(dist_t)),
         "q_mid_distance_final": qdev[-1],
         "q_mid_distance_mean": float(np.mean(qdev)),
-        "robot_mode": plant.mode.name.lower(),
+        "robot_mode": run.robot_mode,
+        "_digest": run.digest,
         "_trace": {"ee": np.array(ee), "q_mid_distance": np.array(qdev)},
     }
     if filter_enabled:
+        outs = filter_tap.nullspace
         metrics.update(
             {
-                "constraint_active_time": active_steps * 1e-3,
-                "min_tank_energy": float(np.min(tank)),
-                "tank_floor": fparams.tank.floor,
-                "nullspace_stiffness_range": [float(np.min(kn_t)), float(np.max(kn_t))],
-                "nullspace_damping_range": [float(np.min(dn_t)), float(np.max(dn_t))],
-                "fallback_count": flt.fallback_count,
-                "qp_solves": flt.qp.solves,
+                "constraint_active_time": sum(o.active for o in outs) * 1e-3,
+                "min_tank_energy": float(min(o.tank.energy for o in outs)),
+                "tank_floor": float(values["tank_floor"]),
+                "nullspace_stiffness_range": [
+                    float(min(o.stiffness for o in outs)),
+                    float(max(o.stiffness for o in outs)),
+                ],
+                "nullspace_damping_range": [
+                    float(min(o.damping for o in outs)),
+                    float(max(o.damping for o in outs)),
+                ],
+                "fallback_count": stage.fallback_count,
+                "qp_solves": stage.nullspace.qp.solves,
             }
         )
-        metrics.update(stats(solve, "solve_time"))
-        metrics.update(stats(solve_cpu, "solve_cpu_time"))
-        metrics.update(stats(active_solve, "active_solve_time"))
+        metrics.update(stats([o.solve_time for o in outs], "solve_time"))
+        metrics.update(stats([o.solve_cpu_time for o in outs], "solve_cpu_time"))
+        metrics.update(stats([o.solve_time for o in outs if o.active], "active_solve_time"))
     return metrics
 
 
@@ -237,11 +258,13 @@ def cbf_head_nullspace(ctx: ScenarioContext) -> ScenarioOutcome:
     p = ctx.get("params", {}) or {}
     enabled = bool(p.get("filter_enabled", True))
     duration = float(ctx.get("duration", 5.0))
-    metrics = run_head(ctx, enabled)
+    metrics = head_trial(ctx, enabled)
+    digest = metrics.pop("_digest")
     runs = 1
     if bool(p.get("compare_baseline", True)):
-        base = run_head(ctx, not enabled)
-        free = run_head(ctx, False, nullspace_motion=False)
+        base = head_trial(ctx, not enabled)
+        free = head_trial(ctx, False, nullspace_motion=False)
+        metrics["baseline_digest"] = base.pop("_digest")
         runs = 3
         with_f, without_f = (metrics, base) if enabled else (base, metrics)
         dev = np.linalg.norm(with_f["_trace"]["ee"] - without_f["_trace"]["ee"], axis=1)
@@ -254,4 +277,7 @@ def cbf_head_nullspace(ctx: ScenarioContext) -> ScenarioOutcome:
         metrics["no_nullspace_q_mid_distance_mean"] = free["q_mid_distance_mean"]
         metrics["no_nullspace_min_h"] = free["min_h"]
     metrics.pop("_trace", None)
-    return ScenarioOutcome(metrics=metrics, sim_duration=duration * runs)
+    return ScenarioOutcome(metrics=metrics, sim_duration=duration * runs, digest=digest)
+
+
+cbf_head_nullspace.runs_via = True  # type: ignore[attr-defined]

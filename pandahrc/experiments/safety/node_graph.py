@@ -23,6 +23,7 @@ import numpy as np
 from rclpy.node import Node
 
 from pandahrc.experiments.input_node import StateWithPose
+from pandahrc.operator import minimum_jerk
 from pandahrc.ros import topics
 from pandahrc.ros.codecs import JointStateCodec, JointStateSample, PoseStampedCodec, WrenchStampedCodec
 from pandahrc.ros.conventions import BASE_FRAME
@@ -86,6 +87,19 @@ class ObstacleInputNode(Node):
             pose = self.obstacle.step(StateWithPose(msg.stamp_ns, msg.position, msg.velocity, np.zeros(3)))
             self.pub_pose.publish(pose.stamp_ns, pose.position, np.array([0.0, 0.0, 0.0, 1.0]))
         self.pub.publish(msg.stamp_ns, np.zeros(6))
+
+
+def reference_path(
+    position: np.ndarray, quaternion: np.ndarray, traj: Mapping[str, Any], duration: float
+) -> tuple[list[int], list[tuple[np.ndarray, np.ndarray]]]:
+    """The impedance controller's reference (its ``~/reference_trajectory``): per ms to
+    ``duration``, minimum jerk from ``position`` by ``offset`` over ``duration`` s from ``start``,
+    the orientation ``quaternion`` held."""
+    p_end = position + np.asarray(traj.get("offset", [0.0, 0.0, 0.0]), dtype=float)
+    t_move, T_move = float(traj.get("start", 0.5)), float(traj.get("duration", 4.0))
+    steps = list(range(0, int(round(duration * 1000)) + 1))
+    poses = [(minimum_jerk(position, p_end, T_move, k * 1e-3 - t_move)[0], quaternion) for k in steps]
+    return [k * 1_000_000 for k in steps], poses
 
 
 def run_graph(
