@@ -1,6 +1,8 @@
-"""Paper IV's egg experiment through the nodes and on the direct loop: same digest, same
-metrics (but the filter's wall-clock solve times), and the result the paper claims: the
-filtered run keeps h >= 0 and never touches the egg, while the baseline presses on it."""
+"""Papers IV and V's experiments through the nodes and on the direct loop: same digest, same
+metrics (but the filters' wall-clock solve times), and the results the papers claim: the
+filtered egg run keeps h >= 0 and never touches the egg while the baseline presses on it; the
+null-space filter keeps the elbow's h >= 0 with the EE where it was while the baseline enters
+the head's protective distance."""
 
 from __future__ import annotations
 
@@ -15,9 +17,9 @@ def _without_wall_clock(metrics: dict) -> dict:
     return {k: v for k, v in metrics.items() if "solve_time" not in k and "solve_cpu_time" not in k}
 
 
-def _both_ways(overrides: list[str]) -> tuple[dict, dict]:
-    direct = run_scenario("cbf_egg_guidance", overrides=overrides, progress=False, via="direct")
-    nodes = run_scenario("cbf_egg_guidance", overrides=overrides, progress=False, via="nodes")
+def _both_ways(overrides: list[str], name: str = "cbf_egg_guidance") -> tuple[dict, dict]:
+    direct = run_scenario(name, overrides=overrides, progress=False, via="direct")
+    nodes = run_scenario(name, overrides=overrides, progress=False, via="nodes")
     assert (direct["via"], nodes["via"]) == ("direct", "nodes")
     assert direct["digest"] == nodes["digest"] and len(direct["digest"]) == 64
     assert _without_wall_clock(direct["metrics"]) == _without_wall_clock(nodes["metrics"])
@@ -41,3 +43,22 @@ def test_egg_filtered_run_keeps_off_the_egg_and_the_baseline_presses_it_both_way
     assert m["min_tank_energy"] >= m["tank_floor"]
     assert m["baseline_contact_time"] > 0.1 and m["baseline_min_h"] < 0.0 and not m["baseline_passed"]
     assert m["baseline_digest"] != direct["digest"]
+
+
+def test_head_same_digest_and_metrics_both_ways() -> None:
+    direct, _ = _both_ways(["duration=1.0", "params.compare_baseline=false"], "cbf_head_nullspace")
+    m = direct["metrics"]
+    assert m["filter_enabled"] and m["nullspace_motion"] and m["fallback_count"] == 0
+    assert m["qp_solves"] == round(m["constraint_active_time"] * 1000)
+    assert m["h_nonnegative"] and m["min_tank_energy"] >= m["tank_floor"]
+
+
+@pytest.mark.slow
+def test_head_filter_keeps_the_elbow_off_with_the_ee_where_it_was_both_ways() -> None:
+    direct, _ = _both_ways(["duration=2.2"], "cbf_head_nullspace")
+    m = direct["metrics"]
+    assert m["h_nonnegative"] and m["min_h"] >= 0.0 and m["fallback_count"] == 0
+    assert m["constraint_active_time"] > 0.3 and m["min_tank_energy"] >= m["tank_floor"]
+    assert m["ee_deviation"] < 1e-3  # the null-space correction leaves the EE where it was
+    assert m["baseline_min_h"] < 0.0 and not m["baseline_h_nonnegative"]
+    assert m["no_nullspace_q_mid_distance_final"] > m["q_mid_distance_final"]  # the posture task works

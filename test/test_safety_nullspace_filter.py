@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pandahrc.safety.scenarios import _barrier_params, _tank_params, run_head
 
+from pandahrc.experiments.safety.head import bench_tap, head_trial
+from pandahrc.experiments.safety.settings import barrier_parameters, tank_parameters
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.model.limits import PANDA_LIMITS, Q_READY
@@ -81,8 +82,8 @@ def head_runs() -> dict:
     spec["duration"] = 2.2  # covers the approach, the activation and the held elbow
     ctx = ScenarioContext("cbf_head_nullspace", spec, seed=0, progress=False)
     trace: list[NullspaceFilterInputs] = []
-    on = run_head(ctx, True, trace=trace)
-    off = run_head(ctx, False)
+    on = head_trial(ctx, True, via="direct", tap=bench_tap(trace=trace))
+    off = head_trial(ctx, False, via="direct")
     return {"on": on, "off": off, "trace": trace, "spec": spec}
 
 
@@ -103,8 +104,8 @@ def test_filter_matches_the_reference_on_the_head_trace(head_runs):
     returns z = 0 (the tank row, also satisfied by z = 0 there, cannot change that)."""
     p = head_runs["spec"]["params"]
     params = NullspaceFilterParameters(
-        barrier=_barrier_params(p),
-        tank=_tank_params(p),
+        barrier=barrier_parameters(p),
+        tank=tank_parameters(p),
         nullspace_stiffness=float(p["nullspace_stiffness"]),
         nullspace_damping=float(p["nullspace_damping"]),
         beta=float(p["beta"]),

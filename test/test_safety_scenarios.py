@@ -8,8 +8,8 @@ from __future__ import annotations
 import copy
 
 import pytest
-from pandahrc.safety.scenarios import cbf_egg_guidance, egg_protection, run_egg
 
+from pandahrc.experiments.safety.egg import cbf_egg_guidance, egg_protection, egg_trial
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import load_scenario
 
@@ -39,7 +39,7 @@ def _spec(duration: float, robot: str | None, egg: list[float] | None = None) ->
 
 
 def _run(spec: dict, seed: int = 0, enabled: bool = True) -> dict:
-    return run_egg(ScenarioContext("cbf_egg_guidance", spec, seed=seed, progress=False), enabled)
+    return egg_trial(ScenarioContext("cbf_egg_guidance", spec, seed=seed, progress=False), enabled, "direct")
 
 
 @pytest.mark.slow
@@ -72,7 +72,8 @@ def test_moved_egg_is_pressed_with_the_tcp_barrier_and_untouched_with_the_hand()
 def test_shipped_scenario_passes_on_h_and_contact_and_its_baseline_touches():
     spec = copy.deepcopy(SHIPPED)
     spec["duration"] = 2.6
-    out = cbf_egg_guidance(ScenarioContext("cbf_egg_guidance", spec, seed=0, progress=False))
+    ctx = ScenarioContext("cbf_egg_guidance", spec, seed=0, progress=False, via="direct")
+    out = cbf_egg_guidance(ctx)
     m = out.metrics
     assert m["protected_geometry"] == "hand"
     assert m["passed"] and m["h_nonnegative"] and m["contact_time"] == 0.0
@@ -81,7 +82,7 @@ def test_shipped_scenario_passes_on_h_and_contact_and_its_baseline_touches():
     assert m["baseline_contact_time"] > 0.1 and m["baseline_min_hand_distance"] < 0.0
     assert not m["baseline_passed"] and m["baseline_min_h"] < 0.0
     assert out.digest is not None and len(out.digest) == 64 and "_digest" not in m
-    assert not any(k.startswith("baseline__") for k in m)
+    assert not any(k.startswith("baseline__") for k in m) and len(m["baseline_digest"]) == 64
     assert out.sim_duration == pytest.approx(5.2)
 
 
