@@ -3,7 +3,8 @@ description: >
   Paper IV Sec. 4: kinesthetic teaching past a fragile object (an egg); a simulated operator pulls the
   hand toward it while the Cartesian SCBF filter varies the compliance (6-DOF, joint 7 locked).
   The barriers keep the hand and both fingers off the egg (beyond the paper, which protects the TCP
-  point only; protect.robot: tcp is the paper's form).
+  point only; protect.robot: tcp is the paper's form). Runs on the nodes (impedance controller on the
+  path, cbf_safety_filter on its command, the person as an input node) or --via direct on the same stages.
 kind: cbf_egg_guidance
 sensing: panda_measured   # the thesis experiments run the imperfect robot (config/sensing/profiles.yaml)
 duration: 6.0

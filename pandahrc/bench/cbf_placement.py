@@ -172,9 +172,14 @@ def campaign(
     geometries: tuple[str, ...] = GEOMETRIES,
     jobs: int = 1,
     progress: bool = True,
+    via: str = "direct",
 ) -> list[dict[str, Any]]:
-    """Every (placement, geometry) run, in grid order."""
+    """Every (placement, geometry) run, in grid order, ``via`` the direct closed loop (default) or
+    the nodes (one run at a time: parallel node chains would share the DDS domain)."""
     from pandahrc.scenarios.loader import load_scenario
+
+    if via == "nodes" and jobs > 1:
+        raise ValueError("--via nodes runs one placement at a time (--jobs 1)")
 
     base = load_scenario(SCENARIO)
     work = []
@@ -182,7 +187,14 @@ def campaign(
         start = start_distance(placement_spec(base, off, "hand", duration))
         for g in geometries:
             spec = placement_spec(base, off, g, duration)
-            job = {"spec": spec, "seed": seed, "offset": off, "geometry": g, "start_hand_distance": start}
+            job = {
+                "spec": spec,
+                "seed": seed,
+                "offset": off,
+                "geometry": g,
+                "start_hand_distance": start,
+                "via": via,
+            }
             work.append(job)
     bar = None
     if progress:
@@ -215,11 +227,18 @@ def handler(args: argparse.Namespace) -> int:
     info = machine_info()
     t0 = time.perf_counter()
     offsets = grid(args.n_xy, args.n_z, args.span_xy, args.span_z, args.dz)
-    runs = campaign(offsets, args.seed, args.duration, jobs=args.jobs, progress=not args.no_progress)
+    try:
+        runs = campaign(
+            offsets, args.seed, args.duration, jobs=args.jobs, progress=not args.no_progress, via=args.via
+        )
+    except ValueError as exc:
+        print(f"error: {exc}")
+        return 2
     summary = summarize(runs)
     out = {
         "benchmark": "cbf-placement",
         "scenario": SCENARIO,
+        "via": args.via,
         "seed": args.seed,
         "duration": args.duration,
         "grid": {"n_xy": args.n_xy, "span_xy": args.span_xy, "dz": sorted({o[2] for o in offsets})},
@@ -257,6 +276,12 @@ def register(bench_subparsers: Any) -> None:
     p.add_argument("--duration", type=positive_float, help="simulated s per run (default: the scenario's)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--jobs", type=positive_int, default=1, help="worker processes")
+    p.add_argument(
+        "--via",
+        choices=("direct", "nodes"),
+        default="direct",
+        help="the direct closed loop (default; equal to the nodes, tested) or the real nodes",
+    )
     p.add_argument("--figure", type=output_file, default=None, help="write the top-view figure here (PNG)")
     p.add_argument("--json", type=output_file, default=None, help="write the figures to this JSON file")
     p.add_argument("--no-progress", action="store_true")
