@@ -14,10 +14,10 @@ from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import load_scenario
 
 SHIPPED = load_scenario("cbf_egg_guidance")
-#: sha256 of the joint-state stream of the paper's form (TCP point, D_s = 0.05 m from the egg
-#: centre, filter on, seed 0, 3.0 s); a regression value: the plant, the model or the filter
-#: changing any bit of the run changes it
-PAPERS_DIGEST_3S = "6c9e4f81d880e76968d0b85d2ec153804e3a611abf5a777099de26a9bf86debd"
+#: the hardware's sha256 of the joint-state stream of the paper's form (TCP point, D_s = 0.05 m
+#: from the egg centre, filter on, seed 0, 3.0 s, the direct closed loop); a regression value:
+#: the plant, the model, the stages or the filter changing any bit of the run changes it
+PAPERS_DIGEST_3S = "866fe4d772f34eeaf6634dad5cf51484cb647845c8ea1a785fbf8b6f243be402"
 #: the egg 3 cm further along x and 2 cm higher: the palm meets it while the TCP keeps D_s
 MOVED_EGG = [0.337, 0.125, 0.39]
 
