@@ -22,7 +22,6 @@ baseline (the same graph, the filter passing the nominal through); ``params.comp
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 from collections.abc import Callable
 from typing import Any
@@ -30,8 +29,9 @@ from typing import Any
 import numpy as np
 
 from pandahrc.control.orientation import quat_from_matrix
-from pandahrc.experiments.safety.metrics import FilterTap, stats
-from pandahrc.experiments.safety.node_graph import NodeGraph, reference_path, run_graph
+from pandahrc.experiments.safety.metrics import bench_tap as metrics_tap
+from pandahrc.experiments.safety.metrics import stats
+from pandahrc.experiments.safety.node_graph import FILTER, reference_path, run_filtered
 from pandahrc.experiments.safety.operators import GuidingOperator
 from pandahrc.experiments.safety.settings import tank_parameters
 from pandahrc.geometry import Obstacle, Sphere
@@ -47,9 +47,6 @@ from pandahrc.safety.protected import (
 from pandahrc.safety.qp_solver import RecordedProblem
 from pandahrc.safety.reference import ReferenceCartesianFilter
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
-
-IMPEDANCE = "cartesian_impedance_controller"
-FILTER = "cbf_safety_filter"
 
 
 def egg_protection(
@@ -140,28 +137,13 @@ def bench_tap(
     trace: list[CartesianFilterInputs] | None = None,
     reference: bool = False,
 ) -> Callable[[Any], None]:
-    """A tap on the filter stage for the benches: ``record`` receives every QP it solves,
-    ``trace`` a copy of the Cartesian filter's inputs every cycle (``pandahrc bench cbf-step``
-    replays them), ``reference`` puts :class:`pandahrc.safety.reference.ReferenceCartesianFilter`
-    (the plain oracle implementation) in the stage instead of the filter."""
+    """The benches' tap on the Cartesian filter (:func:`~pandahrc.experiments.safety.metrics.bench_tap`);
+    ``reference`` puts :class:`pandahrc.safety.reference.ReferenceCartesianFilter` in its place."""
 
-    def tap(stage: Any) -> None:
-        if reference:
-            stage.cartesian = ReferenceCartesianFilter(
-                papers_parameters(stage.cartesian.params), record=record
-            )
-        elif record is not None:
-            stage.cartesian.qp.record = record
-        if trace is not None:
-            compute = stage.cartesian.compute
+    def oracle(flt: Any, rec: list[RecordedProblem] | None) -> Any:
+        return ReferenceCartesianFilter(papers_parameters(flt.params), record=rec)
 
-            def traced(inputs: CartesianFilterInputs) -> Any:
-                trace.append(copy.deepcopy(inputs))
-                return compute(inputs)
-
-            stage.cartesian.compute = traced
-
-    return tap
+    return metrics_tap("cartesian", record, trace, oracle if reference else None)
 
 
 def egg_trial(
@@ -192,29 +174,13 @@ def egg_trial(
     person = GuidingOperator(dict(p.get("operator") or {}), ctx.seed, objects[0].center)
     p0, R0 = RobotModel().ee_pose(q0)
     times, poses = reference_path(p0, quat_from_matrix(R0), dict(p.get("trajectory") or {}), duration)
-    filter_tap = FilterTap()
-
-    def prepare(stages: dict[str, Any]) -> None:
-        stages[IMPEDANCE].set_reference(times, poses)
-        if tap is not None:
-            tap(stages[FILTER])
-        filter_tap.attach(stages[FILTER])
 
     def observe(s: Any) -> None:
         dyn = model.compute(s.q, s.dq)
         truth.step(s.q, s.dq, dyn.position, (dyn.J[:, :n] @ s.dq[:n])[:3], s.gt_contact_bodies)
 
-    graph = NodeGraph(
-        nodes=[(IMPEDANCE, impedance), (FILTER, values)],
-        remap={IMPEDANCE: {"/hardware/torque_command": f"/{FILTER}/nominal_torque"}},
-        q0=q0,
-        scene=ctx.get("scene"),
-        sensing=str((ctx.get("plant") or {}).get("sensing", "ideal")),
-        duration=duration,
-        person=person,
-    )
-    run = run_graph(ctx, graph, via or ctx.via, prepare, observe)
-    stage = run.stages[FILTER]
+    done = run_filtered(ctx, impedance, values, q0, (times, poses), observe, via, tap, person=person)
+    run, stage, filter_tap = done.run, done.filter, done.tap
     metrics: dict[str, Any] = {"filter_enabled": filter_enabled, **truth.metrics()}
     metrics["max_operator_force"] = person.max_force
     metrics["robot_mode"] = run.robot_mode

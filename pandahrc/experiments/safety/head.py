@@ -17,15 +17,15 @@ plant state after each step.
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from pandahrc.control.orientation import quat_from_matrix
-from pandahrc.experiments.safety.metrics import FilterTap, stats
-from pandahrc.experiments.safety.node_graph import NodeGraph, reference_path, run_graph
+from pandahrc.experiments.safety.metrics import bench_tap as metrics_tap
+from pandahrc.experiments.safety.metrics import stats
+from pandahrc.experiments.safety.node_graph import reference_path, run_filtered
 from pandahrc.experiments.safety.operators import MovingHead, head_position
 from pandahrc.experiments.safety.settings import barrier_parameters, tank_parameters
 from pandahrc.geometry import Sphere
@@ -38,9 +38,6 @@ from pandahrc.safety.obstacle_tracking import MovingObstacle
 from pandahrc.safety.qp_solver import RecordedProblem
 from pandahrc.safety.reference import ReferenceNullspaceFilter
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
-
-IMPEDANCE = "cartesian_impedance_controller"
-FILTER = "cbf_safety_filter"
 
 
 def swivel(model: RobotModel, q: np.ndarray, angle: float, steps: int = 200) -> np.ndarray:
@@ -107,26 +104,13 @@ def bench_tap(
     trace: list[NullspaceFilterInputs] | None = None,
     reference: bool = False,
 ) -> Callable[[Any], None]:
-    """A tap on the filter stage for the benches: ``record`` receives every QP, ``trace`` a copy of
-    the null-space filter's inputs every cycle, ``reference`` puts
-    :class:`pandahrc.safety.reference.ReferenceNullspaceFilter` in the stage instead."""
+    """The benches' tap on the null-space filter (:func:`~pandahrc.experiments.safety.metrics.bench_tap`);
+    ``reference`` puts :class:`pandahrc.safety.reference.ReferenceNullspaceFilter` in its place."""
 
-    def tap(stage: Any) -> None:
-        if reference:
-            flt = stage.nullspace
-            stage.nullspace = ReferenceNullspaceFilter(flt.params, flt.capsules, record=record)
-        elif record is not None:
-            stage.nullspace.qp.record = record
-        if trace is not None:
-            compute = stage.nullspace.compute
+    def oracle(flt: Any, rec: list[RecordedProblem] | None) -> Any:
+        return ReferenceNullspaceFilter(flt.params, flt.capsules, record=rec)
 
-            def traced(inputs: NullspaceFilterInputs) -> Any:
-                trace.append(copy.deepcopy(inputs))
-                return compute(inputs)
-
-            stage.nullspace.compute = traced
-
-    return tap
+    return metrics_tap("nullspace", record, trace, oracle if reference else None)
 
 
 def head_trial(
@@ -173,13 +157,6 @@ def head_trial(
     ttc_t: list[float] = []
     ee: list[np.ndarray] = []
     qdev: list[float] = []
-    filter_tap = FilterTap()
-
-    def prepare(stages: dict[str, Any]) -> None:
-        stages[IMPEDANCE].set_reference(times, poses)
-        if tap is not None:
-            tap(stages[FILTER])
-        filter_tap.attach(stages[FILTER])
 
     def observe(s: Any) -> None:
         """Truth after the step: per-link h, surface distance, time to collision, EE, q - q_mid."""
@@ -202,17 +179,8 @@ def head_trial(
         ee.append(model.ee_pose(s.q)[0].copy())
         qdev.append(float(np.linalg.norm(s.q - PANDA_LIMITS.q_mid)))
 
-    graph = NodeGraph(
-        nodes=[(IMPEDANCE, impedance), (FILTER, values)],
-        remap={IMPEDANCE: {"/hardware/torque_command": f"/{FILTER}/nominal_torque"}},
-        q0=q0,
-        scene=ctx.get("scene"),
-        sensing=str((ctx.get("plant") or {}).get("sensing", "ideal")),
-        duration=duration,
-        obstacle=head,
-    )
-    run = run_graph(ctx, graph, via or ctx.via, prepare, observe)
-    stage = run.stages[FILTER]
+    done = run_filtered(ctx, impedance, values, q0, (times, poses), observe, via, tap, obstacle=head)
+    run, stage, filter_tap = done.run, done.filter, done.tap
     i = int(np.argmin(h_min_t))
     metrics: dict[str, Any] = {
         "filter_enabled": filter_enabled,

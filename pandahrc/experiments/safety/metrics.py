@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -38,3 +40,33 @@ class FilterTap:
             return out
 
         stage.step = tapped
+
+
+def bench_tap(
+    part: str,
+    record: list[Any] | None = None,
+    trace: list[Any] | None = None,
+    reference: Callable[[Any, list[Any] | None], Any] | None = None,
+) -> Callable[[Any], None]:
+    """A tap on the filter stage's ``part`` (``cartesian`` or ``nullspace``) for the benches:
+    ``record`` receives every QP it solves, ``trace`` a copy of its inputs every cycle (replayed
+    by ``pandahrc bench cbf-step``), ``reference(filter, record)`` builds the plain oracle
+    implementation put in the filter's place."""
+
+    def tap(stage: Any) -> None:
+        flt = getattr(stage, part)
+        if reference is not None:
+            flt = reference(flt, record)
+            setattr(stage, part, flt)
+        elif record is not None:
+            flt.qp.record = record
+        if trace is not None:
+            compute = flt.compute
+
+            def traced(inputs: Any) -> Any:
+                trace.append(copy.deepcopy(inputs))
+                return compute(inputs)
+
+            flt.compute = traced
+
+    return tap

@@ -32,6 +32,7 @@ from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.stages.human_operator import AppliedWrench
 
 FILTER = "cbf_safety_filter"
+IMPEDANCE = "cartesian_impedance_controller"
 
 
 @dataclass
@@ -223,3 +224,52 @@ def _nodes(
         probe_topics={},
     )
     return GraphRun(outcome.digest or "", got["stages"], got["mode"])
+
+
+@dataclass
+class FilteredRun:
+    run: GraphRun
+    tap: Any  # the FilterTap of the filter stage: every cycle's filter outputs
+
+    @property
+    def filter(self) -> Any:
+        """The filter's stage after the run."""
+        return self.run.stages[FILTER]
+
+
+def run_filtered(
+    ctx: ScenarioContext,
+    impedance: Mapping[str, Any],
+    safety_filter: Mapping[str, Any],
+    q0: np.ndarray,
+    reference: tuple[list[int], list[tuple[np.ndarray, np.ndarray]]],
+    observe: Callable[[Any], None],
+    via: str | None = None,
+    tap: Callable[[Any], None] | None = None,
+    person: Any = None,
+    obstacle: Any = None,
+) -> FilteredRun:
+    """The safety experiments' graph: the impedance controller on ``reference`` (stamps, poses),
+    its command remapped to the filter's nominal, the filter, one scripted input; ``tap(filter
+    stage)`` before the first state (a bench)."""
+    from pandahrc.experiments.safety.metrics import FilterTap
+
+    filter_tap = FilterTap()
+
+    def prepare(stages: dict[str, Any]) -> None:
+        stages[IMPEDANCE].set_reference(*reference)
+        if tap is not None:
+            tap(stages[FILTER])
+        filter_tap.attach(stages[FILTER])
+
+    graph = NodeGraph(
+        nodes=[(IMPEDANCE, impedance), (FILTER, safety_filter)],
+        remap={IMPEDANCE: {"/hardware/torque_command": f"/{FILTER}/nominal_torque"}},
+        q0=q0,
+        scene=ctx.get("scene"),
+        sensing=str((ctx.get("plant") or {}).get("sensing", "ideal")),
+        duration=reference[0][-1] * 1e-9,  # as long as the reference
+        person=person,
+        obstacle=obstacle,
+    )
+    return FilteredRun(run_graph(ctx, graph, via or ctx.via, prepare, observe), filter_tap)
