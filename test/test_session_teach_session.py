@@ -54,6 +54,9 @@ def test_every_stage_did_what_it_should(session):
     assert sf["max_translational_stiffness"] > 5.0  # ... by stiffening the (teaching, K = 5) robot
     assert sf["tank_energy_min"] > 0.1 - 1e-9  # the tank never went below its floor
     assert all(c > 0.0 for c in m["stage2_guidance"]["clearance_min"].values())
+    # no robot geom (the held peg included) touched a protected object in the simulator
+    assert m["stage2_guidance"]["contact_time"] == {"camera": 0.0, "head": 0.0}
+    assert m["stage2_guidance"]["protected_geometry"] == "tcp"
     # the teaching gains were accepted by both nodes through their parameter services
     changes = {(g["what"], g["accepted"]) for g in m["stage2_guidance"]["gain_changes"]}
     assert ("teach:controller", True) in changes and ("teach:safety_filter", True) in changes

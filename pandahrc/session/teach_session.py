@@ -168,17 +168,22 @@ def clearances(q: np.ndarray, obstacles: list[dict[str, Any]], every: int = 10) 
     return out
 
 
-def _safety_summary(log: SessionLog, names: list[str]) -> dict[str, Any]:
+def _safety_summary(log: SessionLog, names: list[str], rows_per_obstacle: int = 1) -> dict[str, Any]:
+    """The filter's ``~/state`` over the run; ``rows_per_obstacle``: Cartesian rows per obstacle
+    (3 with ``protected_geometry: hand``: the hand and both fingers, obstacle-major)."""
     rows, col, first_h = log.safety_matrix()
     if rows.shape[0] == 0:
         return {"steps": 0}
-    n_obs = len(names)
-    h_cart = rows[:, first_h : first_h + n_obs]
-    h_ns = rows[:, first_h + n_obs :]
+    n_cart = len(names) * rows_per_obstacle
+    h_cart = rows[:, first_h : first_h + n_cart]
+    h_ns = rows[:, first_h + n_cart :]
+    per = rows_per_obstacle
     return {
         "steps": int(rows.shape[0]),
         "h_min": float(np.nanmin(rows[:, col["h_min"]])),
-        "h_min_cartesian": {n: float(np.nanmin(h_cart[:, i])) for i, n in enumerate(names)},
+        "h_min_cartesian": {
+            n: float(np.nanmin(h_cart[:, i * per : (i + 1) * per])) for i, n in enumerate(names)
+        },
         "h_min_nullspace": float(np.nanmin(h_ns)) if np.isfinite(h_ns).any() else None,
         "active_time": float(np.sum(rows[:, col["active"]] > 0.5) * 1e-3),
         "tank_energy_min": float(np.nanmin(rows[:, col["tank_energy"]])),
@@ -249,7 +254,23 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
     chain_ctx = ScenarioContext(
         ctx.name, cspec, ctx.mode, ctx.seed, ctx.record, ctx.progress, ctx.output_dir, ctx.transport
     )
-    chain = run_chain(chain_ctx, collect=_collect)
+    obstacle_names = {str(o["name"]) for o in spec.get("objects") or [] if o.get("obstacle")}
+    touched = dict.fromkeys(sorted(obstacle_names), 0)
+
+    def count_contacts(nodes: dict[str, Any]) -> None:
+        """Per protected object, the steps any robot geom touches it (the simulator's contacts)."""
+        plant = nodes["hardware"].plant
+        step = plant.step
+
+        def stepped(*args: Any, **kwargs: Any) -> Any:
+            state = step(*args, **kwargs)
+            for name in {g for _, g in state.gt_contact_bodies} & obstacle_names:
+                touched[name] += 1
+            return state
+
+        plant.step = stepped
+
+    chain = run_chain(chain_ctx, collect=_collect, prepare=count_contacts)
     got = chain.extra.pop("collected")
     if ctx.output_dir and spec.get("keep_session_data"):  # raw data, to re-draw without re-running
         import pickle
@@ -265,7 +286,9 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
     collision = _first_event(log.events, "collision")
     cooperation = _first_event(log.events, "cooperation", after=script.grab_decision_at)
     clear = clearances(got["q"], obstacles)
-    safety = _safety_summary(log, names)
+    hand = (spec.get("safety_filter") or {}).get("protected_geometry") == "hand"
+    safety = _safety_summary(log, names, 3 if hand else 1)
+    contact_time = {name: steps * 1e-3 for name, steps in touched.items()}
     metrics: dict[str, Any] = {
         "stage1_task": {
             "collision_label": collision["label"] if collision else None,
@@ -281,6 +304,8 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
             "gain_changes": [{"t": t, "what": w, "accepted": ok} for t, w, ok in log.gain_changes],
             "safety_filter": safety,
             "clearance_min": clear,
+            "contact_time": contact_time,
+            "protected_geometry": "hand" if hand else "tcp",
             "safety_distance": d_s,
             "gave_up": script.gave_up,
         },
@@ -309,7 +334,7 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
         "h_nonnegative_all_obstacles": bool(h_cart)
         and min(h_cart.values()) >= 0.0
         and (safety.get("h_min_nullspace") is None or safety["h_min_nullspace"] >= 0.0),
-        "no_obstacle_touched": bool(clear) and min(clear.values()) > 0.0,
+        "no_obstacle_touched": bool(clear) and min(clear.values()) > 0.0 and not any(contact_time.values()),
         "peg_inserted_after_irlc": bool(metrics["stage3_irlc"].get("completed")),
     }
     metrics["checks"] = checks
