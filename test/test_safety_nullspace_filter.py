@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pandahrc.experiments.safety.head import run_head
-from pandahrc.experiments.safety.settings import barrier_parameters, tank_parameters
 
+from pandahrc.experiments.safety.head import bench_tap, head_trial
+from pandahrc.experiments.safety.settings import barrier_parameters, tank_parameters
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.model.limits import PANDA_LIMITS, Q_READY
@@ -82,8 +82,8 @@ def head_runs() -> dict:
     spec["duration"] = 2.2  # covers the approach, the activation and the held elbow
     ctx = ScenarioContext("cbf_head_nullspace", spec, seed=0, progress=False)
     trace: list[NullspaceFilterInputs] = []
-    on = run_head(ctx, True, trace=trace)
-    off = run_head(ctx, False)
+    on = head_trial(ctx, True, via="direct", tap=bench_tap(trace=trace))
+    off = head_trial(ctx, False, via="direct")
     return {"on": on, "off": off, "trace": trace, "spec": spec}
 
 
