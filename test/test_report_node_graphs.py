@@ -7,7 +7,7 @@ from pathlib import Path
 from pandahrc.nodes.registry import NODE_TYPES
 from pandahrc.report.node_graphs import GRAPHS, draw
 
-EXPERIMENT_INPUTS = {"scripted_wrench", "experiment_person", "contact_episode_inputs"}
+EXPERIMENT_INPUTS = {"scripted_wrench", "experiment_person", "experiment_obstacle", "contact_episode_inputs"}
 
 
 def test_every_box_is_a_node_type_or_an_experiment_input() -> None:

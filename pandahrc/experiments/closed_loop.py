@@ -321,8 +321,6 @@ def run_closed_loop(
             w = wrench(state.time_ns * 1e-9)
             plant.apply_wrench(wrench_body, w[:3], w[3:])
         state = plant.step(fresh=commanding)
-        if observe is not None:
-            observe(state)
         trace.cycles += 1
         trace.fresh_cycles += commanding
         hw.trace(state)

@@ -3,7 +3,8 @@
 ``python -m pandahrc.report.node_graphs doc/node_graphs.png`` draws the figure the README shows.
 The graphs are the chains the scenarios build (:func:`pandahrc.scenarios.chain.run_chain`, the
 stiction experiments' :func:`pandahrc.experiments.stiction.motion.run_motion`, the contact
-episodes' :func:`pandahrc.experiments.contact.episode.run_episode`, Paper VI's
+episodes' :func:`pandahrc.experiments.contact.episode.run_episode`, the safety experiments'
+:mod:`pandahrc.experiments.safety.node_graph`, Paper VI's
 :func:`pandahrc.experiments.mpvi.run.run_mpvi` (its reference goes to the node's
 ``~/reference_trajectory`` before the first state), the teaching
 session's :func:`pandahrc.session.teach_session.chain_spec`); every topic name comes from
@@ -76,6 +77,25 @@ GRAPHS = (
             (HW, "contact_classifier", f"{topics.JOINT_STATES}, external_wrench"),
             (HW, "contact_episode_inputs", f"{topics.JOINT_STATES}, current_pose, gt contact_wrench"),
             ("contact_episode_inputs", HW, topics.APPLIED_WRENCH),
+        ),
+    ),
+    Graph(
+        "cbf_* (Papers IV, V)",
+        {
+            HW: (0.2, 0.5),
+            "cartesian_impedance_controller": (0.75, 0.88),
+            "cbf_safety_filter": (0.75, 0.55),
+            "experiment_person": (0.75, 0.12),
+            "experiment_obstacle": (0.3, 0.12),
+        },
+        (
+            (HW, "cartesian_impedance_controller", f"{topics.JOINT_STATES}, current_pose"),
+            ("cartesian_impedance_controller", "cbf_safety_filter", "nominal_torque (remapped), status"),
+            ("cbf_safety_filter", HW, topics.TORQUE_COMMAND),
+            (HW, "cbf_safety_filter", f"{topics.JOINT_STATES}, external_joint_torques"),
+            (HW, "experiment_person", f"{topics.JOINT_STATES}, current_pose"),
+            ("experiment_person", HW, topics.APPLIED_WRENCH),
+            ("experiment_obstacle", "cbf_safety_filter", "obstacle_poses/head (Paper V)"),
         ),
     ),
     Graph(
