@@ -7,6 +7,7 @@ import pytest
 
 from pandahrc.control.cartesian_impedance import CartesianImpedance, ImpedanceInputs
 from pandahrc.control.orientation import quat_from_matrix
+from pandahrc.experiments.mpvi.start_posture import ee_start_configuration
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.mpvi import (
@@ -19,7 +20,6 @@ from pandahrc.mpvi import (
 )
 from pandahrc.mpvi.controller import impedance_gains, orientation_of
 from pandahrc.mpvi.impedance_model import modal_model, translational_mobility
-from pandahrc.mpvi.inverse_kinematics import ee_start_configuration
 from pandahrc.mpvi.problem import MpviProblem
 from pandahrc.mpvi.torque import ImpedanceTorque
 from pandahrc.plant.simulated_panda import PlantConfig, SimulatedPanda

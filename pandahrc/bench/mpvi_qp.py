@@ -53,11 +53,11 @@ def record(
     plant, :func:`pandahrc.experiments.closed_loop.run_closed_loop`); returns the recorded
     problems and the step-time breakdown."""
     from pandahrc.experiments.closed_loop import run_closed_loop
+    from pandahrc.experiments.mpvi.start_posture import ee_start_configuration
     from pandahrc.geometry import Sphere
     from pandahrc.model.dynamics import RobotModel
     from pandahrc.mpvi import MpviParameters, QpStatus
     from pandahrc.mpvi.controller import orientation_of
-    from pandahrc.mpvi.inverse_kinematics import ee_start_configuration
     from pandahrc.stages.mpvi_controller import values_from_parameters
 
     rho0 = np.array([0.358, -0.2, 0.395])

@@ -57,6 +57,29 @@ class StageLink(ABC):
         state a scripted input sets for the next cycle)."""
 
 
+class StageTap(ABC):
+    """Wraps a stage's ``step`` so an experiment keeps what every cycle computed, the same on
+    the direct loop's stage and on a node's (``attach(node.stage)``)."""
+
+    def __init__(self) -> None:
+        self.stage: Any = None
+
+    def attach(self, stage: Any) -> None:
+        self.stage = stage
+        step = stage.step
+
+        def tapped(inputs: Any) -> Any:
+            out = step(inputs)
+            self.keep(inputs, out)
+            return out
+
+        stage.step = tapped
+
+    @abstractmethod
+    def keep(self, inputs: Any, out: Any) -> None:
+        """Keep what this cycle's ``inputs`` and ``out`` hold (outside the stage's own step)."""
+
+
 class ImpedanceLink(StageLink):
     def step(self, state: RobotState, plant: SimulatedPanda, bus: dict[str, Any]) -> None:
         out = self.stage.step(JointStateInput(state.time_ns, state.q, state.dq))

@@ -24,13 +24,14 @@ from typing import Any
 
 import numpy as np
 
+from pandahrc.experiments.closed_loop import StageTap
+from pandahrc.experiments.mpvi.start_posture import ee_start_configuration
 from pandahrc.geometry import Sphere
 from pandahrc.geometry.vectors import cross3
 from pandahrc.model.description import HAND_TO_TCP
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.mpvi.controller import orientation_of
 from pandahrc.mpvi.impedance_model import translational_mobility
-from pandahrc.mpvi.inverse_kinematics import ee_start_configuration
 from pandahrc.mpvi.parameters import MpviParameters, parameters_from_mapping
 from pandahrc.mpvi.problem import QpStatus
 from pandahrc.mpvi.reference import PathReference
@@ -68,34 +69,27 @@ class MpviRun:
     mass: np.ndarray | None = None  # (n, 3, 3) (J_t M^-1 J_t^T)^-1, effective TCP mass [kg] (record_motion)
 
 
-class _Tap:
-    """Wraps the stage's ``step`` to keep what every cycle computed."""
+class _Tap(StageTap):
+    """Keeps what every cycle of the MPVI stage computed."""
 
     def __init__(self, record_motion: bool) -> None:
+        super().__init__()
         self.record_motion = record_motion
         self.outputs: list[Any] = []
         self.force: list[np.ndarray] = []
         self.slope: list[np.ndarray] = []
         self.velocity: list[np.ndarray] = []
         self.mass: list[np.ndarray] = []
-        self.stage: Any = None
 
-    def attach(self, stage: Any) -> None:
-        self.stage = stage
-        step = stage.step
-
-        def tapped(inputs: Any) -> Any:
-            out = step(inputs)
-            self.outputs.append(out)
-            self.force.append(np.array(inputs.force_ext, dtype=float))
-            self.slope.append(np.array(stage.law.predictor.slope, dtype=float))
-            if self.record_motion:  # outside the law's timed step
-                dyn = stage.dynamics
-                self.velocity.append(dyn.J[:3] @ inputs.dq)
-                self.mass.append(np.linalg.inv(translational_mobility(dyn.M, dyn.J)))
-            return out
-
-        stage.step = tapped
+    def keep(self, inputs: Any, out: Any) -> None:
+        stage = self.stage
+        self.outputs.append(out)
+        self.force.append(np.array(inputs.force_ext, dtype=float))
+        self.slope.append(np.array(stage.law.predictor.slope, dtype=float))
+        if self.record_motion:  # outside the law's timed step
+            dyn = stage.dynamics
+            self.velocity.append(dyn.J[:3] @ inputs.dq)
+            self.mass.append(np.linalg.inv(translational_mobility(dyn.M, dyn.J)))
 
 
 def vec(value: Any, n: int, what: str) -> np.ndarray:

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from pandahrc.experiments.closed_loop import StageTap
+
 
 def stats(values: list[float], prefix: str) -> dict[str, float | None]:
     """``{prefix}_median``, ``_p99`` and ``_max`` of ``values`` (None for none)."""
@@ -21,25 +23,19 @@ def stats(values: list[float], prefix: str) -> dict[str, float | None]:
     }
 
 
-class FilterTap:
-    """Wraps the filter stage's ``step`` to keep every cycle's filter outputs."""
+class FilterTap(StageTap):
+    """Keeps every cycle's filter outputs of the filter stage."""
 
     def __init__(self) -> None:
+        super().__init__()
         self.cartesian: list[Any] = []
         self.nullspace: list[Any] = []
 
-    def attach(self, stage: Any) -> None:
-        step = stage.step
-
-        def tapped(inputs: Any) -> Any:
-            out = step(inputs)
-            if out.cartesian is not None:
-                self.cartesian.append(out.cartesian)
-            if out.nullspace is not None:
-                self.nullspace.append(out.nullspace)
-            return out
-
-        stage.step = tapped
+    def keep(self, inputs: Any, out: Any) -> None:
+        if out.cartesian is not None:
+            self.cartesian.append(out.cartesian)
+        if out.nullspace is not None:
+            self.nullspace.append(out.nullspace)
 
 
 def bench_tap(

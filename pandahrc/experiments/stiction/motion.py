@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from sensor_msgs.msg import JointState
 
+from pandahrc.experiments.closed_loop import StageTap
 from pandahrc.plant.robot_state import RobotState
 from pandahrc.ros import topics
 from pandahrc.stiction.dual_mode import ControllerStats, Mode
@@ -54,25 +55,17 @@ class Motion:
         }
 
 
-class _Tap:
-    """Wraps a stage's ``step`` to keep every command it returns."""
+class _Tap(StageTap):
+    """Keeps every command the controller's stage returns."""
 
     def __init__(self) -> None:
+        super().__init__()
         self.commands: list[np.ndarray] = []
         self.torque: list[bool] = []
-        self.stage: Any = None
 
-    def attach(self, stage: Any) -> None:
-        self.stage = stage
-        step = stage.step
-
-        def tapped(inputs: Any) -> Any:
-            out = step(inputs)
-            self.commands.append(np.asarray(out.command, dtype=float).copy())
-            self.torque.append(out.mode == Mode.LEAD_THROUGH)
-            return out
-
-        stage.step = tapped
+    def keep(self, inputs: Any, out: Any) -> None:
+        self.commands.append(np.asarray(out.command, dtype=float).copy())
+        self.torque.append(out.mode == Mode.LEAD_THROUGH)
 
 
 def run_motion(
