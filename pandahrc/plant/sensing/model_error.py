@@ -16,7 +16,7 @@ and is the same in every run, as a real robot's is.
 
 The observer's residual then contains ``(M - M') ddq + (C - C') dq + (g - g')``: a
 configuration-dependent static offset (the free-space ``O_F_ext_hat_K`` of several N that users
-of the real robot report, franka_ros#404) and acceleration-dependent errors.
+of the real robot report on franka_ros's issue tracker) and acceleration-dependent errors.
 """
 
 from __future__ import annotations
