@@ -165,7 +165,7 @@ def test_teach_session_launch_file_carries_the_scenario_s_values():
 
     from pandahrc.experiments.learning.tasks import load_task
     from pandahrc.scenarios.loader import load_scenario
-    from pandahrc.session.teach_session import chain_spec, session_scene
+    from pandahrc.experiments.teach.session import chain_spec, session_scene
 
     spec = load_scenario("teach_session")
     task = load_task(str(spec["task"]), dof=7)

@@ -1,5 +1,5 @@
 # The main demo (`make demo`): a kinesthetic-teaching session that runs the whole suite in one
-# composed lockstep run (see pandahrc/session/teach_session.py):
+# composed lockstep run (see pandahrc/experiments/teach/session.py):
 #   1. Paper I + impedance: the task trajectory (with the stiction-avoiding null-space oscillation)
 #      runs the peg onto the box rim; Paper II labels the collision, the robot holds;
 #   2. the person grabs the robot (labelled cooperation; teaching gains), drifts toward the camera

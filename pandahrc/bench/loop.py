@@ -261,7 +261,7 @@ def suite(sim_time: float) -> dict[str, Any]:
     from pandahrc.scenarios.chain import run_chain
     from pandahrc.scenarios.context import ScenarioContext
     from pandahrc.scenarios.loader import apply_overrides, load_scenario
-    from pandahrc.session.teach_session import chain_spec, session_scene
+    from pandahrc.experiments.teach.session import chain_spec, session_scene
 
     spec = apply_overrides(load_scenario("teach_session"), [f"duration={sim_time}"])
     task = load_task(str(spec["task"]), dof=7)

@@ -56,6 +56,13 @@ class StageLink(ABC):
         """Answer ``state``; ``bus`` carries what one stage publishes for another (the contact
         state a scripted input sets for the next cycle)."""
 
+    def connect(self, stages: Mapping[str, Any]) -> None:  # noqa: B027 (most links talk to none)
+        """Meet the other stages (node type -> stage) whose topics, parameters or services this
+        stage's node uses; called once, before the first state."""
+
+    def finish(self, bus: dict[str, Any]) -> None:  # noqa: B027 (most links keep nothing back)
+        """The last state was answered: take what this stage's node still receives of it."""
+
 
 class StageTap(ABC):
     """Wraps a stage's ``step`` so an experiment keeps what every cycle computed, the same on
@@ -161,6 +168,7 @@ class SafetyFilterLink(StageLink):
             SafetyFilterInput(state.time_ns, nominal.tau, state.q, state.dq, tau_ext, self._pose_error)
         )
         plant.submit("torque", out.tau, state.time_ns)
+        bus["safety_filter"] = out  # its ~/state row
         if np.all(np.isfinite(nominal.error)):
             self._pose_error = -nominal.error  # dxi = xi_d - xi, as the node reads the status
 
@@ -196,6 +204,13 @@ def _classifier(values: Mapping[str, Any]) -> StageLink:
     return ContactClassifierLink(values)
 
 
+def _supervisor(values: Mapping[str, Any]) -> StageLink:
+    from pandahrc.experiments.teach.links import TeachSupervisorLink
+    from pandahrc.stages.teach_supervisor import TeachSupervisorStage
+
+    return TeachSupervisorLink(TeachSupervisorStage(values))
+
+
 STAGES: dict[str, StageFactory] = {
     "cartesian_impedance_controller": _impedance,
     "contact_classifier": _classifier,
@@ -203,6 +218,7 @@ STAGES: dict[str, StageFactory] = {
     "human_operator": _operator,
     "mpvi_controller": _mpvi,
     "stiction_nullspace_controller": _stiction,
+    "teach_supervisor": _supervisor,
 }
 """Node type -> ``factory(parameter values) -> link`` (the stage and how it meets the plant)."""
 
@@ -229,6 +245,24 @@ def checked_values(node_type: str, given: Mapping[str, Any]) -> dict[str, Any]:
             raise ValueError(f"{node_type}: {name} {reason}")
         values[name] = value
     return values
+
+
+def set_stage_parameter(node_type: str, stage: Any, name: str, value: Any) -> str | None:
+    """What the node's parameter service does with ``name := value``: the parameter's own check,
+    then ``stage.configure``; the reason of a refusal (nothing changed), or None."""
+    from pandahrc.nodes.registry import node_module
+
+    spec = next((s for s in node_module(node_type).PARAMETERS if s.name == name), None)
+    if spec is None:
+        return f"{node_type}: no parameter {name!r}"
+    reason = spec.check(value) if spec.check is not None else None
+    if reason:
+        return f"{name} {reason}"
+    try:
+        stage.configure({name: value})
+    except ValueError as exc:
+        return str(exc)
+    return None
 
 
 ROWS: dict[str, Callable[[RobotState], np.ndarray]] = {
@@ -323,6 +357,8 @@ def run_closed_loop(
     hw = DirectHardware(plant)
     stages.extend(s if isinstance(s, StageLink) else OperatorLink(s, with_pose=True) for s in inputs or [])
     trace = Trace(series={name: Series() for name in series}, stages=trace_stages)
+    for link in stages:
+        link.connect(trace_stages)
     if prepare is not None:
         prepare(trace_stages)
     state = plant.state
@@ -354,6 +390,8 @@ def run_closed_loop(
             break
     for link in stages:  # the nodes answer the last state too (the hardware then stops)
         link.step(state, plant, bus)
+    for link in stages:
+        link.finish(bus)
     if bar is not None:
         bar.close()
     trace.wall_time = time.perf_counter() - wall0

@@ -44,10 +44,9 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from pandahrc.contact.classifier import ContactLabel
 from pandahrc.contact.detector import ContactDetector
 from pandahrc.contact.parameters import MODES, ContactParameters
-from pandahrc.contact.state_machine import AXES, ContactEvent
+from pandahrc.contact.state_machine import ContactEvent
 from pandahrc.nodes.step_times import StepTimes
 from pandahrc.ros import topics
 from pandahrc.ros.codecs import (
@@ -61,7 +60,12 @@ from pandahrc.ros.codecs import (
 from pandahrc.ros.conventions import BASE_FRAME, MessageRejected, joint_vector, wrench_vector
 from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_in, integer_in, one_of
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
-from pandahrc.stages.contact_classifier import ClassifierInput, ContactClassifierStage
+from pandahrc.stages.contact_classifier import (
+    ClassifierInput,
+    ContactClassifierStage,
+    event_message,
+    event_values,
+)
 
 _D = ContactParameters()
 
@@ -277,40 +281,9 @@ class ContactClassifierNode(Node):
         msg = DiagnosticStatus()
         msg.name = "contact_classifier"
         msg.hardware_id = "panda"
-        msg.message = f"{e.previous.name}->{e.state.name}"
-        c = e.classification
-        label = "none" if c is None else ("collision" if c.label == ContactLabel.COLLISION else "cooperation")
-        msg.level = DiagnosticStatus.WARN if label == "collision" else DiagnosticStatus.OK
-        values: dict[str, str] = {
-            "from": e.previous.name,
-            "to": e.state.name,
-            "label": label,
-            "directions": ",".join(a for a, on in zip(AXES, e.directions, strict=True) if on),
-            "detection_time": f"{e.detection_time_ns * 1e-9:.6f}",
-            "contact_time": f"{e.contact_time_ns * 1e-9:.6f}",
-            "delay": f"{e.delay:.6f}",
-            "mode": self.detector.params.mode,
-            "gamma": f"{self.detector.params.gamma:g}",
-        }
-        for a, v in zip(AXES, e.spectrum, strict=True):
-            values[f"spectrum_{a}"] = f"{v:.6g}"
-        if c is not None and e.snapshot is not None:
-            values.update(
-                a1=str(c.a1).lower(),
-                quotient_norm=f"{c.quotient_norm:.6g}",
-                cos_opposition=f"{c.cos_opposition:.6g}",
-                lever_arm=f"{c.lever_arm:.6g}",
-                reason=c.reason,
-                stop_rate=f"{c.stop_rate:.6g}",
-            )
-            snap = e.snapshot
-            for name, vec in (
-                ("force_rate", snap.force_rate),
-                ("force_change", snap.force_change),
-                ("velocity", snap.velocity),
-            ):
-                for a, v in zip(AXES, vec, strict=True):
-                    values[f"{name}_{a}"] = f"{v:.6g}"
+        msg.message = event_message(e)
+        values = event_values(e, self.detector.params)
+        msg.level = DiagnosticStatus.WARN if values["label"] == "collision" else DiagnosticStatus.OK
         msg.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         return msg
 

@@ -1,4 +1,5 @@
-"""``teach_supervisor``: runs the teaching session's script (:mod:`pandahrc.session.script`) on ROS.
+"""``teach_supervisor``: runs the teaching session's script on ROS (the cycle is
+:class:`~pandahrc.stages.teach_supervisor.TeachSupervisorStage`).
 
 Not a controller: it plays the task program and the person's intentions, and logs what the
 suite's nodes report, so the session can be summarised. Everything goes through the nodes'
@@ -33,15 +34,14 @@ from rclpy.parameter_client import AsyncParameterClient
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from pandahrc.control.orientation import matrix_from_quat
 from pandahrc.ros import topics
 from pandahrc.ros.codecs import JointStateCodec, JointStateSample, PoseSample, PoseStampedCodec, UInt8Codec
 from pandahrc.ros.conventions import BASE_FRAME, MessageRejected, ns_to_stamp, pose_vectors
 from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_array, finite_in, text
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, subscribe
-from pandahrc.ros.yaml_values import load_yaml
 from pandahrc.session.log import SessionLog
-from pandahrc.session.script import Action, TeachScript, TeachScriptSettings
+from pandahrc.session.script import TeachScript
+from pandahrc.stages.teach_supervisor import Gains, PoseInput, Reference, TeachSupervisorStage
 
 # the impedance controller's ranges (what the supervisor sets on it at every phase)
 _STIFFNESS = finite_array(6, 0.0, 5000.0)
@@ -75,20 +75,14 @@ PARAMETERS = (
 
 
 class TeachSupervisorNode(Node):
+    """Subscribe, :meth:`TeachSupervisorStage.step`, send its commands; the log is the stage's."""
+
     def __init__(self, name: str = "teach_supervisor", **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self._values = v = declare_parameters(self, PARAMETERS, None)
-        if not v["script"]:
-            raise ValueError("parameter 'script' (the session script YAML) is required")
-        settings = TeachScriptSettings.from_mapping(
-            load_yaml(v["script"]), v["hole_axis"], float(v["tip_offset"])
-        )
-        self.script = TeachScript(settings)
-        self.log = SessionLog()
+        self.stage = TeachSupervisorStage(v)
         self._contact = 0
-        self._q: np.ndarray | None = None
-        self._t = 0.0
-        self._started = False
+        self._started, self._last_ns = False, 0
         ctrl, flt, clf, op = (str(v[k]) for k in ("controller", "safety_filter", "classifier", "operator"))
         self.pub_ref = self.create_publisher(Path, f"/{ctrl}/reference_trajectory", 10)
         self.pub_engage = self.create_publisher(PointStamped, f"/{op}/engage", 10)
@@ -103,24 +97,28 @@ class TeachSupervisorNode(Node):
         subscribe(self, UInt8Codec(), f"/{clf}/state", self._on_contact, STATE_QOS, fast)
         self.create_subscription(DiagnosticStatus, f"/{clf}/event", self._on_event, 50)
 
+    @property
+    def log(self) -> SessionLog:
+        return self.stage.log
+
+    @property
+    def script(self) -> TeachScript:
+        return self.stage.script
+
     # -- inputs ------------------------------------------------------------------------------
     def _on_contact(self, state: int) -> None:
         self._contact = state
 
     def _on_joints(self, msg: JointStateSample) -> None:
         if len(msg.position) == 7:
-            self._q = msg.position
+            self.stage.joint_state(msg.stamp_ns, msg.position)
 
     def _on_event(self, msg: DiagnosticStatus) -> None:
-        values = {kv.key: kv.value for kv in msg.values}
-        values["message"] = msg.message
-        values["received_at"] = f"{self._t:.4f}"
-        self.log.events.append(values)
+        self.stage.classifier_event({kv.key: kv.value for kv in msg.values}, msg.message)
 
     def _on_safety(self, msg: Float64MultiArray) -> None:
-        if not self.log.safety_labels and msg.layout.dim:
-            self.log.safety_labels = msg.layout.dim[0].label.split(",")
-        self.log.safety_rows.append([self._t, *msg.data])
+        labels = msg.layout.dim[0].label.split(",") if msg.layout.dim else []
+        self.stage.safety_state(labels, msg.data)
 
     def _on_pose(self, msg: PoseSample) -> None:
         try:
@@ -128,81 +126,59 @@ class TeachSupervisorNode(Node):
         except MessageRejected as exc:
             self.get_logger().warning(f"pose refused: {exc}", throttle_duration_sec=1.0)
             return
-        stamp = msg.stamp_ns
-        if self._started and stamp * 1e-9 <= self._t:
+        if self._started and msg.stamp_ns <= self._last_ns:
             return  # a lockstep resend of a state already handled
-        t = self._t = stamp * 1e-9
-        if not self._started:
-            self._started = True
-            samples = self.script.task_reference(p, t)
-            self._publish_path([(ts, ps) for ts, ps in samples], quat)
-        R = matrix_from_quat(quat)
-        for action in self.script.step(t, p, R, quat, self._contact):
-            self._do(action, t)
-        recording = self.script.log.cooperation_at is not None and self.script.log.release_at is None
-        if recording:
-            if not self.log.demo_t and self._q is not None:
-                self.log.demo_q0 = self._q.copy()
-            self.log.demo_t.append(t)
-            self.log.demo_p.append(p)
-            self.log.demo_quat.append(quat)
+        self._started, self._last_ns = True, msg.stamp_ns
+        out = self.stage.step(PoseInput(msg.stamp_ns, p, quat, self._contact))
+        if out.reference is not None:
+            self._publish_path(out.reference)
+        if out.gains is not None:
+            self._set_gains(out.gains)
+        if out.engage is not None:
+            self._publish_engage(out.stamp_ns, out.engage)
+        if out.release:
+            self.release_client.call_async(Trigger.Request())
 
-    # -- actions --------------------------------------------------------------------------------
-    def _publish_path(self, samples: list[tuple[float, np.ndarray]], quat: np.ndarray) -> None:
+    # -- outputs --------------------------------------------------------------------------------
+    def _publish_path(self, ref: Reference) -> None:
         path = Path()
-        path.header.frame_id = "panda_link0"
-        for ts, ps in samples:
+        path.header.frame_id = BASE_FRAME
+        x, y, z, w = (float(c) for c in ref.quaternion)
+        for ns, ps in zip(ref.times_ns, ref.positions, strict=True):
             pose = PoseStamped()
-            pose.header.frame_id = "panda_link0"
-            pose.header.stamp = ns_to_stamp(int(round(ts * 1e9)))
-            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(x) for x in ps)
+            pose.header.frame_id = BASE_FRAME
+            pose.header.stamp = ns_to_stamp(ns)
+            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(c) for c in ps)
             o = pose.pose.orientation
-            o.x, o.y, o.z, o.w = (float(x) for x in quat)
+            o.x, o.y, o.z, o.w = x, y, z, w
             path.poses.append(pose)
         path.header.stamp = path.poses[0].header.stamp if path.poses else path.header.stamp
         self.pub_ref.publish(path)
 
-    def _set_gains(self, which: str, t: float) -> None:
-        v = self._values
-        K, D = (
-            (v["teach_stiffness"], v["teach_damping"])
-            if which == "teach"
-            else (v["task_stiffness"], v["task_damping"])
-        )
+    def _publish_engage(self, stamp_ns: int, point: np.ndarray) -> None:
+        msg = PointStamped()
+        msg.header.frame_id = BASE_FRAME
+        msg.header.stamp = ns_to_stamp(stamp_ns)
+        msg.point.x, msg.point.y, msg.point.z = (float(c) for c in point)
+        self.pub_engage.publish(msg)
+
+    def _set_gains(self, gains: Gains) -> None:
         params = [
-            Parameter("stiffness", value=[float(x) for x in K]),
-            Parameter("damping", value=[float(x) for x in D]),
+            Parameter("stiffness", value=list(gains.stiffness)),
+            Parameter("damping", value=list(gains.damping)),
         ]
-        for name, client in self.param_clients.items():
+        for target, client in self.param_clients.items():
             future = client.set_parameters(params)
 
-            def done(f: Any, name: str = name) -> None:
+            def done(f: Any, target: str = target) -> None:
                 results = f.result().results if f.result() is not None else []
                 ok = bool(results) and all(r.successful for r in results)
-                self.log.gain_changes.append((self._t, f"{which}:{name}", ok))
+                self.stage.gains_result(gains.which, target, ok)
                 if not ok:
                     reasons = "; ".join(r.reason for r in results)
-                    self.get_logger().error(f"{which} gains refused by {name}: {reasons}")
+                    self.get_logger().error(f"{gains.which} gains refused by {target}: {reasons}")
 
             future.add_done_callback(done)
-
-    def _do(self, action: Action, t: float) -> None:
-        if action.kind == "hold" or action.kind == "task_gains":
-            assert action.position is not None and action.orientation is not None
-            self._publish_path([(t, action.position)], action.orientation)
-            if action.kind == "task_gains":
-                self._set_gains("task", t)
-        elif action.kind == "teach_gains":
-            self._set_gains("teach", t)
-        elif action.kind == "engage":
-            assert action.position is not None
-            msg = PointStamped()
-            msg.header.frame_id = "panda_link0"
-            msg.header.stamp = ns_to_stamp(int(round(t * 1e9)))
-            msg.point.x, msg.point.y, msg.point.z = (float(x) for x in action.position)
-            self.pub_engage.publish(msg)
-        elif action.kind == "release":
-            self.release_client.call_async(Trigger.Request())
 
 
 def main(args: list[str] | None = None) -> None:

@@ -7,7 +7,7 @@ episodes' :func:`pandahrc.experiments.contact.episode.run_episode`, the safety e
 :mod:`pandahrc.experiments.safety.node_graph`, Paper VI's
 :func:`pandahrc.experiments.mpvi.run.run_mpvi` (its reference goes to the node's
 ``~/reference_trajectory`` before the first state), the teaching
-session's :func:`pandahrc.session.teach_session.chain_spec`); every topic name comes from
+session's :func:`pandahrc.experiments.teach.session.chain_spec`); every topic name comes from
 :mod:`pandahrc.ros.topics` or the node that owns it.
 """
 

@@ -33,7 +33,7 @@ EXPERIMENTS: dict[str, str] = {
     "stiction_static_joint": "pandahrc.experiments.stiction.trajectories:stiction_static_joint",
     "stiction_friction_dispersion": "pandahrc.experiments.stiction.guidance:stiction_friction_dispersion",
     "stiction_guidance_effort": "pandahrc.experiments.stiction.guidance:stiction_guidance_effort",
-    "teach_session": "pandahrc.session.teach_session:run_teach_session",
+    "teach_session": "pandahrc.experiments.teach.session:run_teach_session",
 }
 
 #: metrics name -> "module:function" taking (spec, probe, hardware node), returning a dict

@@ -17,9 +17,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from pandahrc.contact.classifier import ContactLabel
 from pandahrc.contact.detector import ContactDetector
 from pandahrc.contact.parameters import ContactParameters
-from pandahrc.contact.state_machine import ContactEvent, ContactState
+from pandahrc.contact.state_machine import AXES, ContactEvent, ContactState
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.ros.conventions import libfranka_sign
 from pandahrc.stages.base import Stage
@@ -100,3 +101,45 @@ class ContactClassifierStage(Stage[ClassifierInput, ClassifierOutput]):
         if out.event is not None:
             self.events.append(out.event)
         return ClassifierOutput(inputs.stamp_ns, out.state, out.spectrum, out.event, force, velocity, moment)
+
+
+def event_message(e: ContactEvent) -> str:
+    """The transition of an event, ``FROM->TO`` (the ``~/event`` message)."""
+    return f"{e.previous.name}->{e.state.name}"
+
+
+def event_values(e: ContactEvent, params: ContactParameters) -> dict[str, str]:
+    """An event's key-values as ``~/event`` (DiagnosticStatus) carries them."""
+    c = e.classification
+    label = "none" if c is None else ("collision" if c.label == ContactLabel.COLLISION else "cooperation")
+    values: dict[str, str] = {
+        "from": e.previous.name,
+        "to": e.state.name,
+        "label": label,
+        "directions": ",".join(a for a, on in zip(AXES, e.directions, strict=True) if on),
+        "detection_time": f"{e.detection_time_ns * 1e-9:.6f}",
+        "contact_time": f"{e.contact_time_ns * 1e-9:.6f}",
+        "delay": f"{e.delay:.6f}",
+        "mode": params.mode,
+        "gamma": f"{params.gamma:g}",
+    }
+    for a, v in zip(AXES, e.spectrum, strict=True):
+        values[f"spectrum_{a}"] = f"{v:.6g}"
+    if c is not None and e.snapshot is not None:
+        values.update(
+            a1=str(c.a1).lower(),
+            quotient_norm=f"{c.quotient_norm:.6g}",
+            cos_opposition=f"{c.cos_opposition:.6g}",
+            lever_arm=f"{c.lever_arm:.6g}",
+            reason=c.reason,
+            stop_rate=f"{c.stop_rate:.6g}",
+        )
+        snap = e.snapshot
+        for name, vec in (
+            ("force_rate", snap.force_rate),
+            ("force_change", snap.force_change),
+            ("velocity", snap.velocity),
+        ):
+            for a, v in zip(AXES, vec, strict=True):
+                values[f"{name}_{a}"] = f"{v:.6g}"
+    return values

@@ -29,7 +29,9 @@ class ContactClassifierLink(StageLink):
 
     def step(self, state: RobotState, plant: SimulatedPanda, bus: dict[str, Any]) -> None:
         inputs = ClassifierInput(state.time_ns, libfranka_sign(state.wrench_ext_hat), state.q, state.dq)
-        bus["classifier_state"] = int(self.stage.step(inputs).state)
+        out = self.stage.step(inputs)
+        bus["classifier_state"] = int(out.state)
+        bus["classifier_event"] = out.event  # ~/event when not None
 
 
 class PersonLink(StageLink):

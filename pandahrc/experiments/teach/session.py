@@ -29,6 +29,7 @@ from __future__ import annotations
 import copy
 import math
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -37,12 +38,12 @@ import yaml
 
 from pandahrc.experiments.learning.campaign import LearningCampaign
 from pandahrc.experiments.learning.tasks import Task, load_task
+from pandahrc.experiments.teach.figure import draw_session_figure
 from pandahrc.learning.pose_trajectory import PoseTrajectory
 from pandahrc.ros import topics
 from pandahrc.safety.capsules import RobotCapsules
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
 from pandahrc.scenarios.loader import config_dir
-from pandahrc.session.figure import draw_session_figure
 from pandahrc.session.log import SessionLog
 
 
@@ -245,34 +246,95 @@ def _irlc(
     }, reports
 
 
-def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
+def _run_nodes(ctx: ScenarioContext, cspec: dict[str, Any], count: Any) -> tuple[dict[str, Any], Any]:
     from pandahrc.scenarios.chain import run_chain
 
-    spec = ctx.spec
-    task = load_task(str(spec["task"]), dof=7)
-    scene = session_scene(task, spec)
-    cspec = chain_spec(spec, task, scene)
     chain_ctx = ScenarioContext(
         ctx.name, cspec, ctx.mode, ctx.seed, ctx.record, ctx.progress, ctx.output_dir, ctx.transport
     )
-    obstacle_names = {str(o["name"]) for o in spec.get("objects") or [] if o.get("obstacle")}
-    touched = dict.fromkeys(sorted(obstacle_names), 0)
 
     def count_contacts(nodes: dict[str, Any]) -> None:
-        """Per protected object, the steps any robot geom touches it (the simulator's contacts)."""
         plant = nodes["hardware"].plant
         step = plant.step
 
         def stepped(*args: Any, **kwargs: Any) -> Any:
             state = step(*args, **kwargs)
-            for name in {g for _, g in state.gt_contact_bodies} & obstacle_names:
-                touched[name] += 1
+            count(state)
             return state
 
         plant.step = stepped
 
     chain = run_chain(chain_ctx, collect=_collect, prepare=count_contacts)
-    got = chain.extra.pop("collected")
+    return chain.extra.pop("collected"), chain
+
+
+def _run_direct(ctx: ScenarioContext, cspec: dict[str, Any], count: Any) -> tuple[dict[str, Any], Any]:
+    from pandahrc.experiments.closed_loop import run_closed_loop, scene_parameter
+    from pandahrc.experiments.teach.links import ORDER
+    from pandahrc.plant.robot_state import RobotMode
+
+    hardware = dict(cspec["hardware"])
+    hardware.pop("wait_for_applied_wrench", None)  # the direct loop answers every state anyway
+    hardware.update(seed=int(ctx.seed), scene=scene_parameter(cspec["scene"]), clock_mode="lockstep")
+    given = {str(e["type"]): dict(e.get("parameters") or {}) for e in cspec["nodes"]}
+    nodes: list[tuple[str, Mapping[str, Any]]] = [(t, given[t]) for t in ORDER if t in given]
+    trace, hw = run_closed_loop(
+        hardware,
+        nodes,
+        float(cspec["duration"]),
+        progress=bool(ctx.progress),
+        series=(topics.JOINT_STATES, topics.CURRENT_POSE),
+        observe=count,
+    )
+    sup = trace.stages["teach_supervisor"]
+    t_js, js = trace.series[topics.JOINT_STATES].arrays()
+    t_pose, pose = trace.series[topics.CURRENT_POSE].arrays()
+    got = {
+        "log": sup.log,
+        "script": sup.script.log,
+        "joint_t": t_js,
+        "q": js[:, :7] if js.size else np.zeros((0, 7)),
+        "pose_t": t_pose,
+        "pose": pose,
+    }
+    sim = hw.plant.time_ns * 1e-9
+    outcome = ScenarioOutcome(
+        metrics={},
+        sim_duration=sim,
+        digest=trace.digest,
+        control_command_success_rate=float(hw.plant.state.control_command_success_rate),
+        extra={
+            "wall_time_chain": trace.wall_time,
+            "chain_real_time_factor": sim / trace.wall_time if trace.wall_time > 0 else None,
+            "rejected_commands": hw.rejected,
+            "states_published": hw.states_published,
+            "robot_mode": hw.plant.mode.name.lower(),
+            "ended_in_reflex": hw.plant.mode == RobotMode.REFLEX,
+            "reflex_errors": sorted(hw.plant.last_motion_errors),
+        },
+    )
+    return got, outcome
+
+
+def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
+    """The session ``ctx.via`` nodes (the composed lockstep chain over DDS) or direct (the same
+    stages on the closed loop); the same seed gives the same digest and metrics both ways."""
+    spec = ctx.spec
+    task = load_task(str(spec["task"]), dof=7)
+    scene = session_scene(task, spec)
+    cspec = chain_spec(spec, task, scene)
+    obstacle_names = {str(o["name"]) for o in spec.get("objects") or [] if o.get("obstacle")}
+    touched = dict.fromkeys(sorted(obstacle_names), 0)
+
+    def count(state: Any) -> None:
+        """Per protected object, the steps any robot geom touches it (the simulator's contacts)."""
+        for name in {g for _, g in state.gt_contact_bodies} & obstacle_names:
+            touched[name] += 1
+
+    if ctx.via == "direct":
+        got, chain = _run_direct(ctx, cspec, count)
+    else:
+        got, chain = _run_nodes(ctx, cspec, count)
     if ctx.output_dir and spec.get("keep_session_data"):  # raw data, to re-draw without re-running
         import pickle
 
@@ -439,3 +501,6 @@ def headline(metrics: dict[str, Any], extra: dict[str, Any]) -> list[str]:
         + f"; composed chain at {extra.get('chain_real_time_factor') or 0:.2f}x real time"
     )
     return lines
+
+
+run_teach_session.runs_via = True  # type: ignore[attr-defined]
