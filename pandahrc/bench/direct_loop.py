@@ -1,106 +1,134 @@
-"""The 1 kHz loop without ROS: plant, controller model and Cartesian impedance law called directly.
+"""The 1 kHz loop without ROS: the Cartesian impedance controller's stage on the plant, timed.
 
-One cycle does what the lockstep chain ``hardware_node`` + ``cartesian_impedance_controller``
-does per state, in the same order and with the same defaults, minus the messages:
+The ``cartesian_impedance_controller`` stage (:class:`~pandahrc.stages.cartesian_impedance.
+CartesianImpedanceStage`, the node's parameter defaults) runs on the one closed loop
+(:func:`pandahrc.experiments.closed_loop.run_closed_loop`): per state, the stage's step (model
+terms, equilibrium filter toward the goal, the law of thesis Eq. 2.31), the plant's
+``submit("torque", tau, stamp)`` answering the state and ``step()``. It is the lockstep chain
+``hardware_node`` + ``cartesian_impedance_controller`` minus the messages, so the digest (the
+hardware node's sha256 of ``q``, ``dq``, ``tau_J`` of every state from the initial one on) is
+the one ``pandahrc scenario run`` gives for that chain, ``--via nodes`` or ``--via direct``.
 
-1. the controller's model terms at the published ``(q, dq)`` (:meth:`RobotModel.compute`);
-2. on the first state the law's reset (posture and equilibrium = the current pose), then the
-   equilibrium filter towards the goal (:func:`~pandahrc.control.equilibrium.smoothed_equilibrium`);
-3. the law (:meth:`CartesianImpedance.compute`);
-4. the plant: ``submit("torque", tau, stamp)`` answering the state and ``step()``.
+Per cycle, ``time.perf_counter`` spans:
 
-It keeps the hardware node's digest (sha256 of ``q``, ``dq``, ``tau_J`` of every state from the
-initial one on), so the same seed gives the same digest as the lockstep chain over ROS. Stage
-times are ``time.perf_counter`` spans per cycle; the figures are their medians and 99th
-percentiles in seconds, and the real-time factor is simulated over wall time of the whole loop.
+* ``controller``: the stage's whole ``step``;
+* ``dynamics`` and ``law``: inside it, the model terms (:meth:`RobotModel.compute`) and the law
+  (:meth:`CartesianImpedance.compute`); the rest of ``controller`` is the target filter, the
+  stage's own bookkeeping and these two spans' clock reads;
+* ``plant``: from the stage's output to the new state: ``submit``, ``step`` and the hardware's
+  digest update;
+* ``total``: one state to the next, the loop itself included.
 
-``pandahrc bench direct-loop [--sim-time S] [--seed N] [--json FILE]`` prints the stages in
+The figures are their medians and 99th percentiles in seconds; the real-time factor is
+simulated over wall time of the whole run.
+
+``pandahrc bench direct-loop [--sim-time S] [--seed N] [--json FILE]`` prints the spans in
 microseconds and writes the figures (seconds), the machine and its load averages as JSON.
 """
 
 from __future__ import annotations
 
 import argparse
-import hashlib
 import os
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from pandahrc.cli.argument_types import output_file, positive_float
-from pandahrc.control.cartesian_impedance import CartesianImpedance, ImpedanceGains, ImpedanceInputs
-from pandahrc.control.equilibrium import smoothed_equilibrium
-from pandahrc.control.orientation import quat_from_matrix
-from pandahrc.model.dynamics import RobotModel
-from pandahrc.plant.simulated_panda import DT, PlantConfig, SimulatedPanda
+from pandahrc.plant.robot_state import RobotState
+from pandahrc.plant.simulated_panda import DT
 
-#: the controller node's default equilibrium filter
-EQUILIBRIUM_FILTER = 0.005
-
-STAGES = ("plant", "dynamics", "law", "total")
+CONTROLLER = "cartesian_impedance_controller"
+STAGES = ("plant", "controller", "dynamics", "law", "total")
 
 
 def _stats(times: np.ndarray) -> dict[str, float]:
     return {"median": float(np.median(times)), "p99": float(np.percentile(times, 99))}
 
 
-def direct_loop(sim_time: float, seed: int = 0) -> dict[str, Any]:
-    """Run ``sim_time`` simulated seconds of plant + dynamics + law; per-stage medians and p99 [s].
+class CycleTimes:
+    """The spans of :data:`STAGES` for each of ``cycles`` stepped states [s]: wraps the stage's
+    ``step``, its model's ``compute`` and its law's ``compute``; :meth:`observe` sees each new
+    state (``run_closed_loop(observe=...)``). The last state, answered but never stepped, is
+    not a cycle."""
 
-    Returns ``{"cycles", "sim_time", "wall_time", "real_time_factor", "digest", "plant",
-    "dynamics", "law", "total"}``; each stage is ``{"median", "p99"}`` in seconds, ``total`` the
-    whole cycle (the three stages plus the equilibrium filter and the loop itself).
+    def __init__(self, cycles: int) -> None:
+        self.times = np.zeros((len(STAGES), cycles))
+        self.cycles = cycles
+        self.k = 0
+        self._step_end = 0.0
+        self._cycle_start: float | None = None
+        self._clock = time.perf_counter
+
+    def _wrap(self, fn: Callable[..., Any], row: int) -> Callable[..., Any]:
+        clock, times = self._clock, self.times
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t0 = clock()
+            out = fn(*args, **kwargs)
+            if self.k < self.cycles:
+                times[row, self.k] += clock() - t0
+            return out
+
+        return timed
+
+    def attach(self, stage: Any) -> None:
+        stage.model.compute = self._wrap(stage.model.compute, STAGES.index("dynamics"))
+        stage.law.compute = self._wrap(stage.law.compute, STAGES.index("law"))
+        step = self._wrap(stage.step, STAGES.index("controller"))
+
+        def marked(inputs: Any) -> Any:
+            if self._cycle_start is None:
+                self._cycle_start = self._clock()
+            out = step(inputs)
+            self._step_end = self._clock()
+            return out
+
+        stage.step = marked
+
+    def observe(self, state: RobotState) -> None:
+        t = self._clock()
+        assert self._cycle_start is not None
+        self.times[STAGES.index("plant"), self.k] = t - self._step_end
+        self.times[STAGES.index("total"), self.k] = t - self._cycle_start
+        self._cycle_start = t
+        self.k += 1
+
+
+def direct_loop(sim_time: float, seed: int = 0) -> dict[str, Any]:
+    """Run ``sim_time`` simulated seconds of the plant and the impedance stage; the spans'
+    medians and p99 [s].
+
+    Returns ``{"cycles", "sim_time", "wall_time", "real_time_factor", "digest",
+    "reflex_errors"}`` and per span of :data:`STAGES` ``{"median", "p99"}`` in seconds.
     """
+    from pandahrc.experiments.closed_loop import run_closed_loop
+
     if not np.isfinite(sim_time) or sim_time <= 0:
         raise ValueError(f"sim_time must be > 0 s, got {sim_time}")
     cycles = int(round(sim_time / DT))
-    plant = SimulatedPanda(PlantConfig.from_mapping({"seed": int(seed)}))
-    model = RobotModel()
-    law = CartesianImpedance(ImpedanceGains(), pinv_damping=0.2)
-    digest = hashlib.sha256()
-    times = np.empty((len(STAGES), cycles))
-    a = EQUILIBRIUM_FILTER
-    state = plant.state
-    digest.update(state.q.tobytes() + state.dq.tobytes() + state.tau_J.tobytes())
-    target_p = goal_p = target_q = goal_q = np.empty(0)
-    started = False
-    clock = time.perf_counter
-    wall_start = clock()
-    for k in range(cycles):
-        t0 = clock()
-        q, dq = state.q, state.dq
-        dyn = model.compute(q, dq)
-        t1 = clock()
-        if not started:
-            target_p, target_q = dyn.position.copy(), quat_from_matrix(dyn.rotation)
-            goal_p, goal_q = target_p.copy(), target_q.copy()
-            law.reset(ImpedanceInputs(q, dq, dyn, target_p, target_q))
-            started = True
-        target_p, target_q = smoothed_equilibrium(a, goal_p, goal_q, target_p, target_q)
-        t2 = clock()
-        out = law.compute(ImpedanceInputs(q, dq, dyn, target_p, target_q))
-        t3 = clock()
-        plant.submit("torque", out.tau, state.time_ns)
-        state = plant.step(fresh=True)
-        t4 = clock()
-        digest.update(state.q.tobytes() + state.dq.tobytes() + state.tau_J.tobytes())
-        times[0, k] = t4 - t3
-        times[1, k] = t1 - t0
-        times[2, k] = t3 - t2
-        times[3, k] = t4 - t0
-    wall = clock() - wall_start
-    sim = plant.time_ns * 1e-9
+    timer = CycleTimes(cycles)
+    trace, hw = run_closed_loop(
+        {"seed": int(seed), "clock_mode": "lockstep"},
+        [(CONTROLLER, {})],
+        cycles * DT,
+        prepare=lambda stages: timer.attach(stages[CONTROLLER]),
+        series=(),
+        observe=timer.observe,
+    )
+    sim = hw.plant.time_ns * 1e-9
     result: dict[str, Any] = {
-        "cycles": cycles,
+        "cycles": trace.cycles,
         "sim_time": sim,
-        "wall_time": wall,
-        "real_time_factor": sim / wall,
-        "digest": digest.hexdigest(),
-        "reflex_errors": sorted(plant.last_motion_errors),
+        "wall_time": trace.wall_time,
+        "real_time_factor": sim / trace.wall_time,
+        "digest": trace.digest,
+        "reflex_errors": sorted(hw.plant.last_motion_errors),
     }
     for i, name in enumerate(STAGES):
-        result[name] = _stats(times[i])
+        result[name] = _stats(timer.times[i, : timer.k])
     return result
 
 
@@ -113,7 +141,7 @@ def handler(args: argparse.Namespace) -> int:
     result["seed"] = args.seed
     result["machine"] = machine
     result["load_average_1min_at_end"] = os.getloadavg()[0]
-    print(f"{'stage':10s} {'median':>9s} {'p99':>9s}   [us per cycle]")
+    print(f"{'span':10s} {'median':>9s} {'p99':>9s}   [us per cycle]")
     for name in STAGES:
         print(f"{name:10s} {result[name]['median'] * 1e6:9.1f} {result[name]['p99'] * 1e6:9.1f}")
     print(
@@ -130,7 +158,8 @@ def handler(args: argparse.Namespace) -> int:
 
 def register(bench_subparsers: Any) -> None:
     p = bench_subparsers.add_parser(
-        "direct-loop", help="plant + model + impedance law called directly (no ROS): per-stage times"
+        "direct-loop",
+        help="the Cartesian impedance stage on the plant's closed loop (no ROS): per-cycle times",
     )
     p.add_argument("--sim-time", type=positive_float, default=10.0, help="simulated seconds")
     p.add_argument("--seed", type=int, default=0)

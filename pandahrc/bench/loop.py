@@ -5,8 +5,8 @@ real-time-mode ``control_command_success_rate`` (fraction of 1 kHz cycles that h
 command, over the whole run, and the final 100-cycle value libfranka reports), and the
 per-step compute time of each node (median, p99) in seconds.
 
-The ``direct`` block is the same cycle (plant, model, law) without ROS
-(:mod:`pandahrc.bench.direct_loop`) in the same run, and ``direct_over_composed_rtf`` their ratio.
+The ``direct`` block is the same cycle (the impedance stage on the plant's closed loop) without
+ROS (:mod:`pandahrc.bench.direct_loop`) in the same run, and ``direct_over_composed_rtf`` their ratio.
 
 The ``suite`` block runs the ``teach_session`` chain (every node of the demo, composed, lockstep)
 once plain and once recording every topic into an MCAP bag, and reports both real-time factors
