@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from pandahrc.bench.sensing import CONFIGURATIONS
 from pandahrc.cli.main import main
+from pandahrc.experiments.sensing import CONFIGURATIONS
 
 
 @pytest.mark.slow

@@ -17,7 +17,8 @@ Per profile (``--profiles``, default all of ``config/sensing/profiles.yaml``), J
 * ``estimate_error`` per configuration: the robot held still by its joint velocity controller,
   the mean norm of the estimated force's error against the ground truth [N], first in free space
   (``static``: nothing touches the robot, the error is the estimate) and then with a known 10 N
-  push on the hand (``push``).
+  push on the hand (``push``), on the direct closed loop
+  (:func:`pandahrc.experiments.sensing.estimate_error`).
 
 These are the figures the ``panda_measured`` profile is calibrated on (the first two; the third
 is a prediction to compare with the free-space bias users of the real robot report).
@@ -42,14 +43,6 @@ PAPER = {
     "friction_std_near_zero": 0.13,
     "friction_std_elsewhere": 0.03,
 }
-#: held configurations of ``estimate_error`` (the Panda's ready pose and Paper I's start poses)
-CONFIGURATIONS = {
-    "ready": [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
-    "paper1_pair3": [0.3, -0.50, -0.3, -2.00, 0.2, 1.80, 0.50],
-    "paper1_pair4": [-0.5, -0.90, 0.4, -2.60, -0.3, 1.90, 0.00],
-    "stretched": [0.0, 0.3, 0.0, -1.2, 0.0, 1.5, 0.785],
-}
-PUSH = (0.0, 0.0, -10.0)  # N on the hand, base frame
 
 
 def free_motion_band(sensing: str, episodes: int, seed: int) -> dict[str, Any]:
@@ -101,30 +94,9 @@ def friction_spread(sensing: str, seed: int) -> dict[str, Any]:
     }
 
 
-def estimate_error(sensing: str, seed: int, hold: float = 0.8) -> dict[str, Any]:
-    """Force-estimate error vs ground truth per configuration, free space and under a 10 N push [N]."""
-    from pandahrc.plant.simulated_panda import PlantConfig, SimulatedPanda
-
-    out: dict[str, Any] = {}
-    n = int(round(hold * 1000))
-    for name, q0 in CONFIGURATIONS.items():
-        plant = SimulatedPanda(PlantConfig(q0=np.array(q0), seed=seed, sensing=sensing))
-        errors = {}
-        for phase in ("static", "push"):
-            if phase == "push":
-                plant.apply_wrench("panda_hand", PUSH)
-            err = []
-            for k in range(n):
-                plant.submit("velocity", np.zeros(7))
-                s = plant.step()
-                if k >= n // 2:  # settled
-                    err.append(np.linalg.norm(s.wrench_ext_hat[:3] - s.gt_applied_wrench[:3]))
-            errors[phase] = float(np.mean(err))
-        out[name] = errors
-    return out
-
-
 def run(args: argparse.Namespace) -> dict[str, Any]:
+    from pandahrc.experiments.sensing import estimate_error
+
     names = args.profiles or profile_names()
     unknown = [n for n in names if n not in profile_names()]
     if unknown:
