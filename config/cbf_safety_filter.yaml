@@ -13,6 +13,7 @@
     braking_acceleration: 10.0                # a_br [m/s^2] > 0
     protected_geometry: tcp                   # Cartesian filter: tcp (the paper's TCP point, D_s = safety_distance + r_o) or hand (hand and finger capsules, one row each, D_s,i = r_i + r_o + protection_clearance)
     protection_clearance: 0.0                 # protected_geometry hand: surface distance kept to every obstacle [m] in [0, 1]
+    protected_tool: []                        # protected_geometry hand: a held tool as one more capsule, [ax, ay, az, bx, by, bz, radius] in the panda_hand frame [m]; empty = none
     stiffness: [250.0, 250.0, 250.0, 10.0, 10.0, 10.0]  # nominal K of the impedance controller (6) [N/m x3, Nm/rad x3]
     damping: []                               # nominal D (6); empty = 2 sqrt(K) [Ns/m x3, Nms/rad x3]
     nullspace_stiffness: 10.0                 # nominal k_n of Eq. 15 [Nm/rad]

@@ -28,7 +28,10 @@ from pandahrc.safety.protected import (
     protected_geometry,
     protected_objects,
     scene_obstacle,
+    scene_tool_capsule,
     tcp_sphere,
+    tool_capsule,
+    with_tool,
 )
 
 MODEL = RobotModel()
@@ -223,3 +226,51 @@ def test_bad_objects_and_frames_are_refused():
         ProtectionMonitor(None, (egg, egg), BARRIER, MODEL)
     with pytest.raises(ValueError, match="at least one protected object"):
         ProtectionMonitor(None, (), BARRIER, MODEL)
+
+
+def test_the_held_tools_capsule_is_the_simulators_peg():
+    from pandahrc.experiments.learning.tasks import load_task
+
+    scene = load_task("peg_in_hole", dof=7).scene_spec()
+    plant = SimulatedPanda(PlantConfig.from_mapping({"q0": Q.tolist(), "seed": 0}, scene=scene))
+    m, d = plant.mj_model, plant.mj_data
+    tool = tool_capsule(scene_tool_capsule(scene["tool"]))
+    caps = RobotCapsules(MODEL, geometry=(tool,))
+    caps.update(Q, np.zeros(7))
+    ((link, a, b, r),) = caps.segments()
+    peg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, scene["tool"]["name"])
+    assert link == "panda_hand" and m.geom_type[peg] == mujoco.mjtGeom.mjGEOM_CYLINDER
+    np.testing.assert_allclose(0.5 * (a + b), d.geom_xpos[peg], atol=1e-9)
+    axis = d.geom_xmat[peg].reshape(3, 3)[:, 2]
+    np.testing.assert_allclose(np.abs(b - a), np.abs(2.0 * m.geom_size[peg][1] * axis), atol=1e-9)
+    assert r == pytest.approx(m.geom_size[peg][0], abs=1e-12)
+    both = with_tool(hand_geometry(), tool)
+    assert [p.link for p in both.primitives] == [*HAND_LINKS, "panda_hand"] and both.primitives[3] is tool
+    assert both.name == "hand+tool"
+
+
+@pytest.mark.parametrize(
+    ("values", "reason"),
+    [
+        ([0.0] * 6, "7 finite values"),
+        ([0.0] * 6 + [math.nan], "7 finite values"),
+        ([0.0] * 6 + [-0.01], ">= 0"),
+    ],
+)
+def test_bad_tool_capsules_are_refused(values, reason):
+    with pytest.raises(ValueError, match=reason):
+        tool_capsule(values)
+
+
+def test_a_tool_of_another_shape_is_refused():
+    with pytest.raises(ValueError, match="sphere, cylinder or capsule"):
+        scene_tool_capsule({"name": "plate", "type": "box", "size": [0.1, 0.1, 0.01]})
+    assert scene_tool_capsule({"type": "sphere", "size": [0.02], "pos": [0.0, 0.0, 0.1]}) == [
+        0.0,
+        0.0,
+        0.1,
+        0.0,
+        0.0,
+        0.1,
+        0.02,
+    ]

@@ -56,7 +56,7 @@ def test_every_stage_did_what_it_should(session):
     assert all(c > 0.0 for c in m["stage2_guidance"]["clearance_min"].values())
     # no robot geom (the held peg included) touched a protected object in the simulator
     assert m["stage2_guidance"]["contact_time"] == {"camera": 0.0, "head": 0.0}
-    assert m["stage2_guidance"]["protected_geometry"] == "tcp"
+    assert m["stage2_guidance"]["protected_geometry"] == "hand+tool"  # the hand, fingers and peg
     # the teaching gains were accepted by both nodes through their parameter services
     changes = {(g["what"], g["accepted"]) for g in m["stage2_guidance"]["gain_changes"]}
     assert ("teach:controller", True) in changes and ("teach:safety_filter", True) in changes

@@ -44,6 +44,11 @@ def test_a_far_obstacle_gives_its_row_and_leaves_the_nominal() -> None:
     assert len(out.state) == len(STATE_LABELS) + 1 and out.state[0] == out.h_min
     hand = _stage(sphere_obstacles=[2.0, 2.0, 2.0, 0.05], protected_geometry="hand")
     assert len(hand.step(_input()).state) == len(STATE_LABELS) + 3  # hand and both fingers
+    peg = [0.0, 0.0, 0.0734, 0.0, 0.0, 0.1534, 0.01]
+    held = _stage(sphere_obstacles=[2.0, 2.0, 2.0, 0.05], protected_geometry="hand", protected_tool=peg)
+    assert len(held.step(_input()).state) == len(STATE_LABELS) + 4  # and the held tool
+    with pytest.raises(ValueError, match="needs protected_geometry hand"):
+        _stage(sphere_obstacles=[2.0, 2.0, 2.0, 0.05], protected_tool=peg)
 
 
 def test_a_refused_combination_changes_nothing_and_obstacles_move_with_stamps() -> None:

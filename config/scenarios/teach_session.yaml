@@ -23,6 +23,8 @@ impedance:                # cartesian_impedance_controller parameters on top of 
   nullspace_motion_amplitude: 0.1   # Paper I Eq. 18 alpha [rad/s]
   nullspace_motion_period: 1.0      # T [s] (Paper I Exp. 1: 1 Hz)
 safety_filter:            # cbf_safety_filter parameters (mode both: Paper IV then Paper V)
+  protected_geometry: hand  # Cartesian rows for the hand, both fingers and the held peg (the task's tool)
+  protection_clearance: 0.0
   safety_distance: 0.05
   braking_acceleration: 10.0
   gamma: 1.0

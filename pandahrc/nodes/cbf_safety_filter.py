@@ -142,6 +142,13 @@ PARAMETERS = (
         finite_in(0.0, 1.0),
     ),
     ParameterSpec(
+        "protected_tool",
+        [],
+        "protected_geometry hand: a held tool as one more capsule, [ax, ay, az, bx, by, bz, radius] "
+        "in the panda_hand frame [m]; empty = none",
+        finite_array((0, 7), -1.0, 1.0),
+    ),
+    ParameterSpec(
         "stiffness",
         [250.0, 250.0, 250.0, 10.0, 10.0, 10.0],
         "nominal K of the impedance controller (6) [N/m x3, Nm/rad x3]",

@@ -306,3 +306,45 @@ class ProtectionMonitor:
             "protected_geometry": "tcp" if self.geometry is None else self.geometry.name,
             "objects": {name: r._asdict() for name, r in records.items()},
         }
+
+
+#: The body a held tool is declared on (a scene's ``tool`` is placed in this body's frame).
+TOOL_LINK = "panda_hand"
+
+
+def tool_capsule(values: Sequence[float]) -> CapsuleGeometry:
+    """A held tool as a capsule on the hand: ``[ax, ay, az, bx, by, bz, radius]`` in the hand
+    frame [m]; ``ValueError`` for a wrong size, a non-finite value or a negative radius."""
+    v = np.asarray(values, dtype=float)
+    if v.shape != (7,) or not np.all(np.isfinite(v)):
+        raise ValueError(
+            f"a tool capsule is [ax, ay, az, bx, by, bz, radius] (7 finite values), got {list(v)}"
+        )
+    if v[6] < 0.0:
+        raise ValueError(f"a tool capsule's radius must be >= 0 m, got {v[6]}")
+    return CapsuleGeometry(TOOL_LINK, v[:3].copy(), v[3:6].copy(), float(v[6]))
+
+
+def scene_tool_capsule(tool: Mapping[str, Any]) -> list[float]:
+    """The capsule enclosing a scene's held tool (``scene.tool``, in the hand frame): a cylinder
+    or capsule ``size: [r, half_length]`` along its local z axis (``quat`` w, x, y, z) gives the
+    capsule of the same axis and radius (for a cylinder its rounded ends reach ``r`` past the
+    flat ones, so it encloses the tool); a sphere ``size: [r]`` a sphere."""
+    kind = str(tool.get("type", ""))
+    size = [float(v) for v in tool.get("size", ())]
+    pos = np.asarray(tool.get("pos", (0.0, 0.0, 0.0)), dtype=float)
+    if kind == "sphere" and len(size) == 1:
+        return [*pos, *pos, size[0]]
+    if kind in ("cylinder", "capsule") and len(size) == 2:
+        w, x, y, z = (float(v) for v in tool.get("quat", (1.0, 0.0, 0.0, 0.0)))
+        axis = np.array([2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)])
+        return [*(pos - size[1] * axis), *(pos + size[1] * axis), size[0]]
+    raise ValueError(
+        f"tool {tool.get('name', 'tool')!r}: a protected tool is a sphere, cylinder or capsule, "
+        f"got {kind!r} with size {size}"
+    )
+
+
+def with_tool(geometry: ProtectedGeometry, tool: CapsuleGeometry) -> ProtectedGeometry:
+    """``geometry`` and a held tool: one more primitive, so one more barrier row per obstacle."""
+    return ProtectedGeometry((*geometry.primitives, tool), geometry.clearance, f"{geometry.name}+tool")

@@ -49,7 +49,7 @@ from pandahrc.safety.parameters import (
     TankParameters,
 )
 from pandahrc.safety.posture import MidRangePosture
-from pandahrc.safety.protected import hand_geometry
+from pandahrc.safety.protected import hand_geometry, tool_capsule, with_tool
 from pandahrc.stages.base import Stage
 
 #: Fixed leading entries of ``~/state``; ``h`` of every barrier follows.
@@ -123,13 +123,19 @@ def filter_parameters(
     tank = TankParameters(float(v["tank_initial_energy"]), float(v["tank_floor"]), float(v["tank_ceiling"]))
     damping = np.asarray(v["damping"], dtype=float)
     is_hand = v["protected_geometry"] == "hand"
+    protected = hand_geometry(urdf, float(v["protection_clearance"])) if is_hand else None
+    tool = list(v.get("protected_tool") or [])
+    if tool:
+        if protected is None:
+            raise ValueError("protected_tool needs protected_geometry hand (the tool is held by the hand)")
+        protected = with_tool(protected, tool_capsule(tool))
     cart = CartesianFilterParameters(
         barrier=barrier,
         tank=tank,
         dof=int(v["dof"]),
         stiffness=np.asarray(v["stiffness"], dtype=float),
         damping=None if damping.size == 0 else damping,
-        protected=hand_geometry(urdf, float(v["protection_clearance"])) if is_hand else None,
+        protected=protected,
     )
     d_n = float(v["nullspace_damping"])
     ns = NullspaceFilterParameters(

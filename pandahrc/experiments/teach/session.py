@@ -42,6 +42,7 @@ from pandahrc.experiments.teach.figure import draw_session_figure
 from pandahrc.learning.pose_trajectory import PoseTrajectory
 from pandahrc.ros import topics
 from pandahrc.safety.capsules import RobotCapsules
+from pandahrc.safety.protected import scene_tool_capsule
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
 from pandahrc.scenarios.loader import config_dir
 from pandahrc.session.log import SessionLog
@@ -68,6 +69,8 @@ def chain_spec(spec: dict[str, Any], task: Task, scene: dict[str, Any]) -> dict[
     names = [str(o["name"]) for o in obstacles]
     imp = dict(spec.get("impedance") or {})
     filt = dict(spec.get("safety_filter") or {})
+    if filt.get("protected_geometry") == "hand" and scene.get("tool") and "protected_tool" not in filt:
+        filt["protected_tool"] = scene_tool_capsule(scene["tool"])  # the held peg: one more row
     q0 = [float(x) for x in task.spec["plant"]["q0"]]
     hole = task.hole
     return {
@@ -172,7 +175,8 @@ def clearances(q: np.ndarray, obstacles: list[dict[str, Any]], every: int = 10) 
 
 def _safety_summary(log: SessionLog, names: list[str], rows_per_obstacle: int = 1) -> dict[str, Any]:
     """The filter's ``~/state`` over the run; ``rows_per_obstacle``: Cartesian rows per obstacle
-    (3 with ``protected_geometry: hand``: the hand and both fingers, obstacle-major)."""
+    (3 with ``protected_geometry: hand``: the hand and both fingers, 4 with the held tool;
+    obstacle-major)."""
     rows, col, first_h = log.safety_matrix()
     if rows.shape[0] == 0:
         return {"steps": 0}
@@ -349,8 +353,10 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
     collision = _first_event(log.events, "collision")
     cooperation = _first_event(log.events, "cooperation", after=script.grab_decision_at)
     clear = clearances(got["q"], obstacles)
-    hand = (spec.get("safety_filter") or {}).get("protected_geometry") == "hand"
-    safety = _safety_summary(log, names, 3 if hand else 1)
+    filt = next(e["parameters"] for e in cspec["nodes"] if e["type"] == "cbf_safety_filter")
+    hand = filt.get("protected_geometry") == "hand"
+    tool = bool(filt.get("protected_tool"))
+    safety = _safety_summary(log, names, (3 + tool) if hand else 1)
     contact_time = {name: steps * 1e-3 for name, steps in touched.items()}
     metrics: dict[str, Any] = {
         "stage1_task": {
@@ -368,7 +374,7 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
             "safety_filter": safety,
             "clearance_min": clear,
             "contact_time": contact_time,
-            "protected_geometry": "hand" if hand else "tcp",
+            "protected_geometry": ("hand+tool" if tool else "hand") if hand else "tcp",
             "safety_distance": d_s,
             "gave_up": script.gave_up,
         },
@@ -465,6 +471,10 @@ def _video(
     }
 
 
+def _protected(name: Any) -> str:
+    return {"hand+tool": "hand and peg", "hand": "hand"}.get(str(name), "EE")
+
+
 def _ms(x: float | None) -> str:
     return "n/a" if x is None or not math.isfinite(x) else f"{x * 1e3:.0f} ms"
 
@@ -479,7 +489,7 @@ def headline(metrics: dict[str, Any], extra: dict[str, Any]) -> list[str]:
         f"{s1.get('collision_label')} after {_ms(col.get('delay'))}; the robot held",
         f"2 guidance (Paper II): grabbed, labelled {s2.get('cooperation_label')} after "
         f"{_ms(coop.get('delay'))}; teaching gains, {len(s2.get('aim_corrections') or [])} aim corrections",
-        "3 safety (Papers IV+V): min h of the EE "
+        f"3 safety (Papers IV+V): min h of the {_protected(s2.get('protected_geometry'))} "
         + ", ".join(f"{k} {v:.3f}" for k, v in h_cart.items())
         + f", of the links {sf.get('h_min_nullspace', float('nan')):.3f}; K up to "
         f"{sf.get('max_translational_stiffness', float('nan')):.0f} N/m, tank min "
