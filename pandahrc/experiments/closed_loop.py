@@ -412,7 +412,6 @@ def run_chain_direct(ctx: Any) -> Any:
     metrics as :func:`pandahrc.scenarios.chain.run_chain`, without ROS."""
 
     from pandahrc.scenarios.chain import WrenchEvent, script_body, scripted_wrench
-    from pandahrc.scenarios.context import ScenarioOutcome
     from pandahrc.scenarios.loader import ScenarioError
 
     spec = ctx.spec
@@ -447,6 +446,14 @@ def run_chain_direct(ctx: Any) -> Any:
         from pandahrc.scenarios.registry import metrics_function
 
         metrics = metrics_function(spec["metrics"])(spec, trace, hw)
+    return direct_outcome(trace, hw, metrics)
+
+
+def direct_outcome(trace: Trace, hw: DirectHardware, metrics: dict[str, Any]) -> Any:
+    """The :class:`~pandahrc.scenarios.context.ScenarioOutcome` of a direct run: its digest,
+    the chain's figures and how the robot ended (the direct loop keeps no reflex log)."""
+    from pandahrc.scenarios.context import ScenarioOutcome
+
     sim = hw.plant.time_ns * 1e-9
     return ScenarioOutcome(
         metrics=metrics,
@@ -458,7 +465,6 @@ def run_chain_direct(ctx: Any) -> Any:
             "chain_real_time_factor": sim / trace.wall_time if trace.wall_time > 0 else None,
             "rejected_commands": hw.rejected,
             "states_published": hw.states_published,
-            # how the robot ended (the direct loop keeps no reflex log; the node chain does)
             "robot_mode": hw.plant.mode.name.lower(),
             "ended_in_reflex": hw.plant.mode == RobotMode.REFLEX,
             "reflex_errors": sorted(hw.plant.last_motion_errors),

@@ -123,9 +123,13 @@ def _operator_parameters(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 def _collect(nodes: dict[str, Any], probe: Any, hw: Any) -> dict[str, Any]:
-    sup = nodes["teach_supervisor"]
-    t_js, js = probe.series[topics.JOINT_STATES].arrays()
-    t_pose, pose = probe.series[topics.CURRENT_POSE].arrays()
+    return _collected(nodes["teach_supervisor"], probe.series)
+
+
+def _collected(sup: Any, series: dict[str, Any]) -> dict[str, Any]:
+    """What the session keeps of a run: the supervisor's logs, the joint states and EE poses."""
+    t_js, js = series[topics.JOINT_STATES].arrays()
+    t_pose, pose = series[topics.CURRENT_POSE].arrays()
     return {
         "log": sup.log,
         "script": sup.script.log,
@@ -273,9 +277,8 @@ def _run_nodes(ctx: ScenarioContext, cspec: dict[str, Any], count: Any) -> tuple
 
 
 def _run_direct(ctx: ScenarioContext, cspec: dict[str, Any], count: Any) -> tuple[dict[str, Any], Any]:
-    from pandahrc.experiments.closed_loop import run_closed_loop, scene_parameter
+    from pandahrc.experiments.closed_loop import direct_outcome, run_closed_loop, scene_parameter
     from pandahrc.experiments.teach.links import ORDER
-    from pandahrc.plant.robot_state import RobotMode
 
     hardware = dict(cspec["hardware"])
     hardware.pop("wait_for_applied_wrench", None)  # the direct loop answers every state anyway
@@ -290,34 +293,7 @@ def _run_direct(ctx: ScenarioContext, cspec: dict[str, Any], count: Any) -> tupl
         series=(topics.JOINT_STATES, topics.CURRENT_POSE),
         observe=count,
     )
-    sup = trace.stages["teach_supervisor"]
-    t_js, js = trace.series[topics.JOINT_STATES].arrays()
-    t_pose, pose = trace.series[topics.CURRENT_POSE].arrays()
-    got = {
-        "log": sup.log,
-        "script": sup.script.log,
-        "joint_t": t_js,
-        "q": js[:, :7] if js.size else np.zeros((0, 7)),
-        "pose_t": t_pose,
-        "pose": pose,
-    }
-    sim = hw.plant.time_ns * 1e-9
-    outcome = ScenarioOutcome(
-        metrics={},
-        sim_duration=sim,
-        digest=trace.digest,
-        control_command_success_rate=float(hw.plant.state.control_command_success_rate),
-        extra={
-            "wall_time_chain": trace.wall_time,
-            "chain_real_time_factor": sim / trace.wall_time if trace.wall_time > 0 else None,
-            "rejected_commands": hw.rejected,
-            "states_published": hw.states_published,
-            "robot_mode": hw.plant.mode.name.lower(),
-            "ended_in_reflex": hw.plant.mode == RobotMode.REFLEX,
-            "reflex_errors": sorted(hw.plant.last_motion_errors),
-        },
-    )
-    return got, outcome
+    return _collected(trace.stages["teach_supervisor"], trace.series), direct_outcome(trace, hw, {})
 
 
 def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
