@@ -107,3 +107,18 @@ def test_stage_keeps_one_safety_row_per_state() -> None:
 def test_closed_loop_refuses_a_supervisor_without_the_controller() -> None:
     with pytest.raises(ValueError, match="needs the cartesian_impedance_controller"):
         run_closed_loop({}, [("teach_supervisor", _values())], 0.002)
+
+
+def test_clearance_counts_the_held_peg() -> None:
+    from pandahrc.experiments.teach.session import clearances
+    from pandahrc.model.dynamics import RobotModel
+    from pandahrc.model.limits import Q_READY
+
+    dyn = RobotModel().compute(Q_READY, np.zeros(7))
+    axis = dyn.rotation[:, 2]  # the hand's z: the peg points along it, its tip 5 cm past the TCP
+    ball = {"name": "ball", "pos": list(dyn.position + 0.08 * axis), "size": [0.01]}
+    peg = [0.0, 0.0, 0.0734, 0.0, 0.0, 0.1534, 0.01]  # the peg_in_hole task's, in the hand frame
+    q = np.array([Q_READY])
+    with_peg = clearances(q, [ball], peg)["ball"]
+    assert with_peg == pytest.approx(0.08 - 0.05 - 0.01 - 0.01, abs=1e-6)  # the peg's rounded end
+    assert clearances(q, [ball])["ball"] > 0.04  # the fingers end well before the peg's tip

@@ -40,9 +40,10 @@ from pandahrc.experiments.learning.campaign import LearningCampaign
 from pandahrc.experiments.learning.tasks import Task, load_task
 from pandahrc.experiments.teach.figure import draw_session_figure
 from pandahrc.learning.pose_trajectory import PoseTrajectory
+from pandahrc.model.dynamics import RobotModel
 from pandahrc.ros import topics
-from pandahrc.safety.capsules import RobotCapsules
-from pandahrc.safety.protected import scene_tool_capsule
+from pandahrc.safety.capsules import DEFAULT_LINKS, RobotCapsules, link_capsules
+from pandahrc.safety.protected import HAND_LINKS, scene_tool_capsule, tool_capsule
 from pandahrc.scenarios.context import ScenarioContext, ScenarioOutcome
 from pandahrc.scenarios.loader import config_dir
 from pandahrc.session.log import SessionLog
@@ -160,9 +161,16 @@ def _first_event(
     return None
 
 
-def clearances(q: np.ndarray, obstacles: list[dict[str, Any]], every: int = 10) -> dict[str, float]:
-    """Min over time of (distance robot capsule surface - sphere surface) per obstacle [m]."""
-    caps = RobotCapsules()
+def clearances(
+    q: np.ndarray, obstacles: list[dict[str, Any]], tool: list[float] | None = None, every: int = 1
+) -> dict[str, float]:
+    """Min over time of the surface distance between the robot and each sphere obstacle [m]: the
+    capsules of links 1-7, the hand, both fingers and the held ``tool`` (a tool capsule)."""
+    model = RobotModel()
+    geometry = link_capsules(model.description.urdf, (*DEFAULT_LINKS, *HAND_LINKS))
+    if tool:
+        geometry.append(tool_capsule(tool))
+    caps = RobotCapsules(model, geometry=geometry)
     out = {str(o["name"]): math.inf for o in obstacles}
     zeros = np.zeros(7)
     for k in range(0, len(q), every):
@@ -328,8 +336,8 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
 
     collision = _first_event(log.events, "collision")
     cooperation = _first_event(log.events, "cooperation", after=script.grab_decision_at)
-    clear = clearances(got["q"], obstacles)
     filt = next(e["parameters"] for e in cspec["nodes"] if e["type"] == "cbf_safety_filter")
+    clear = clearances(got["q"], obstacles, filt.get("protected_tool"))
     hand = filt.get("protected_geometry") == "hand"
     tool = bool(filt.get("protected_tool"))
     safety = _safety_summary(log, names, (3 + tool) if hand else 1)
