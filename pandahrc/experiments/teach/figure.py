@@ -29,8 +29,13 @@ def draw_session_figure(
     hole_xy: Any,
     irlc_reports: list[Any],
     path: Path,
+    rows_per_obstacle: int = 1,
+    protected: str = "EE",
 ) -> Path:
-    """Four panels: EE path (top view), classifier state, safety filter, IRLC iterations."""
+    """Four panels: EE path (top view), classifier state, safety filter, IRLC iterations.
+
+    ``rows_per_obstacle``: the filter's Cartesian rows per obstacle (obstacle-major; the panel
+    draws their minimum), ``protected``: what those rows guard, for the legend."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -88,10 +93,13 @@ def draw_session_figure(
     rows, col, first_h = log.safety_matrix()
     if rows.shape[0]:
         obstacle_names = [str(o["name"]) for o in obstacles]
+        per = rows_per_obstacle
         for i, name in enumerate(obstacle_names):
-            ax.plot(rows[:, 0], rows[:, first_h + i], lw=1.5, label=f"h {name} (Cartesian, EE)")
-        if rows.shape[1] > first_h + len(obstacle_names):
-            h_ns = np.nanmin(rows[:, first_h + len(obstacle_names) :], axis=1)
+            h = np.nanmin(rows[:, first_h + i * per : first_h + (i + 1) * per], axis=1)
+            ax.plot(rows[:, 0], h, lw=1.5, label=f"h {name} (Cartesian, {protected})")
+        n_cart = first_h + len(obstacle_names) * per
+        if rows.shape[1] > n_cart and np.isfinite(rows[:, n_cart:]).any():
+            h_ns = np.nanmin(np.where(np.isnan(rows[:, n_cart:]), np.inf, rows[:, n_cart:]), axis=1)
             ax.plot(rows[:, 0], h_ns, lw=1.5, label="h min (null space, links)")
         ax.axhline(0.0, color="k", lw=0.8)
         ax.set_ylim(-0.1, 1.5)

@@ -408,6 +408,8 @@ def run_teach_session(ctx: ScenarioContext) -> ScenarioOutcome:
             task.hole.center,
             irlc_reports,
             report_dir / "teach_session.png",
+            rows_per_obstacle=(3 + tool) if hand else 1,
+            protected=_protected(metrics["stage2_guidance"]["protected_geometry"]),
         )
         extra["figure"] = str(report_dir / "teach_session.png")
         extra["video"] = _video(spec, scene, got, out / "teach_session.mp4", ctx.progress)
