@@ -111,11 +111,14 @@ launch:
         - {name: q_desired, value: [0.0, -0.7854, 0.0, -2.3562, 0.0, 1.5708, 1.5708]}
         - {name: sphere_obstacles, value: [0.6, 0.3, 0.22, 0.05, 0.06, 0.34, 0.7, 0.1]}
         - {name: obstacle_names, value: [camera, head]}
+        - {name: protected_geometry, value: hand}
+        - {name: protection_clearance, value: 0.0}
         - {name: safety_distance, value: 0.05}
         - {name: braking_acceleration, value: 10.0}
         - {name: gamma, value: 1.0}
         - {name: exponent, value: 3}
         - {name: activation_distance, value: 0.3}
+        - {name: protected_tool, value: [0.0, 0.0, 0.0734, 0.0, 0.0, 0.1534, 0.01]}
   - node:
       pkg: pandahrc
       exec: contact_classifier

@@ -164,8 +164,8 @@ def test_teach_session_launch_file_carries_the_scenario_s_values():
     import yaml
 
     from pandahrc.experiments.learning.tasks import load_task
-    from pandahrc.scenarios.loader import load_scenario
     from pandahrc.experiments.teach.session import chain_spec, session_scene
+    from pandahrc.scenarios.loader import load_scenario
 
     spec = load_scenario("teach_session")
     task = load_task(str(spec["task"]), dof=7)

@@ -257,11 +257,11 @@ def processes(
 def suite(sim_time: float) -> dict[str, Any]:
     """The ``teach_session`` chain for ``sim_time`` s, plain and recording every topic."""
     from pandahrc.experiments.learning.tasks import load_task
+    from pandahrc.experiments.teach.session import chain_spec, session_scene
     from pandahrc.ros.transport import default_transport
     from pandahrc.scenarios.chain import run_chain
     from pandahrc.scenarios.context import ScenarioContext
     from pandahrc.scenarios.loader import apply_overrides, load_scenario
-    from pandahrc.experiments.teach.session import chain_spec, session_scene
 
     spec = apply_overrides(load_scenario("teach_session"), [f"duration={sim_time}"])
     task = load_task(str(spec["task"]), dof=7)

@@ -334,15 +334,20 @@ def scene_tool_capsule(tool: Mapping[str, Any]) -> list[float]:
     size = [float(v) for v in tool.get("size", ())]
     pos = np.asarray(tool.get("pos", (0.0, 0.0, 0.0)), dtype=float)
     if kind == "sphere" and len(size) == 1:
-        return [*pos, *pos, size[0]]
+        return _picometres([*pos, *pos, size[0]])
     if kind in ("cylinder", "capsule") and len(size) == 2:
         w, x, y, z = (float(v) for v in tool.get("quat", (1.0, 0.0, 0.0, 0.0)))
         axis = np.array([2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)])
-        return [*(pos - size[1] * axis), *(pos + size[1] * axis), size[0]]
+        return _picometres([*(pos - size[1] * axis), *(pos + size[1] * axis), size[0]])
     raise ValueError(
         f"tool {tool.get('name', 'tool')!r}: a protected tool is a sphere, cylinder or capsule, "
         f"got {kind!r} with size {size}"
     )
+
+
+def _picometres(values: Sequence[float]) -> list[float]:
+    """Plain floats rounded to 1e-12 m (``0.1134 - 0.04`` is written as the 0.0734 it means)."""
+    return [float(round(float(v), 12)) for v in values]
 
 
 def with_tool(geometry: ProtectedGeometry, tool: CapsuleGeometry) -> ProtectedGeometry:
