@@ -13,6 +13,8 @@
     gamma: 5.0                             # gamma of Eq. 28 [1/s]
     safety_distance: 0.05                  # D_s from the obstacle surface [m]
     obstacles: []                          # spheres [x, y, z, radius] * n, base frame [m]
+    protected_geometry: tcp                # tcp (Paper VI's EE point, R = radius + safety_distance) | hand (hand and finger capsules, R_i = r_i + radius + protection_clearance; rebuilds the QP)
+    protection_clearance: 0.0              # protected_geometry hand: surface distance kept to every obstacle [m] in [0, 1]
     predictor: linear                      # human-force model ['zero', 'constant', 'linear']
     slope_samples: 10                      # N_r of Eq. 77 [samples]
     slope_sample_period: 0.01              # spacing (block mean) of the N_r samples [s]

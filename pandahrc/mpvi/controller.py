@@ -13,6 +13,13 @@ Per cycle (:meth:`MpviController.compute`):
    ``Delta u = -V u_tilde_0`` (:mod:`pandahrc.mpvi.problem`); torque
    ``tau = J^T F + null-space posture + C dq`` (the Cartesian impedance law, rate-limited).
 
+Protected geometry (``protected_geometry``, :mod:`pandahrc.mpvi.protection`): ``tcp`` is Paper VI's
+EE point (one sphere ``R = r_o + D_s`` per obstacle); ``hand`` protects the hand and both finger
+capsules, beyond the paper: per obstacle and capsule a sphere of Eq. 25 moved by the capsule's
+closest point's offset from ``rho`` (the orientation held over the horizon), recomputed every
+cycle before the condensing, so the QP, its rows and the 1-step law stay the paper's with more
+spheres. ``h`` is then the minimum over those spheres (surface distance minus the clearance).
+
 Fallback (documented, counted in ``fallbacks``): when proxsuite reports the QP infeasible (only
 possible with a finite ``max_correction``) or not converged, the command is the 1-step SCBF
 filter of Paper IV (:mod:`pandahrc.safety.one_step`), which is always feasible; an unsolved QP
@@ -34,12 +41,13 @@ import numpy as np
 from pandahrc.control.base import ControlLaw
 from pandahrc.control.cartesian_impedance import ImpedanceGains
 from pandahrc.control.orientation import quat_from_matrix
-from pandahrc.model.dynamics import Dynamics
+from pandahrc.model.dynamics import Dynamics, RobotModel
 from pandahrc.mpvi.barrier import safety_radius
 from pandahrc.mpvi.force_prediction import ForcePredictor
 from pandahrc.mpvi.impedance_model import ModalModel, modal_model, translational_mobility
 from pandahrc.mpvi.parameters import MpviParameters
 from pandahrc.mpvi.problem import MpviProblem, QpStatus
+from pandahrc.mpvi.protection import ProtectedPoints, protected_points
 from pandahrc.mpvi.reference import PathReference
 from pandahrc.mpvi.torque import ImpedanceTorque
 from pandahrc.safety.one_step import compliance_realization, one_step_correction
@@ -60,7 +68,7 @@ class MpviOutputs(NamedTuple):
     force: np.ndarray  # (6,) commanded F = F_ref + [correction, 0] [N; Nm]
     force_reference: np.ndarray  # (6,) F_ref = K e_d + D (v_d - v), reference impedance (Eq. 7) [N; Nm]
     correction: np.ndarray  # (3,) Delta u = F - F_ref (translation) [N]
-    h: float  # min over obstacles of Eq. 25, |rho - rho_obs| - R [m] (inf without obstacles)
+    h: float  # min over the barrier spheres of Eq. 25, |rho - rho_obs| - R [m] (inf without obstacles)
     predicted_force: np.ndarray  # (h_p, 3) U^r: F_hat(t + j T_s | t), j = 0..h_p-1 [N]
     status: QpStatus  # how the command was obtained
     iterations: int  # proxsuite iterations this cycle
@@ -81,12 +89,13 @@ def impedance_gains(params: MpviParameters) -> ImpedanceGains:
     )
 
 
-def build_problem(params: MpviParameters) -> MpviProblem:
+def build_problem(params: MpviParameters, spheres_per_obstacle: int = 1) -> MpviProblem:
+    """Eq. 44 for ``params``, one row block per obstacle and protected primitive."""
     return MpviProblem(
         3,
         params.horizon,
         params.step,
-        len(params.obstacles),
+        len(params.obstacles) * spheres_per_obstacle,
         q_position=params.q_position,
         q_velocity=params.q_velocity,
         r_input=params.r_input,
@@ -103,11 +112,14 @@ def build_problem(params: MpviParameters) -> MpviProblem:
 class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
     """Model predictive variable impedance (Paper VI) with the Cartesian impedance torque shell."""
 
-    def __init__(self, params: MpviParameters | None = None) -> None:
+    def __init__(self, params: MpviParameters | None = None, model: RobotModel | None = None) -> None:
+        """``model`` serves the kinematics of the protected capsules (``protected_geometry: hand``)."""
         self.params = (params or MpviParameters()).check()
+        self._robot = model
         self._torque = ImpedanceTorque(impedance_gains(self.params))
         self._predictor = self._new_predictor(self.params)
-        self._problem = build_problem(self.params)
+        self._protection: ProtectedPoints | None = self._new_protection(self.params)
+        self._problem = build_problem(self.params, self._spheres_per_obstacle())
         self._set_obstacles(self.params)
         self._lead = self.params.step * np.arange(self.params.horizon + 1)
         self._lead_inputs = self._lead[:-1].copy()
@@ -128,9 +140,21 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
     def _new_predictor(p: MpviParameters) -> ForcePredictor:
         return ForcePredictor(p.predictor, p.slope_samples, p.slope_sample_period)
 
+    def _new_protection(self, p: MpviParameters) -> ProtectedPoints | None:
+        return protected_points(p.protected_geometry, p.protection_clearance, self._robot)
+
+    def _spheres_per_obstacle(self) -> int:
+        return 1 if self._protection is None else self._protection.count
+
     def _set_obstacles(self, p: MpviParameters) -> None:
-        self._centers = np.array([o.center for o in p.obstacles]).reshape(-1, 3)
-        self._radii = np.array([safety_radius(o, p.safety_distance) for o in p.obstacles])
+        """The barrier spheres: one per obstacle (``tcp``) or per obstacle and primitive (``hand``,
+        centres moved every cycle by :meth:`ProtectedPoints.centers`)."""
+        if self._protection is None:
+            self._centers = np.array([o.center for o in p.obstacles]).reshape(-1, 3)
+            self._radii = np.array([safety_radius(o, p.safety_distance) for o in p.obstacles])
+            return
+        self._radii = self._protection.radii(p.obstacles)
+        self._centers = np.zeros((self._radii.size, 3))
 
     # -- lifecycle ---------------------------------------------------------------------
     def reset(self, inputs: MpviInputs) -> None:
@@ -146,7 +170,14 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         """Switch to ``params`` (ValueError with the reasons if invalid; nothing changes then)."""
         params.check()
         old = self.params
-        problem = build_problem(params) if old.needs_rebuild(params) else None
+        protection = self._protection
+        if (params.protected_geometry, params.protection_clearance) != (
+            old.protected_geometry,
+            old.protection_clearance,
+        ):
+            protection = self._new_protection(params)
+        per_obstacle = 1 if protection is None else protection.count
+        problem = build_problem(params, per_obstacle) if old.needs_rebuild(params) else None
         predictor = (
             self._new_predictor(params)
             if (params.predictor, params.slope_samples, params.slope_sample_period)
@@ -164,6 +195,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
             self._problem.set_weights(params.q_position, params.q_velocity, params.r_input, params.gamma)
         if predictor is not None:
             self._predictor = predictor
+        self._protection = protection
         self._torque.set_gains(gains)
         self.params = params
         self._model = None  # stiffness/damping may have changed: re-evaluate the LPV model
@@ -278,6 +310,8 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         tW = time.perf_counter()
         W = translational_mobility(dyn.M, J)
         t1 = time.perf_counter()
+        if self._protection is not None:  # the moved spheres of the hand and fingers (part of condensing)
+            self._protection.centers(inputs.q, inputs.dq, rho, self._centers)
         self._modal_time = 0.0
         if self.params.reference_velocity_feedforward:
             v_d0, U_model = ref_v[0], Ur
@@ -311,7 +345,8 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         t3 = time.perf_counter()
         if self.timings is not None:
             # model update: W, modal decomposition, condensed-matrix build (Eqs. 10-11, 41-42, 50);
-            # condensing: X^r, barrier rows, Hessian assembly (Eqs. 47, 51-55, 62); QP: proxsuite;
+            # condensing: protected points (hand), X^r, barrier rows, Hessian assembly (Eqs. 47,
+            # 51-55, 62); QP: proxsuite;
             # mpvi = the three (the law itself); other: reference sampling, force prediction,
             # torque shell, h
             build = self._problem.last_build_time if status != QpStatus.ONE_STEP else 0.0

@@ -16,10 +16,12 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from pandahrc.geometry import Sphere
+from pandahrc.safety.protected import CHOICES
 
 PREDICTORS = ("zero", "constant", "linear")
 REALIZATIONS = ("force", "compliance")
 LINEARIZATIONS = ("reference", "plan", "current")
+PROTECTED_GEOMETRIES = CHOICES  # tcp | hand (pandahrc.safety.protected)
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,10 @@ class MpviParameters:
     gamma: float = 5.0  # gamma of the forward-invariance condition, Eq. 28 [1/s]
     safety_distance: float = 0.05  # D_s [m], from the obstacle sphere's surface (radius 0 = point, Eq. 25)
     obstacles: tuple[Sphere, ...] = field(default_factory=tuple)
+    # tcp: the paper's EE point rho (R = r_o + D_s); hand: the hand and finger capsules of
+    # pandahrc.safety.protected, R_i = r_i + r_o + protection_clearance (pandahrc.mpvi.protection)
+    protected_geometry: str = "tcp"
+    protection_clearance: float = 0.0  # protected_geometry hand: surface distance kept [m], >= 0
     predictor: str = "linear"  # human-force model over the horizon: zero | constant | linear (Eqs. 45, 76)
     slope_samples: int = 10  # N_r of Eq. 77
     slope_sample_period: float = 0.01  # spacing of the N_r samples [s]; each sample = mean over it
@@ -107,6 +113,13 @@ class MpviParameters:
         for obstacle in self.obstacles:
             if not isinstance(obstacle, Sphere):
                 reasons.append(f"obstacle {obstacle!r} must be a pandahrc.geometry.Sphere")
+        if self.protected_geometry not in PROTECTED_GEOMETRIES:
+            reasons.append(
+                f"protected_geometry must be one of {list(PROTECTED_GEOMETRIES)}, "
+                f"got {self.protected_geometry!r}"
+            )
+        if finite("protection_clearance") and not 0.0 <= self.protection_clearance <= 1.0:
+            reasons.append(f"protection_clearance must be in [0, 1] m, got {self.protection_clearance}")
         if self.predictor not in PREDICTORS:
             reasons.append(f"predictor must be one of {list(PREDICTORS)}, got {self.predictor!r}")
         if self.linearization not in LINEARIZATIONS:
@@ -180,6 +193,7 @@ class MpviParameters:
             self.horizon != other.horizon
             or self.step != other.step
             or len(self.obstacles) != len(other.obstacles)
+            or self.protected_geometry != other.protected_geometry
             or math.isfinite(self.max_correction) != math.isfinite(other.max_correction)
             or self.max_correction != other.max_correction
             or self.instant_constraint != other.instant_constraint

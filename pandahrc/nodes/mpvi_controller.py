@@ -21,6 +21,11 @@ Outputs (per state): the torque command on ``/hardware/torque_command``; ``~/sta
 ``~/predicted_external_force``
 (Float64MultiArray, ``h_p x 3``: ``F_hat(t + j T_s | t)``, j = 0..h_p-1 [N]).
 
+Protected geometry (``protected_geometry``, :mod:`pandahrc.mpvi.protection`): ``tcp`` is Paper VI's
+EE point; ``hand`` the hand and both finger capsules (beyond the paper: an obstacle beside the
+palm or a finger is not seen by the EE barrier), ``R_i = r_i + r_o + protection_clearance``, and
+``h`` on ``~/status`` is the minimum over those.
+
 Parameters: :data:`PARAMETERS`, all reconfigurable at run time; a set is refused with the
 reasons of :meth:`pandahrc.mpvi.MpviParameters.validate` (horizon < 1, negative weights,
 ``D_s <= 0``, unknown predictor...). A change of horizon (or of anything else that changes the QP's
@@ -38,7 +43,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from pandahrc.mpvi.controller import MpviController
-from pandahrc.mpvi.parameters import LINEARIZATIONS, PREDICTORS
+from pandahrc.mpvi.parameters import LINEARIZATIONS, PREDICTORS, PROTECTED_GEOMETRIES
 from pandahrc.nodes.step_times import StepTimes
 from pandahrc.ros import topics
 from pandahrc.ros.codecs import (
@@ -110,6 +115,19 @@ PARAMETERS = (
     ParameterSpec("gamma", 5.0, "gamma of Eq. 28 [1/s]", _magnitude(10000.0)),
     ParameterSpec("safety_distance", 0.05, "D_s from the obstacle surface [m]", _magnitude(1.0)),
     ParameterSpec("obstacles", [], "spheres [x, y, z, radius] * n, base frame [m]", _obstacle_array),
+    ParameterSpec(
+        "protected_geometry",
+        "tcp",
+        "tcp (Paper VI's EE point, R = radius + safety_distance) | hand (hand and finger capsules, one "
+        "sphere row block per obstacle each, R_i = r_i + radius + protection_clearance; rebuilds the QP)",
+        one_of(*PROTECTED_GEOMETRIES),
+    ),
+    ParameterSpec(
+        "protection_clearance",
+        0.0,
+        "protected_geometry hand: surface distance kept to every obstacle [m] in [0, 1]",
+        finite_in(0.0, 1.0),
+    ),
     ParameterSpec("predictor", "linear", f"human-force model {list(PREDICTORS)}", one_of(*PREDICTORS)),
     ParameterSpec("slope_samples", 10, "N_r of Eq. 77", integer_in(2, 1000)),
     ParameterSpec(

@@ -114,6 +114,8 @@ def parameters_from_values(values: Mapping[str, Any]) -> MpviParameters:
         gamma=float(values["gamma"]),
         safety_distance=float(values["safety_distance"]),
         obstacles=spheres(values["obstacles"]),
+        protected_geometry=str(values["protected_geometry"]),
+        protection_clearance=float(values["protection_clearance"]),
         predictor=str(values["predictor"]),
         slope_samples=values["slope_samples"],
         slope_sample_period=float(values["slope_sample_period"]),
@@ -159,6 +161,8 @@ def values_from_parameters(params: MpviParameters, mode: str = "mpvi") -> dict[s
         "gamma": float(params.gamma),
         "safety_distance": float(params.safety_distance),
         "obstacles": obstacles,
+        "protected_geometry": str(params.protected_geometry),
+        "protection_clearance": float(params.protection_clearance),
         "predictor": str(params.predictor),
         "slope_samples": int(params.slope_samples),
         "slope_sample_period": float(params.slope_sample_period),
@@ -190,8 +194,8 @@ class MpviStage(Stage[MpviInput, MpviCommand]):
         self._values: dict[str, Any] = dict(values)
         params = parameters_from_values(self._values).check()  # ValueError: refused
         self._mode = str(self._values["mode"])
-        self.law: MpviController = self._new_law(params)
         self.model = model or RobotModel()
+        self.law: MpviController = self._new_law(params)
         self._started = False
         self._reference: PathReference | None = None
         self._ref_orientations: np.ndarray | None = None
@@ -199,7 +203,8 @@ class MpviStage(Stage[MpviInput, MpviCommand]):
         self.dynamics: Dynamics | None = None  # the model terms of the last state
 
     def _new_law(self, params: MpviParameters) -> MpviController:
-        return OneStepController(params) if self._mode == "one_step" else MpviController(params)
+        law = OneStepController if self._mode == "one_step" else MpviController
+        return law(params, self.model)
 
     @property
     def params(self) -> MpviParameters:

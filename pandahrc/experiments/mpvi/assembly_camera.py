@@ -20,6 +20,7 @@ from pandahrc.experiments.mpvi.force_metrics import (
     slopes_of_models,
 )
 from pandahrc.experiments.mpvi.run import (
+    PROTECTION_KEYS,
     TIMING_DETAIL,
     mpvi_parameters,
     obstacle_spheres,
@@ -142,6 +143,7 @@ def assembly_camera(ctx: ScenarioContext) -> ScenarioOutcome:
         "step_time_median": summary["step_time_median"],
         "step_time_p99": summary["step_time_p99"],
         **{k: summary[k] for k in TIMING_DETAIL},
+        **{k: summary[k] for k in PROTECTION_KEYS},
         "fallbacks": summary["fallbacks"],
         "robot_errors": summary["robot_errors"],
         "predictor_used": params.predictor,

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from pandahrc.experiments.mpvi.run import (
+    PROTECTION_KEYS,
     MpviRun,
     combined,
     mpvi_parameters,
@@ -132,6 +133,7 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
         "active_fraction": float(active.size / all_steps.size),
         "dynamics_time_median": dmed,
         "dynamics_time_p99": dp99,
+        **{k: head["mpvi"][k] for k in PROTECTION_KEYS},  # MPVI at the headline gamma (per_gamma: all)
         "per_gamma": per_gamma,
     }
     return ScenarioOutcome(

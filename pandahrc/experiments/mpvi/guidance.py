@@ -19,6 +19,7 @@ from pandahrc.experiments.mpvi.force_metrics import (
     predictor_slopes,
 )
 from pandahrc.experiments.mpvi.run import (
+    PROTECTION_KEYS,
     TcpForce,
     combined,
     mpvi_parameters,
@@ -123,6 +124,7 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
         "step_cpu_time_p99": results["mpvi"]["step_cpu_time_p99"],
         "law_time_median": results["mpvi"]["law_time_median"],
         "law_time_p99": results["mpvi"]["law_time_p99"],
+        **{k: results["mpvi"][k] for k in PROTECTION_KEYS},  # MPVI (the baselines: under their names)
         "mpvi": results["mpvi"],
         "baseline": results["baseline"],
         f"baseline_{alt_name}": results[f"baseline_{alt_name}"],

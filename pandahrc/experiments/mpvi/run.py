@@ -10,15 +10,19 @@ input (an operator's hand, a guidance force) is a stage answering every state wi
 wrench, in the direct loop as it is and in the chain inside
 :class:`~pandahrc.experiments.input_node.WrenchInputNode` (the hardware waits for it).
 
-Metrics (SI): ``h`` is Eq. 25 (``|rho - rho_obs| - R`` [m]); "time at risk" is the time with
-``h < risk_margin``; step times are the wall time of the law's ``compute`` (model update,
-condensing, QP and torque; the rigid-body terms are reported separately as ``dynamics_time``).
+Metrics (SI): ``h`` is Eq. 25 (``|rho - rho_obs| - R`` [m]; with ``protected_geometry: hand``
+the minimum over the spheres of the hand and finger capsules, :mod:`pandahrc.mpvi.protection`);
+"time at risk" is the time with ``h < risk_margin``; step times are the wall time of the law's
+``compute`` (model update, condensing, QP and torque; the rigid-body terms are reported separately
+as ``dynamics_time``). Per obstacle (:class:`ObstacleDistances`, after every plant step): the
+smallest true distance of the EE point and of the hand and finger capsules to the obstacle's
+body, that of the protected geometry, and the contact time when the obstacle is a scene object.
 """
 
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -36,6 +40,9 @@ from pandahrc.mpvi.parameters import MpviParameters, parameters_from_mapping
 from pandahrc.mpvi.problem import QpStatus
 from pandahrc.mpvi.reference import PathReference
 from pandahrc.ros import topics
+from pandahrc.safety.capsules import RobotCapsules
+from pandahrc.safety.obstacle_tracking import MovingObstacle
+from pandahrc.safety.protected import hand_geometry
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import ScenarioError
 
@@ -67,6 +74,75 @@ class MpviRun:
     digest: str  # sha256 of the joint-state stream (the hardware node's)
     velocity: np.ndarray | None = None  # (n, 3) measured EE velocity J_t dq [m/s] (record_motion)
     mass: np.ndarray | None = None  # (n, 3, 3) (J_t M^-1 J_t^T)^-1, effective TCP mass [kg] (record_motion)
+    obstacles: dict[str, dict[str, Any]] | None = None  # per obstacle: ObstacleDistances.records()
+    protected_geometry: str = "tcp"
+
+
+class ObstacleDistances:
+    """Per obstacle, the robot's true distances to it along a run, from the plant's states.
+
+    After every plant step (the state's joint positions, within the encoder quantum of the true
+    ones): ``tcp_distance`` ``|rho - rho_o| - r_o`` of the EE point (Paper VI's protected point),
+    ``hand_distance`` the smallest surface distance ``|c_i - rho_o| - r_i - r_o`` of the hand and
+    finger capsules (:func:`pandahrc.safety.protected.hand_geometry`, the geometry MuJoCo
+    collides with), ``protected_distance`` that of the protected geometry (``tcp``: the EE point,
+    ``hand``: the capsules), and ``contact_time`` the time any robot geom touched the scene
+    object of the obstacle's name (the simulator's contacts; ``None`` when it is no scene object:
+    the virtual obstacles of Paper VI). Minima over the states at ``0 < t <= t_end``.
+    """
+
+    def __init__(
+        self,
+        obstacles: Sequence[Sphere],
+        protected_geometry: str,
+        scene_objects: Sequence[str],
+        t_end: float,
+        model: RobotModel | None = None,
+    ) -> None:
+        self.model = model or RobotModel()
+        self.names = [o.name for o in obstacles]
+        self.protected_geometry = protected_geometry
+        self._obstacles = tuple(MovingObstacle(o) for o in obstacles)
+        self._centers = np.array([o.center for o in obstacles], dtype=float).reshape(-1, 3)
+        self._r_o = np.array([float(o.radius) for o in obstacles], dtype=float)
+        self._hand = RobotCapsules(self.model, geometry=hand_geometry(self.model.description.urdf).primitives)
+        self._in_scene = [name in set(scene_objects) for name in self.names]
+        self._max_ns = int(round(t_end * 1e9))
+        n = len(obstacles)
+        self._tcp = np.full(n, np.inf)
+        self._hand_d = np.full(n, np.inf)
+        self._contact = np.zeros(n, dtype=int)
+        self._zeros = np.zeros(7)
+
+    def observe(self, state: Any) -> None:
+        """One plant state (``RobotState``); states after ``t_end`` are ignored."""
+        if not self.names or not 0 < state.time_ns <= self._max_ns:
+            return
+        q = np.asarray(state.q, dtype=float)
+        rho, _ = self.model.ee_pose(q)
+        d = self._centers - rho
+        np.minimum(self._tcp, np.sqrt(np.einsum("ij,ij->i", d, d)) - self._r_o, out=self._tcp)
+        self._hand.update(q, self._zeros)
+        points = self._hand.nearest(self._obstacles)
+        for j, dist in zip(points.obstacle, points.surface_distance, strict=True):
+            self._hand_d[j] = min(self._hand_d[j], dist)
+        touched = {g for _, g in state.gt_contact_bodies}
+        for j, name in enumerate(self.names):
+            self._contact[j] += int(name in touched)
+
+    def records(self) -> dict[str, dict[str, Any]]:
+        """Per obstacle name: ``tcp_distance``, ``hand_distance``, ``protected_distance`` [m],
+        ``contact_time`` [s] (None: not a scene object)."""
+        out = {}
+        for j, name in enumerate(self.names):
+            tcp, hand = float(self._tcp[j]), float(self._hand_d[j])
+            out[name] = {
+                "tcp_distance": tcp,
+                "hand_distance": hand,
+                "protected_distance": hand if self.protected_geometry == "hand" else tcp,
+                "contact_time": float(self._contact[j] * 1e-3) if self._in_scene[j] else None,
+            }
+        return out
 
 
 class _Tap(StageTap):
@@ -222,6 +298,8 @@ def run_mpvi(
     positions = reference.positions
     hardware: dict[str, Any] = {**dict(ctx.get("plant") or {}), "q0": [float(v) for v in q0]}
     tap = _Tap(record_motion)
+    scene_objects = [str(o.get("name")) for o in (dict(ctx.get("scene") or {}).get("objects") or [])]
+    truth = ObstacleDistances(params.obstacles, params.protected_geometry, scene_objects, sim_time, model)
     if ctx.via == "direct":
         from pandahrc.experiments.closed_loop import run_closed_loop, scene_parameter
 
@@ -244,6 +322,7 @@ def run_mpvi(
                 prepare=prepare_direct,
                 inputs=[person] if person is not None else None,
                 series=SERIES,
+                observe=truth.observe,
             )
         except ValueError as exc:
             raise ScenarioError(f"{ctx.name}: {exc}") from None
@@ -272,6 +351,15 @@ def run_mpvi(
             # the message the node gets on ~/reference_trajectory, in its own callback, before the first state
             node._on_reference(_path_message(times_ns, positions, orientation))
             tap.attach(node.stage)
+            plant = nodes["hardware"].plant
+            step = plant.step
+
+            def stepped(*args: Any, **kwargs: Any) -> Any:
+                state = step(*args, **kwargs)
+                truth.observe(state)
+                return state
+
+            plant.step = stepped
 
         def collect(nodes: dict[str, Any], probe: Any, hw: Any) -> None:
             got.update(series=probe.series, plant=hw.plant)
@@ -325,6 +413,8 @@ def run_mpvi(
         digest=digest,
         velocity=np.array(tap.velocity[:n]) if record_motion else None,
         mass=np.array(tap.mass[:n]) if record_motion else None,
+        obstacles=truth.records(),
+        protected_geometry=params.protected_geometry,
     )
 
 
@@ -367,6 +457,38 @@ def run_summary(run: MpviRun, risk_margin: float, n_eval: int) -> dict[str, Any]
         "qp_solved_fraction": float(np.mean(solved)),
         "fallbacks": int(run.fallbacks),
         "robot_errors": run.errors,
+        **protection_summary(run),
+    }
+
+
+PROTECTION_KEYS = (
+    "protected_geometry",
+    "min_protected_distance",
+    "min_tcp_distance",
+    "min_hand_distance",
+    "contact_time",
+    "obstacles",
+)
+"""Per-run protection figures (:func:`protection_summary`) a scenario passes on for its MPVI run."""
+
+
+def protection_summary(run: MpviRun) -> dict[str, Any]:
+    """The protected geometry and, over the obstacles, the smallest true distances [m] of the
+    protected geometry, the EE point and the hand and finger capsules, the contact time [s] with
+    the scene objects among them (None: none is), and the per-obstacle records."""
+    records = run.obstacles or {}
+    contacts = [r["contact_time"] for r in records.values() if r["contact_time"] is not None]
+
+    def smallest(key: str) -> float | None:
+        return min((r[key] for r in records.values()), default=None)
+
+    return {
+        "protected_geometry": run.protected_geometry,
+        "min_protected_distance": smallest("protected_distance"),
+        "min_tcp_distance": smallest("tcp_distance"),
+        "min_hand_distance": smallest("hand_distance"),
+        "contact_time": sum(contacts) if contacts else None,
+        "obstacles": records,
     }
 
 

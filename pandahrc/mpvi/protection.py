@@ -1,0 +1,102 @@
+"""The robot geometry MPVI's barrier protects: the EE point of Paper VI, or the hand and fingers.
+
+Paper VI's barrier (Eq. 25, ``h = |rho - rho_obs| - R``) protects one point, the EE ``rho``. The
+Panda hand is about 20 cm across, so an obstacle beside the palm or a finger is not seen by it.
+With ``protected_geometry: hand`` every primitive ``i`` of
+:func:`pandahrc.safety.protected.hand_geometry` (the URDF collision capsules of the hand and both
+fingers, the geometry MuJoCo collides with) and every obstacle ``o`` give a barrier of their own.
+This goes beyond Paper VI (and is the construction the Cartesian filter of Paper IV uses for the
+same geometry, :mod:`pandahrc.safety.cartesian_filter`).
+
+Construction. MPVI's model (Eqs. 8-11, 41-42) predicts the EE translation only; the orientation
+is held by the rotational impedance and is not part of the horizon. Over one horizon the
+orientation is therefore taken as the current measured one ``R``: the closest axis point
+``c_oi`` of primitive ``i`` to obstacle ``o`` at the current state is a point fixed to the EE
+frame, at the offset ``d_oi = c_oi - rho = R (R^T (c_oi - p_tcp))`` from ``rho``, and its
+barrier at horizon step ``j`` is Eq. 25 on ``rho_j + d_oi``::
+
+    h_oi,j = |rho_j + d_oi - rho_o| - R_oi,     R_oi = r_i + r_o + clearance
+
+(``r_i`` the capsule radius, ``r_o`` the obstacle's own radius, ``clearance`` the surface
+distance kept: ``protection_clearance``). That is Eq. 25 for ``rho_j`` with the obstacle centre
+moved to ``rho_o - d_oi``, so every row built on Eq. 25 takes it unchanged: the linearized
+barrier (Eqs. 36-39), the horizon rows (Eqs. 51-55, 58-59), the current-state row of
+:mod:`pandahrc.mpvi.problem` and the 1-step law of Paper IV (fallback and baseline). The QP of
+Eq. 44 keeps its structure with ``n_obs n_prim`` spheres instead of ``n_obs`` (one row block
+each); the Hessian and the condensed model do not change.
+
+What the construction neglects, and why it is kept: over the horizon, the rotation of the EE
+(the point's velocity ``omega x d_oi``) and the closest point sliding along a capsule axis. Both
+are re-evaluated every 1 ms cycle (offsets and closest points from the measured state), so they
+enter as a model error of the kind the current-state row's margin absorbs, not as a drift; the
+alternative, each point's own Jacobian in the prediction, needs the rotational dynamics in MPVI's
+model (Paper VI decouples the translation in modal coordinates, Eqs. 10-11), which the paper
+does not have. ``tcp`` (the default) is Paper VI: one sphere per obstacle, ``R = r_o + D_s``, the
+arithmetic unchanged bit for bit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from pandahrc.geometry import Sphere
+from pandahrc.model.dynamics import RobotModel
+from pandahrc.safety.capsules import RobotCapsules
+from pandahrc.safety.obstacle_tracking import MovingObstacle
+from pandahrc.safety.protected import ProtectedGeometry, hand_geometry
+
+
+class ProtectedPoints:
+    """Per obstacle and protected primitive, the moved sphere of Eq. 25 (module docstring).
+
+    Sphere ``o n + i`` (``n`` primitives) belongs to obstacle ``o`` and primitive ``i``: its centre
+    ``rho_o - d_oi`` (:meth:`centers`, per cycle) and radius ``R_oi = r_i + r_o + clearance``
+    (:meth:`radii`, per obstacle set).
+    """
+
+    def __init__(self, geometry: ProtectedGeometry, model: RobotModel | None = None) -> None:
+        geometry.check()
+        self.geometry = geometry
+        self.clearance = float(geometry.clearance)
+        self.capsules = RobotCapsules(model, geometry=geometry.primitives)
+        self.count = len(geometry.primitives)
+        self._radius = np.array([p.radius for p in geometry.primitives], dtype=float)
+        self._obstacles: tuple[MovingObstacle, ...] = ()
+        self._obstacle_centers = np.zeros((0, 3))  # rho_o of sphere o n + i [m]
+        self.points = np.zeros((0, 3))  # c_oi of the last centers() call, row o n + i [m]
+
+    def radii(self, obstacles: Sequence[Sphere]) -> np.ndarray:
+        """``R_oi = r_i + r_o + clearance`` (n_obs n,) [m]; keeps the obstacles for :meth:`centers`."""
+        self._obstacles = tuple(MovingObstacle(o) for o in obstacles)
+        self._obstacle_centers = np.repeat(
+            np.array([o.center for o in obstacles], dtype=float).reshape(-1, 3), self.count, axis=0
+        )
+        r_o = np.array([float(o.radius) for o in obstacles], dtype=float)
+        return (r_o[:, None] + self._radius[None, :] + self.clearance).reshape(-1)
+
+    def centers(self, q: np.ndarray, dq: np.ndarray, rho: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``out[o n + i] = rho_o - (c_oi - rho)`` at the joint state ``(q, dq)`` and EE position
+        ``rho`` (the obstacles of the last :meth:`radii`); ``c_oi`` is kept in :attr:`points`."""
+        if not self._obstacles:
+            return out
+        caps = self.capsules
+        caps.update(q, dq)
+        points = caps.nearest(self._obstacles).candidates  # row o n + i: closest axis point c_oi
+        self.points = points
+        np.subtract(self._obstacle_centers, points, out=out)
+        out += rho
+        return out
+
+
+def protected_points(
+    protected_geometry: str, clearance: float, model: RobotModel | None = None
+) -> ProtectedPoints | None:
+    """``None`` for ``tcp`` (Paper VI's EE point), else the hand and finger capsules."""
+    if protected_geometry == "tcp":
+        return None
+    if protected_geometry != "hand":
+        raise ValueError(f"protected_geometry must be tcp or hand, got {protected_geometry!r}")
+    urdf = model.description.urdf if model is not None else None
+    return ProtectedPoints(hand_geometry(urdf, clearance), model)
