@@ -55,6 +55,8 @@ def test_the_stage_takes_the_node_values_of_the_scenario_parameters():
     np.testing.assert_array_equal(back.obstacles[0].center, [0.38, 0.0, 0.33])
     assert back.obstacles[0].radius == 0.01
     assert parameters_from_values(values_from_parameters(MpviParameters())) == MpviParameters()
+    hand = MpviParameters(protected_geometry="hand", protection_clearance=0.01)
+    assert parameters_from_values(values_from_parameters(hand)) == hand
     with pytest.raises(ValueError, match="solver_eps"):
         values_from_parameters(MpviParameters(solver_eps=1e-3))
 
@@ -73,6 +75,11 @@ def test_assembly_camera_gives_the_same_digest_and_metrics_both_ways(assembly_sh
 def test_assembly_camera_keeps_the_peg_out_of_the_camera_sphere_while_correcting(assembly_short):
     m = assembly_short["direct"]["metrics"]
     assert m["min_h"] >= 0.0 and m["fallbacks"] == 0 and m["robot_errors"] == []
+    # the EE point's true distance to the (virtual, radius 0) camera is D_s + h, from the plant's states
+    camera = m["obstacles"]["camera"]
+    assert m["protected_geometry"] == "tcp" and camera["contact_time"] is None  # not a scene object
+    assert camera["protected_distance"] == camera["tcp_distance"] == m["min_tcp_distance"]
+    assert camera["tcp_distance"] >= 0.2 and camera["hand_distance"] == m["min_hand_distance"]
     assert m["first_correction"] is not None and m["first_correction"]["time"] < 1.2
     assert m["time_modified"] > 0.1  # the barrier acted for more than 0.1 s
     assert m["peak_operator_force"] > 5.0  # the operator pushed
@@ -98,3 +105,46 @@ def test_free_motion_short_reduces_the_mae_to_the_reference_impedance_path():
     m = runs["direct"]["metrics"]
     assert m["min_h_mpvi"] >= 0.0 > m["min_h_baseline"]
     assert m["mae_mpvi"] < m["mae_baseline"] and m["mae_reduction"] > 0.5
+
+
+def _guidance_on_a_real_sphere(geometry: str) -> dict[str, Any]:
+    """mpvi_guidance shortened as above with the obstacle a 2 cm MuJoCo sphere (the barrier's
+    radius too, D_s = 3 cm from its surface for the EE point; 5 mm clearance for the hand)."""
+    return run_scenario(
+        "mpvi_guidance",
+        progress=False,
+        via="direct",
+        overrides=[
+            "duration=6.0",
+            "settle=1.0",
+            "force.start=1.2",
+            "force.end=2.7",
+            "scene.objects=[{name: obstacle, type: sphere, size: [0.02], pos: [0.357, -0.2, 0.2], "
+            "collide: true}]",
+            "obstacles.0.radius=0.02",
+            "params.safety_distance=0.03",
+            f"params.protected_geometry={geometry}",
+            "params.protection_clearance=0.005",
+        ],
+    )["metrics"]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)
+def test_guidance_on_a_real_sphere_the_hand_touches_it_with_the_ee_barrier_and_not_with_the_hand_barrier():
+    tcp, hand = _guidance_on_a_real_sphere("tcp"), _guidance_on_a_real_sphere("hand")
+    # EE barrier: the EE point keeps D_s, the palm comes down on the sphere
+    assert tcp["protected_geometry"] == "tcp" and tcp["min_h"] >= 0.0
+    assert tcp["min_tcp_distance"] >= 0.03 and tcp["min_hand_distance"] < 0.0 and tcp["contact_time"] > 1.0
+    # hand barrier: every capsule keeps its clearance (within 1 mm), no contact
+    assert hand["protected_geometry"] == "hand" and hand["min_h"] >= 0.0
+    assert hand["min_protected_distance"] == hand["min_hand_distance"] > 0.004
+    assert hand["contact_time"] == 0.0 and hand["obstacles"]["obstacle"]["contact_time"] == 0.0
+
+
+def test_assembly_camera_with_the_hand_geometry_gives_the_same_digest_and_metrics_both_ways():
+    runs = _both("mpvi_assembly_camera", ["duration=1.2", "params.protected_geometry=hand"])
+    _assert_same(runs)
+    m = runs["direct"]["metrics"]
+    assert m["protected_geometry"] == "hand" and m["min_h"] >= 0.0
+    assert m["min_protected_distance"] == m["min_hand_distance"] == m["obstacles"]["camera"]["hand_distance"]
