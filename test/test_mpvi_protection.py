@@ -26,7 +26,8 @@ from pandahrc.mpvi import (
 )
 from pandahrc.mpvi.controller import orientation_of
 from pandahrc.mpvi.protection import ProtectedPoints, protected_points
-from pandahrc.safety.protected import hand_geometry
+from pandahrc.safety.capsules import link_capsules
+from pandahrc.safety.protected import ProtectedGeometry, hand_geometry
 
 RHO0 = np.array([0.358, -0.2, 0.395])
 
@@ -65,14 +66,15 @@ def _palm_obstacle(model: RobotModel, q: np.ndarray, gap: float) -> tuple[Sphere
     return Sphere("beside_palm", oMf.act(np.asarray(end)) + (hand.radius + gap) * y, 0.0), y
 
 
-def test_moved_centres_are_the_obstacles_minus_each_capsules_offset_from_the_ee(model):
+@pytest.mark.parametrize("compiled", [True, False])
+def test_moved_centres_are_the_obstacles_minus_each_capsules_offset_from_the_ee(model, compiled):
     rng = np.random.default_rng(3)
     q = ee_start_configuration(model, RHO0) + rng.normal(0.0, 0.05, 7)
     obstacles = (Sphere("a", [0.45, -0.1, 0.3], 0.02), Sphere("b", [0.3, -0.25, 0.25], 0.0))
-    points = ProtectedPoints(hand_geometry(model.description.urdf, clearance=0.01), model)
+    points = ProtectedPoints(hand_geometry(model.description.urdf, clearance=0.01), model, compiled)
     radii = points.radii(obstacles)
-    rho, _ = model.ee_pose(q)
-    centers = points.centers(q, np.zeros(7), rho, np.zeros((6, 3)))
+    rho, rotation = model.ee_pose(q)
+    centers = points.centers(rho, rotation, np.zeros((6, 3)))
     segments = _world_segments(model, q)
     assert points.count == len(segments) == 3
     for o, obs in enumerate(obstacles):
@@ -88,6 +90,10 @@ def test_moved_centres_are_the_obstacles_minus_each_capsules_offset_from_the_ee(
 
 def test_tcp_is_the_papers_single_sphere_and_hand_three_per_obstacle(model):
     assert protected_points("tcp", 0.0, model) is None
+    with pytest.raises(ValueError, match="not rigid with the EE frame"):
+        ProtectedPoints(
+            ProtectedGeometry(tuple(link_capsules(model.description.urdf, ["panda_link5"]))), model
+        )
     with pytest.raises(ValueError, match="tcp or hand"):
         protected_points("arm", 0.0, model)
     obstacle = Sphere("o", [0.4, 0.0, 0.45], 0.01)

@@ -311,7 +311,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         W = translational_mobility(dyn.M, J)
         t1 = time.perf_counter()
         if self._protection is not None:  # the moved spheres of the hand and fingers (part of condensing)
-            self._protection.centers(inputs.q, inputs.dq, rho, self._centers)
+            self._protection.centers(rho, dyn.rotation, self._centers)
         self._modal_time = 0.0
         if self.params.reference_velocity_feedforward:
             v_d0, U_model = ref_v[0], Ur

@@ -43,8 +43,7 @@ import numpy as np
 
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
-from pandahrc.safety.capsules import RobotCapsules
-from pandahrc.safety.obstacle_tracking import MovingObstacle
+from pandahrc.mpvi.protection_kernel import moved_centers
 from pandahrc.safety.protected import ProtectedGeometry, hand_geometry
 
 
@@ -53,39 +52,68 @@ class ProtectedPoints:
 
     Sphere ``o n + i`` (``n`` primitives) belongs to obstacle ``o`` and primitive ``i``: its centre
     ``rho_o - d_oi`` (:meth:`centers`, per cycle) and radius ``R_oi = r_i + r_o + clearance``
-    (:meth:`radii`, per obstacle set).
+    (:meth:`radii`, per obstacle set). The primitives must be rigid with the EE frame (the hand
+    and the fingers of the Panda model hang on joint 7): their axis ends are fixed in the EE frame,
+    so the current EE pose ``(rho, R)`` places them, ``a_w = rho + R a_ee``, without a kinematics call.
     """
 
-    def __init__(self, geometry: ProtectedGeometry, model: RobotModel | None = None) -> None:
+    def __init__(
+        self, geometry: ProtectedGeometry, model: RobotModel | None = None, compiled: bool = True
+    ) -> None:
+        """``compiled``: :func:`pandahrc.mpvi.protection_kernel.moved_centers` (False: numpy)."""
         geometry.check()
+        self.compiled = bool(compiled)
+        model = model or RobotModel()
+        pm = model.model
+        ee = pm.frames[model.ee_frame_id]
+        ee_inv = ee.placement.inverse()
+        a_ee, b_ee = [], []
+        for p in geometry.primitives:
+            if not pm.existFrame(p.link):
+                raise ValueError(f"protected primitive on {p.link!r}: no such robot frame")
+            frame = pm.frames[pm.getFrameId(p.link)]
+            if frame.parentJoint != ee.parentJoint:
+                raise ValueError(f"protected primitive on {p.link!r} is not rigid with the EE frame")
+            ee_from_link = ee_inv * frame.placement
+            a_ee.append(ee_from_link.act(np.asarray(p.a, dtype=float)))
+            b_ee.append(ee_from_link.act(np.asarray(p.b, dtype=float)))
         self.geometry = geometry
         self.clearance = float(geometry.clearance)
-        self.capsules = RobotCapsules(model, geometry=geometry.primitives)
         self.count = len(geometry.primitives)
+        self._a = np.array(a_ee)  # axis ends in the EE frame (n, 3) [m]
+        self._ab = np.array(b_ee) - self._a
+        ab2 = np.einsum("ij,ij->i", self._ab, self._ab)
+        self._ab2 = np.where(ab2 > 0.0, ab2, 1.0)  # a sphere (a == b): s = 0 / 1, its centre
         self._radius = np.array([p.radius for p in geometry.primitives], dtype=float)
-        self._obstacles: tuple[MovingObstacle, ...] = ()
-        self._obstacle_centers = np.zeros((0, 3))  # rho_o of sphere o n + i [m]
+        self._obstacle_centers = np.zeros((0, 3))  # rho_o (n_obs, 3) [m]
         self.points = np.zeros((0, 3))  # c_oi of the last centers() call, row o n + i [m]
 
     def radii(self, obstacles: Sequence[Sphere]) -> np.ndarray:
-        """``R_oi = r_i + r_o + clearance`` (n_obs n,) [m]; keeps the obstacles for :meth:`centers`."""
-        self._obstacles = tuple(MovingObstacle(o) for o in obstacles)
-        self._obstacle_centers = np.repeat(
-            np.array([o.center for o in obstacles], dtype=float).reshape(-1, 3), self.count, axis=0
-        )
+        """``R_oi = r_i + r_o + clearance`` (n_obs n,) [m]; keeps the centres for :meth:`centers`."""
+        self._obstacle_centers = np.array([o.center for o in obstacles], dtype=float).reshape(-1, 3)
+        self.points = np.zeros((self._obstacle_centers.shape[0] * self.count, 3))
         r_o = np.array([float(o.radius) for o in obstacles], dtype=float)
         return (r_o[:, None] + self._radius[None, :] + self.clearance).reshape(-1)
 
-    def centers(self, q: np.ndarray, dq: np.ndarray, rho: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """``out[o n + i] = rho_o - (c_oi - rho)`` at the joint state ``(q, dq)`` and EE position
-        ``rho`` (the obstacles of the last :meth:`radii`); ``c_oi`` is kept in :attr:`points`."""
-        if not self._obstacles:
+    def centers(self, rho: np.ndarray, rotation: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``out[o n + i] = rho_o - (c_oi - rho)`` at the EE pose ``rho``, ``rotation`` (base <- EE)
+        for the obstacles of the last :meth:`radii`; ``c_oi``, the closest point of primitive
+        ``i``'s axis to ``rho_o``, is kept in :attr:`points`."""
+        if not self._obstacle_centers.shape[0]:
             return out
-        caps = self.capsules
-        caps.update(q, dq)
-        points = caps.nearest(self._obstacles).candidates  # row o n + i: closest axis point c_oi
+        if self.compiled:
+            moved_centers(
+                rho, rotation, self._a, self._ab, self._ab2, self._obstacle_centers, self.points, out
+            )
+            return out
+        c = self._obstacle_centers[:, None, :]
+        a_w = rho + self._a @ rotation.T  # (n, 3)
+        ab_w = self._ab @ rotation.T
+        s = np.einsum("oij,ij->oi", c - a_w, ab_w) / self._ab2  # (n_obs, n)
+        np.clip(s, 0.0, 1.0, out=s)
+        points = (a_w + s[:, :, None] * ab_w).reshape(-1, 3)
         self.points = points
-        np.subtract(self._obstacle_centers, points, out=out)
+        np.subtract(np.broadcast_to(c, (c.shape[0], self.count, 3)).reshape(-1, 3), points, out=out)
         out += rho
         return out
 
