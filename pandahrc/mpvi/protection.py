@@ -5,8 +5,8 @@ Panda hand is about 20 cm across, so an obstacle beside the palm or a finger is 
 With ``protected_geometry: hand`` every primitive ``i`` of
 :func:`pandahrc.safety.protected.hand_geometry` (the URDF collision capsules of the hand and both
 fingers, the geometry MuJoCo collides with) and every obstacle ``o`` give a barrier of their own.
-This goes beyond Paper VI (and is the construction the Cartesian filter of Paper IV uses for the
-same geometry, :mod:`pandahrc.safety.cartesian_filter`).
+This goes beyond Paper VI (the same geometry the Cartesian filter of Paper IV protects,
+:mod:`pandahrc.safety.cartesian_filter`, there through each point's own Jacobian).
 
 Construction. MPVI's model (Eqs. 8-11, 41-42) predicts the EE translation only; the orientation
 is held by the rotational impedance and is not part of the horizon. Over one horizon the
@@ -18,7 +18,9 @@ barrier at horizon step ``j`` is Eq. 25 on ``rho_j + d_oi``::
     h_oi,j = |rho_j + d_oi - rho_o| - R_oi,     R_oi = r_i + r_o + clearance
 
 (``r_i`` the capsule radius, ``r_o`` the obstacle's own radius, ``clearance`` the surface
-distance kept: ``protection_clearance``). That is Eq. 25 for ``rho_j`` with the obstacle centre
+distance kept: ``protection_clearance``; ``D_s`` is not used for these spheres, so a virtual
+point obstacle of Paper VI, ``r_o = 0``, needs the size of what it stands for as ``r_o`` or as the
+clearance). That is Eq. 25 for ``rho_j`` with the obstacle centre
 moved to ``rho_o - d_oi``, so every row built on Eq. 25 takes it unchanged: the linearized
 barrier (Eqs. 36-39), the horizon rows (Eqs. 51-55, 58-59), the current-state row of
 :mod:`pandahrc.mpvi.problem` and the 1-step law of Paper IV (fallback and baseline). The QP of
