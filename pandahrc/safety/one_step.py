@@ -61,11 +61,15 @@ def project_halfspaces(k: np.ndarray, A: np.ndarray, b: np.ndarray, iterations: 
     norms = np.einsum("ij,ij->i", A, A)
     u = k.copy()
     for _ in range(iterations):
+        changed = False
         for i in range(A.shape[0]):
             step = (float(A[i] @ u) - float(b[i])) / norms[i]
             new = max(0.0, lam[i] + step)
+            changed |= new != lam[i]
             u -= (new - lam[i]) * A[i]
             lam[i] = new
+        if not changed:  # a sweep that moved no multiplier is a fixed point: the rest repeat it
+            break
     return u
 
 
