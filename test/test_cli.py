@@ -1,5 +1,6 @@
 """The pandahrc CLI against running nodes: param set/get/list, topic list/hz, one-process layouts."""
 
+import contextlib
 import json
 import os
 import re
@@ -8,6 +9,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -153,7 +155,9 @@ def test_params_file_and_launch_file_load(tmp_path):
         "        - {name: observer_gain, value: $(var gain)}\n"
         f"        - {{name: stats_file, value: '{stats}'}}\n"
     )
-    proc = subprocess.Popen([*CLI, "launch", str(launch), "gain:=160.0", "--processes"])
+    proc = subprocess.Popen(
+        [*CLI, "launch", str(launch), "gain:=160.0", "--processes"], start_new_session=True
+    )
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
@@ -165,7 +169,48 @@ def test_params_file_and_launch_file_load(tmp_path):
         assert r.stdout.strip() == "0.005"
     finally:
         proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=30)
+        try:
+            proc.wait(timeout=30)
+        finally:
+            with contextlib.suppress(ProcessLookupError):  # whatever is left: no node outlives it
+                os.killpg(proc.pid, signal.SIGKILL)
+
+
+@pytest.mark.slow
+def test_launched_nodes_end_with_a_killed_launcher(tmp_path):
+    """SIGKILL of ``launch --processes`` (no chance to forward anything) still ends its nodes."""
+    launch = tmp_path / "one.launch.yaml"
+    launch.write_text("launch:\n  - node: {pkg: pandahrc, exec: cartesian_impedance_controller}\n")
+    proc = subprocess.Popen([*CLI, "launch", str(launch), "--processes"], start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        children: list[int] = []
+        while time.monotonic() < deadline and not children:
+            time.sleep(0.5)
+            children = [int(c) for c in _child_pids(proc.pid)]
+        assert children, "the launcher started no node process"
+        proc.kill()
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and any(_alive(c) for c in children):
+            time.sleep(0.2)
+        assert not any(_alive(c) for c in children)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+
+
+def _child_pids(pid: int) -> list[str]:
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return path.read_text().split() if path.exists() else []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state != "Z"
 
 
 def test_output_folder_refuses_an_existing_bag(tmp_path):

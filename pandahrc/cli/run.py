@@ -15,6 +15,7 @@ import argparse
 import signal
 import subprocess
 import sys
+import time
 from typing import Any
 
 import yaml
@@ -100,6 +101,31 @@ def _launch_plan(args: argparse.Namespace) -> LaunchPlan:
     return plan
 
 
+def _end_with_parent() -> None:
+    """In a launched node process: end it (SIGTERM) when the launcher ends, even by SIGKILL
+    (Linux ``PR_SET_PDEATHSIG``; elsewhere nothing), so no node outlives its launch."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
+
+
+def _stop(procs: list[subprocess.Popen[bytes]], grace: float = 10.0) -> None:
+    """Wait ``grace`` s for the nodes told to stop, then terminate, then kill what is left."""
+    deadline = time.monotonic() + grace
+    for p in procs:
+        try:
+            p.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
 def cmd_launch(args: argparse.Namespace) -> int:
     plan = _launch_plan(args)
     if args.show_args:
@@ -107,7 +133,10 @@ def cmd_launch(args: argparse.Namespace) -> int:
     nodes = plan.nodes
     if args.processes:
         procs = [
-            subprocess.Popen([sys.executable, "-m", "pandahrc.cli.main", "run", n.executable, *n.ros_args])
+            subprocess.Popen(
+                [sys.executable, "-m", "pandahrc.cli.main", "run", n.executable, *n.ros_args],
+                preexec_fn=_end_with_parent,
+            )
             for n in nodes
         ]
 
@@ -122,8 +151,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
                 p.wait()
         except KeyboardInterrupt:
             _forward(signal.SIGINT, None)
-            for p in procs:
-                p.wait(timeout=10)
+            _stop(procs)
         return max((p.returncode or 0) for p in procs) if procs else 0
 
     return run_composed(plan)
