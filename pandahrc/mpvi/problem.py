@@ -41,11 +41,15 @@ follow from the cached row norms without forming the rows first.
 The effective input during the current control period is ``u_0 = u^r_0 - u_tilde_0``: the force
 added to the reference impedance force is ``-V u_tilde_0`` ("first input applied").
 
-The solution is rounded to :data:`SOLUTION_QUANTUM_DECIMALS` (1e-9 N, three orders below the solver's
-tolerance): proxsuite's dense solve returns results that differ in the last bits for the same
-problem depending on where its workspace lands in memory (SIMD alignment), and the rounding makes
-the command stream independent of that, so a run repeats bit for bit in any process (the
-scenario digests, ``--via nodes`` against ``--via direct``).
+The solution is rounded to a grid :data:`QUANTUM_OVER_TOLERANCE` times the solver's absolute
+tolerance (1e-4 N with the default ``solver_eps`` 1e-6, far below any force the robot resolves):
+proxsuite's dense solve returns results that differ in the last bits for the same problem
+depending on where its workspace lands in memory (SIMD alignment), and now and then by up to its
+tolerance when such a difference moves the iteration at which it stops; its warm start carries
+either to the next solve. Rounding on a grid coarser than the tolerance makes the command stream
+independent of both unless a value lies that close to a rounding boundary, so runs repeat bit for
+bit in any process (the scenario digests, ``--via nodes`` against ``--via direct``). A grid of
+1e-9 N, below the tolerance, did not: 1 of 4 full ``mpvi_assembly_camera`` runs differed.
 """
 
 from __future__ import annotations
@@ -63,8 +67,8 @@ from pandahrc.mpvi.impedance_model import ModalModel
 from pandahrc.mpvi.prediction import CondensedPrediction, Prediction
 
 _INF = 1e20
-SOLUTION_QUANTUM_DECIMALS = 9
-"""The QP solution is rounded to 10^-9 N (see the module docstring)."""
+QUANTUM_OVER_TOLERANCE = 100.0
+"""The QP solution's rounding grid in units of the solver's tolerance (see the module docstring)."""
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _PRIMAL_INFEASIBLE = proxsuite.proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
 
@@ -142,10 +146,12 @@ class MpviProblem:
         self.box = math.isfinite(max_correction)
         self.max_correction = float(max_correction)
         self._qp: proxsuite.proxqp.dense.QP | None = None
+        self._decimals = 0
         if n_in > 0:
             self._qp = proxsuite.proxqp.dense.QP(n, 0, n_in, self.box)
             s = self._qp.settings
             s.eps_abs = float(eps)
+            self._decimals = max(0, round(-math.log10(QUANTUM_OVER_TOLERANCE * float(eps))))
             s.eps_rel = 0.0
             s.max_iter = int(max_iter)
             s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
@@ -466,7 +472,7 @@ class MpviProblem:
         if info.status != _SOLVED:
             status = QpStatus.INFEASIBLE if info.status == _PRIMAL_INFEASIBLE else QpStatus.NOT_CONVERGED
             return MpviSolution(np.zeros(self.dim), status, iters, solve_time, rho_r.copy(), self._zero_dev)
-        Ut = np.round(np.array(qp.results.x), SOLUTION_QUANTUM_DECIMALS).reshape(self.dim, h)
+        Ut = np.round(np.array(qp.results.x), self._decimals).reshape(self.dim, h)
         return MpviSolution(-(V @ Ut[:, 0]), QpStatus.SOLVED, iters, solve_time, rho_r.copy(), Ut)
 
     def _skipped(self, rho_r: np.ndarray) -> MpviSolution:
