@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -15,6 +18,32 @@ configure_dds_environment()  # before any rclpy.init: the loopback profile, as e
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
 # regression checks run the ideal plant; tests of the sensing defaults unset this themselves
 os.environ["PANDAHRC_SENSING"] = "ideal"
+
+
+def _descendants(pid: int) -> list[int]:
+    """Every process below ``pid`` (children first found through ``/proc``)."""
+    out: list[int] = []
+    todo = [pid]
+    while todo:
+        parent = todo.pop()
+        for task in Path(f"/proc/{parent}/task").glob("*/children"):
+            with contextlib.suppress(OSError):
+                kids = [int(c) for c in task.read_text().split()]
+                out += kids
+                todo += kids
+    return out
+
+
+@pytest.fixture(autouse=True)
+def _no_pandahrc_process_outlives_its_test() -> Iterator[None]:
+    """A test that fails half-way can leave node processes behind (a launch, a soak); on the run's
+    one DDS domain they would feed every later test. Whatever ``pandahrc`` process is left when a
+    test ends is killed (an X server a module keeps is not a ``pandahrc`` process)."""
+    yield
+    for pid in _descendants(os.getpid()):
+        with contextlib.suppress(OSError):
+            if b"pandahrc" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                os.kill(pid, signal.SIGKILL)
 
 
 @pytest.fixture
