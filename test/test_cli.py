@@ -258,3 +258,32 @@ def test_offline_scenario_refuses_an_explicit_record_after_writing_its_summary(t
 def test_offline_scenario_parameters_are_refused_in_one_line(override, reason):
     r = _cli("scenario", "run", "mpvi_double_integrator", "--set", override, "--quiet")
     assert r.returncode == 2 and reason in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.slow
+def test_a_launcher_started_with_sigint_ignored_still_stops_on_sigint(tmp_path):
+    """A shell without job control starts background commands with SIGINT ignored; ``launch
+    --processes`` takes SIGINT back, so a test or a supervisor can stop it and its nodes."""
+    launch = tmp_path / "one.launch.yaml"
+    launch.write_text("launch:\n  - node: {pkg: pandahrc, exec: cartesian_impedance_controller}\n")
+    proc = subprocess.Popen(
+        [*CLI, "launch", str(launch), "--processes"],
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            r = _cli(
+                "param", "get", "/cartesian_impedance_controller", "equilibrium_filter", "--timeout", "3"
+            )
+            if r.returncode == 0:
+                break
+        assert r.returncode == 0, r.stderr
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)

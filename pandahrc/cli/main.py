@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 from typing import NoReturn
 
 from pandahrc.bags.errors import BagError
@@ -41,9 +43,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interruptible() -> None:
+    """Let SIGINT stop this command even when it was started with SIGINT ignored (a shell without
+    job control starts background commands so, and they hand it on): a launcher, the soak or a
+    test stops a node process with SIGINT, as ``ros2 launch`` does."""
+    if (
+        threading.current_thread() is threading.main_thread()
+        and signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    ):
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def main(argv: list[str] | None = None) -> int:
     from pandahrc.ros.environment import configure_dds_environment
 
+    _interruptible()
     configure_dds_environment()
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
