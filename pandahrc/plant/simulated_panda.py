@@ -383,7 +383,7 @@ class SimulatedPanda:
         m, d, cfg = self.mj_model, self.mj_data, self.config
         q = d.qpos[self._qpos_at]  # read before mj_step only
         dq = d.qvel[self._dof_at]
-        dyn = self._dyn  # model terms at (q, dq), computed at the end of the previous step
+        dyn = self._dyn  # model terms at (q, dq), computed at the end of the last step
         got = fresh and self._command is not None
         slot = self._step_count % HISTORY
         self._fresh_count += got - self._fresh_history[slot]

@@ -201,7 +201,7 @@ class TrajectoryMPC:
                 qp.init(**args)
             qp.solve()
             if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
-                # a warm start from the previous problem (other h, other scaling) can produce a bogus
+                # a warm start from the last solved problem (other h, other scaling) can produce a bogus
                 # infeasibility certificate after one iteration: retry from the equality-constrained guess
                 self.cold_retries += 1
                 qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS

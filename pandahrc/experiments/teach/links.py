@@ -52,7 +52,7 @@ class TeachSupervisorLink(StageLink):
         super().__init__(stage, commands=False)
         self.stage: TeachSupervisorStage = stage
         self._stages: Mapping[str, Any] = {}
-        self._to_person: TeachCommands | None = None  # the person's commands of the previous pose
+        self._to_person: TeachCommands | None = None  # for the person: delivered with the next state
 
     def connect(self, stages: Mapping[str, Any]) -> None:
         for needed in ("cartesian_impedance_controller", "human_operator"):
@@ -61,7 +61,7 @@ class TeachSupervisorLink(StageLink):
         self._stages = stages
 
     def step(self, state: RobotState, plant: SimulatedPanda, bus: dict[str, Any]) -> None:
-        self._received(bus)  # the previous state's event and ~/state row
+        self._received(bus)  # the last answered state's event and ~/state row
         if self._to_person is not None:
             self._person(self._to_person)
         p, quat = pose_vectors(PoseSample(state.time_ns, BASE_FRAME, state.ee_position, state.ee_quaternion))
