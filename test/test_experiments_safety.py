@@ -61,4 +61,7 @@ def test_head_filter_keeps_the_elbow_off_with_the_ee_where_it_was_both_ways() ->
     assert m["constraint_active_time"] > 0.3 and m["min_tank_energy"] >= m["tank_floor"]
     assert m["ee_deviation"] < 1e-3  # the null-space correction leaves the EE where it was
     assert m["baseline_min_h"] < 0.0 and not m["baseline_h_nonnegative"]
+    # the head is a colliding scene object: no robot geom touched it, with or without the filter
+    assert m["contact_time"] == 0.0 and m["passed"] and m["min_surface_distance"] > 0.05
+    assert m["baseline_contact_time"] == 0.0 and not m["baseline_passed"]
     assert m["no_nullspace_q_mid_distance_final"] > m["q_mid_distance_final"]  # the posture task works

@@ -222,6 +222,10 @@ def test_slow_drift_away_from_the_path_lets_linear_beat_constant_at_every_lead()
     assert spec["pull"]["return_time"] is None and spec["pull"]["release_time"] is None
     spec["duration"] = 4.0
     spec["pull"]["engage_time"] = 0.5
+    # Paper VI's form (the EE point, the obstacle virtual): this is about the predictor, and the
+    # shortened ramp's avoidance overlapping the grip is where the hand and a real ball would meet
+    spec["protect"]["robot"] = "tcp"
+    spec["scene"]["objects"][0]["collide"] = False
     m = force_prediction(
         ScenarioContext("mpvi_force_prediction", spec, seed=0, progress=False, via="direct")
     ).metrics

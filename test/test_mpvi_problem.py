@@ -113,10 +113,11 @@ def test_far_from_the_obstacle_the_solver_is_skipped():
     np.testing.assert_array_equal(sol.correction, np.zeros(m))
 
 
-@pytest.mark.parametrize("linearize", ["reference", "given"])
-def test_compiled_condensing_equals_the_numpy_path(linearize):
+@pytest.mark.parametrize(("linearize", "moving"), [("reference", False), ("given", False), ("given", True)])
+def test_compiled_condensing_equals_the_numpy_path(linearize, moving):
     """condensing_kernel.condense fills the same X^r, rows and bounds as the numpy code (two
-    obstacles, current-state rows, both linearization choices); the QP then gives the same answer."""
+    obstacles, current-state rows, both linearization choices, fixed or moving centres); the QP
+    then gives the same answer."""
     rng = np.random.default_rng(7)
     m = 3
     compared = 0
@@ -133,13 +134,14 @@ def test_compiled_condensing_equals_the_numpy_path(linearize):
         ref_p = rho - 0.01 * direction + times[:, None] * ref_v
         Ur = rng.normal(size=(H, m)) * 2.0
         lin = None if linearize == "reference" else rho + rng.normal(0, 0.01, (H, m))
+        c_dot = rng.normal(size=(2, m)) * 0.01 if moving else None
         model = modal_model(W, K, D)
         out = []
         for compiled in (True, False):
             problem = MpviProblem(
                 m, H, T, 2, gamma=GAMMA, instant_gain=G0, instant_margin=MARGIN, eps=1e-10, compiled=compiled
             )
-            sol = problem.solve(model, rho, v, ref_p, ref_v, Ur, centers, radii, lin)
+            sol = problem.solve(model, rho, v, ref_p, ref_v, Ur, centers, radii, lin, c_dot)
             out.append((sol, problem._E.copy(), problem._upper.copy(), problem._C.copy()))
         (a, Ea, ua, Ca), (b, Eb, ub, Cb) = out
         np.testing.assert_allclose(Ea, Eb, atol=1e-12)
@@ -204,3 +206,34 @@ def test_sizes_are_checked():
         MpviProblem(3, 0, 0.1, 1)
     with pytest.raises(ValueError, match="step > 0"):
         MpviProblem(3, 10, 0.0, 1)
+
+
+def test_the_current_state_row_takes_the_centres_velocity():
+    """h_dot = n^T (rho_dot - c_dot) in the current-state row: fixed centres (None) and zero
+    velocities give the same bits; a centre moving toward rho tightens the row, one moving away
+    at the same speed loosens it by the same amount (the bound is linear in n^T c_dot)."""
+    rng = np.random.default_rng(11)
+    m = 3
+    W = _spd(rng, m)
+    model = modal_model(W, K, D)
+    c = np.array([[0.4, 0.0, 0.45]])
+    R = np.array([0.05])
+    rho = c[0] + np.array([0.0, 0.0, R[0] + 0.004])  # above the centre: n = +z
+    ref_p = np.broadcast_to(rho - np.array([0.0, 0.0, 0.02]), (H + 1, m)).copy()
+    ref_v = np.zeros((H + 1, m))
+    Ur = np.zeros((H, m))
+    v = np.array([0.01, -0.02, -0.03])
+
+    def bound(c_dot: np.ndarray | None) -> tuple[float, float]:
+        problem = MpviProblem(m, H, T, 1, gamma=GAMMA, instant_gain=G0, instant_margin=MARGIN)
+        problem.solve(model, rho, v, ref_p, ref_v, Ur, c, R, None, c_dot)
+        row = problem._C[H, 0::H]
+        return float(problem._upper[H]), float(np.linalg.norm(row))
+
+    fixed, _ = bound(None)
+    assert bound(np.zeros((1, m)))[0] == fixed
+    up, scale = bound(np.array([[0.0, 0.0, 0.05]]))  # the centre rises toward rho
+    down, _ = bound(np.array([[0.0, 0.0, -0.05]]))
+    assert up < fixed < down
+    assert scale == pytest.approx(1.0)  # unit rows (the bound scaled with its row)
+    assert (fixed - up) == pytest.approx(down - fixed, rel=1e-9)

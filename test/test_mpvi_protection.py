@@ -88,6 +88,24 @@ def test_moved_centres_are_the_obstacles_minus_each_capsules_offset_from_the_ee(
             assert h == pytest.approx(np.linalg.norm(c - obs.center) - r - obs.radius - 0.01, abs=1e-12)
 
 
+def test_the_moved_centres_velocity_is_their_finite_difference_under_the_ee_rotation(model):
+    """centre_velocities = d/dt (rho_o - (c_oi - rho)) at a fixed closest point: -omega x d_oi."""
+    rng = np.random.default_rng(5)
+    q = ee_start_configuration(model, RHO0)
+    obstacles = (Sphere("a", [0.45, -0.1, 0.3], 0.02),)
+    points = ProtectedPoints(hand_geometry(model.description.urdf), model)
+    points.radii(obstacles)
+    rho, rotation = model.ee_pose(q)
+    centers = points.centers(rho, rotation, np.zeros((3, 3))).copy()
+    omega = rng.normal(size=3)
+    c_dot = points.center_velocities(rho, omega, np.zeros((3, 3)))
+    dt = 1e-7
+    turned = pin.exp3(omega * dt) @ rotation  # the EE turned about its origin for dt
+    d_ee = (points.points - rho) @ rotation  # rows R^T d: the closest points held in the EE frame
+    moved = obstacles[0].center - d_ee @ turned.T
+    np.testing.assert_allclose((moved - centers) / dt, c_dot, atol=1e-6)
+
+
 def test_tcp_is_the_papers_single_sphere_and_hand_three_per_obstacle(model):
     assert protected_points("tcp", 0.0, model) is None
     with pytest.raises(ValueError, match="not rigid with the EE frame"):

@@ -1,7 +1,8 @@
 """The Paper VI scenarios through the runner on the direct closed loop (the nodes give the same
 answer: test_experiments_mpvi.py): the double integrator, free motion at gamma = 5 (full 10 s:
-the baseline's behaviour near the sphere needs it), the Eq. 79 guidance (full), and the assembly
-with the camera shortened to 3 s (keys only)."""
+the baseline's behaviour near the sphere needs it), the Eq. 79 guidance (full; Paper VI's virtual
+obstacle and the shipped ball with the hand protected), and the assembly with the camera
+shortened to 3 s (keys only)."""
 
 from __future__ import annotations
 
@@ -34,12 +35,25 @@ def test_free_motion_mpvi_safe_and_better_than_the_one_step_baseline():
 @pytest.mark.slow
 @pytest.mark.timeout(600)
 def test_guidance_mpvi_passes_and_the_compliance_baseline_gets_stuck():
-    m = run_scenario("mpvi_guidance", progress=False, via="direct")["metrics"]
+    # Paper VI's form: the EE point's barrier and a virtual obstacle (the ball seen, not touched)
+    overrides = ["protect.robot=tcp", "scene.objects.0.collide=false"]
+    m = run_scenario("mpvi_guidance", progress=False, overrides=overrides, via="direct")["metrics"]
     for key in ("mpvi_passed", "baseline_passed", "min_h", *TIMING_KEYS):
         assert key in m, key
     assert m["mpvi_passed"] is True
     assert m["baseline_passed"] is False
     assert m["min_h"] >= 0.0
+    assert m["contact_time"] is None and m["safety_passed"] is True
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_guidance_with_the_hand_protected_no_part_of_the_hand_touches_the_ball():
+    m = run_scenario("mpvi_guidance", progress=False, via="direct")["metrics"]
+    assert m["protected_geometry"] == "hand"
+    assert m["safety_passed"] is True and m["contact_time"] == 0.0 and m["min_h"] >= 0.0
+    assert m["min_hand_distance"] >= 0.0
+    assert m["baseline_contact_time"] > 0.0 and m["baseline_safety_passed"] is False
 
 
 def test_assembly_camera_reports_the_predictor_errors():

@@ -29,4 +29,4 @@ plant: {}
 scene:
   floor: true
   objects:
-    - {name: head, type: sphere, size: [0.10], pos: [-0.07, 0.55, 0.80], rgba: [0.9, 0.75, 0.6, 0.6], collide: false, movable: true}
+    - {name: head, type: sphere, size: [0.10], pos: [-0.07, 0.55, 0.80], rgba: [0.9, 0.75, 0.6, 0.6], collide: true, movable: true}   # contacts: the metric

@@ -14,14 +14,15 @@ description: >
   acceleration x the effective mass), means over the horizon, linear_beats_constant, rise time,
   min h. Paper (Fig. 9, no numbers printed): linear slightly better than constant; both clearly
   better than zero except at the last leads.
+  The obstacle is a real ball of 2.5 cm radius (protect: the hand and finger capsules keep off it, beyond
+  Paper VI; pass = h >= 0 and no contact). Paper VI's form, the EE point and a virtual
+  obstacle: --set protect.robot=tcp --set scene.objects.0.collide=false.
 kind: mpvi_force_prediction
 sensing: panda_measured   # the thesis experiments run the imperfect robot (config/sensing/profiles.yaml)
 duration: 10.0             # t_max [s]: the reference ramp and the N = f t_max prediction times of Eq. 78
 settle: 1.0                # h_p T_s: so every lead of every prediction time has its measured target
 start: [0.358, -0.2, 0.395]
 displacement: [0.1, 0.5, 0.1]
-obstacles:
-  - {name: obstacle, center: [0.4, 0.0, 0.45], radius: 0.0}
 operator: {profile: operator_1, overrides: {move_duration: [3.0, 3.0]}}   # s, the quasi-static move (above)
 pull:
   direction: [0.0, 0.0, -1.0]
@@ -30,9 +31,15 @@ pull:
   return_time: null        # held to the end: the paper's operator moves the robot away
   release_time: null
 params:
-  safety_distance: 0.05
   gamma: 5.0
   predictor: linear
 plant: {}
+protect:                   # what the barrier keeps apart: drives the scene object, the law and the metric
+  robot: hand              # hand: hand + finger capsules, R_i = r_i + r_o + clearance (beyond Paper VI); tcp: Paper VI's EE point
+  tcp_radius: 0.025        # r_rb [m] of the EE sphere (robot: tcp: R = r_o + r_rb + clearance = 0.05 m, Paper VI's D_s)
+  clearance: 0.0           # surface distance kept to the object [m]
+  objects: [obstacle]
 scene:
   floor: true
+  objects:
+    - {name: obstacle, type: sphere, size: [0.025], pos: [0.4, 0.0, 0.45], rgba: [0.85, 0.3, 0.25, 1], collide: true}

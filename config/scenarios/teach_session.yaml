@@ -16,7 +16,7 @@ task: peg_in_hole         # config/tasks/<task>.yaml: box, peg, gains, IRLC gain
 objects:                  # added to the task's scene; `obstacle: true` = a barrier of the safety filter
   - {name: camera, type: sphere, size: [0.05], pos: [0.60, 0.30, 0.22], rgba: [0.15, 0.15, 0.18, 1], obstacle: true}
   - {name: camera_stand, type: cylinder, size: [0.012, 0.085], pos: [0.60, 0.30, 0.085], rgba: [0.3, 0.3, 0.3, 1]}
-  - {name: head, type: sphere, size: [0.10], pos: [0.06, 0.34, 0.70], rgba: [0.9, 0.75, 0.6, 0.7], collide: false, obstacle: true}
+  - {name: head, type: sphere, size: [0.10], pos: [0.06, 0.34, 0.70], rgba: [0.9, 0.75, 0.6, 0.7], obstacle: true}
 impedance:                # cartesian_impedance_controller parameters on top of the task gains
   nullspace_stiffness: 10.0
   nullspace_pinv_damping: 0.0       # exact projector: the posture task (and Eq. 18) does not push the EE

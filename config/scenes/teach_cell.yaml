@@ -52,5 +52,4 @@ scene:
     size: [0.1]
     pos: [0.06, 0.34, 0.7]
     rgba: [0.9, 0.75, 0.6, 0.7]
-    collide: false
     obstacle: true

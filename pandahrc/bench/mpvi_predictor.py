@@ -32,6 +32,9 @@ from pandahrc.cli.argument_types import output_file, positive_float
 
 MODELS = ("zero", "constant", "linear", "jerk")
 SCENARIO = "mpvi_force_prediction"
+#: Paper VI's form of the scenario (the EE point, the ball seen and not touched): the predictor is
+#: compared on the paper's motion, not on the path a protected hand takes around the ball
+PAPERS_FORM = ["protect.robot=tcp", "scene.objects.0.collide=false"]
 
 
 def run_one(duration: float, seed: int) -> dict[str, Any]:
@@ -39,7 +42,8 @@ def run_one(duration: float, seed: int) -> dict[str, Any]:
     from pandahrc.scenarios.runner import run_scenario
 
     override = f"operator.overrides={{move_duration: [{duration}, {duration}]}}"
-    m = run_scenario(SCENARIO, seed=seed, overrides=[override], progress=False, via="direct")["metrics"]
+    overrides = [*PAPERS_FORM, override]
+    m = run_scenario(SCENARIO, seed=seed, overrides=overrides, progress=False, via="direct")["metrics"]
     return {
         "mae": {k: float(m[f"force_mae_{k}"]) for k in MODELS},
         "mae_per_lead": {k: [float(v) for v in m["force_mae_per_step"][k]] for k in MODELS},

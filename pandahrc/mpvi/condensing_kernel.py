@@ -29,7 +29,7 @@ from pandahrc.compiled.types import BOOL, F8, IN1, IN2, IN3, OUT1, OUT2, OUT3
 
 @numba.njit(
     F8(
-        IN2, OUT2, IN1, IN1, IN2, IN2, IN2, IN2, IN1, IN2, BOOL, IN3, IN2, IN2, IN2, IN2, IN1,
+        IN2, OUT2, IN1, IN1, IN2, IN2, IN2, IN2, IN1, IN2, IN2, BOOL, IN3, IN2, IN2, IN2, IN2, IN1,
         F8, F8, BOOL, F8, OUT2, OUT3, OUT2, OUT2, OUT1,
     ),
     cache=True,
@@ -44,6 +44,7 @@ def condense(
     Ur: np.ndarray,
     centers: np.ndarray,
     radii: np.ndarray,
+    center_velocities: np.ndarray,
     lin: np.ndarray,
     use_reference: bool,
     neg_St: np.ndarray,
@@ -65,7 +66,9 @@ def condense(
     """Fill ``E`` (2h, m), ``normals``, ``instant_normals``, ``upper`` and (when needed) ``C``.
 
     Shapes: ``mp`` (2 h m, (2 + 3 h) m), ``Zw`` ((2 + 3 h), m) work array, ``ref_p``/``ref_v``
-    (h + 1, m), ``Ur`` (h, m), ``lin`` (h, m) (ignored with ``use_reference``), ``neg_St`` (h, m, h),
+    (h + 1, m), ``Ur`` (h, m), ``center_velocities`` (n_obs, m) (the current-state row's
+    ``rho_dot`` is relative to each centre), ``lin`` (h, m) (ignored with ``use_reference``),
+    ``neg_St`` (h, m, h),
     ``St2`` (h, m), ``C`` (n_obs rows_per_obstacle, m h), ``upper`` (n_obs rows_per_obstacle,).
     """
     h, m = Ur.shape
@@ -112,7 +115,7 @@ def condense(
             vn = 0.0
             for a in range(m):
                 instant_normals[o, a] = (rho[a] - centers[o, a]) * (1.0 / d0)
-                vn += instant_normals[o, a] * rho_dot[a]
+                vn += instant_normals[o, a] * (rho_dot[a] - center_velocities[o, a])
             psi = d0 - R - instant_margin + vn / gamma
             drive = 0.0  # n0^T W (F_ref + u^r_0) / gamma
             for a in range(m):

@@ -150,11 +150,13 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         """The barrier spheres: one per obstacle (``tcp``) or per obstacle and primitive (``hand``,
         centres moved every cycle by :meth:`ProtectedPoints.centers`)."""
         if self._protection is None:
+            self._center_velocities: np.ndarray | None = None  # Paper VI's fixed obstacles
             self._centers = np.array([o.center for o in p.obstacles]).reshape(-1, 3)
             self._radii = np.array([safety_radius(o, p.safety_distance) for o in p.obstacles])
             return
         self._radii = self._protection.radii(p.obstacles)
         self._centers = np.zeros((self._radii.size, 3))
+        self._center_velocities = np.zeros((self._radii.size, 3))
 
     # -- lifecycle ---------------------------------------------------------------------
     def reset(self, inputs: MpviInputs) -> None:
@@ -242,7 +244,9 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
             lin = self._plan
         else:
             lin = None  # the reference behaviour X^r
-        sol = self._problem.solve(model, rho, v, ref_p, ref_v, Ur, self._centers, self._radii, lin)
+        sol = self._problem.solve(
+            model, rho, v, ref_p, ref_v, Ur, self._centers, self._radii, lin, self._center_velocities
+        )
         if sol.status in (QpStatus.SOLVED, QpStatus.UNCONSTRAINED):
             if p.linearization == "plan":
                 self._plan = self._problem.planned_positions(model, sol)
@@ -312,6 +316,8 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         t1 = time.perf_counter()
         if self._protection is not None:  # the moved spheres of the hand and fingers (part of condensing)
             self._protection.centers(rho, dyn.rotation, self._centers)
+            if self._center_velocities is not None:
+                self._protection.center_velocities(rho, J[3:] @ inputs.dq, self._center_velocities)
         self._modal_time = 0.0
         if self.params.reference_velocity_feedforward:
             v_d0, U_model = ref_v[0], Ur

@@ -194,6 +194,7 @@ class MpviProblem:
         # set to a list to record (H, C, u) of every solved problem (benchmarks)
         self.recorded: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
         self._no_lin = np.zeros((h, m))  # placeholder for linearize_at=None (compiled path)
+        self._fixed_centers = np.zeros((self.n_obstacles, m))  # center_velocities=None (compiled path)
 
     def _condense(
         self,
@@ -205,6 +206,7 @@ class MpviProblem:
         centers: np.ndarray,
         radii: np.ndarray,
         linearize_at: np.ndarray | None,
+        center_velocities: np.ndarray,
     ) -> float:
         """:func:`pandahrc.mpvi.condensing_kernel.condense` (fills ``_E``, ``_C``, ``_upper``)."""
         return condense(
@@ -217,6 +219,7 @@ class MpviProblem:
             force_prediction,
             centers,
             radii,
+            center_velocities,
             self._no_lin if linearize_at is None else linearize_at,
             linearize_at is None,
             self._neg_St,
@@ -361,6 +364,7 @@ class MpviProblem:
         centers: np.ndarray,
         radii: np.ndarray,
         linearize_at: np.ndarray | None,
+        center_velocities: np.ndarray | None = None,
     ) -> MpviSolution:
         """One solve of Eq. 44.
 
@@ -368,7 +372,10 @@ class MpviProblem:
         ``rho_d``, ``rho_d_dot`` at ``t_k + j T``, j = 0..h (h + 1, m); ``force_prediction``: ``U^r`` =
         predicted external force at ``t_k + j T``, j = 0..h-1 (h, m); ``centers`` (n_obs, m), ``radii``
         (n_obs,): safety spheres; ``linearize_at`` (h, m): positions whose rays define step j's tangent
-        plane (None: the reference prediction ``X^r``).
+        plane (None: the reference prediction ``X^r``); ``center_velocities`` (n_obs, m): the
+        centres' current velocities, which the current-state row's ``h_dot = n^T (rho_dot - c_dot)``
+        takes (None: fixed centres, Paper VI's obstacles; the moved spheres of a protected hand
+        point move with the EE's rotation, :mod:`pandahrc.mpvi.protection`).
         """
         h, gamma = self.horizon, self.gamma
         self.last_build_time = 0.0
@@ -376,7 +383,15 @@ class MpviProblem:
             self._build(model)
         if self.compiled:
             min_upper = self._condense(
-                rho, rho_dot, ref_positions, ref_velocities, force_prediction, centers, radii, linearize_at
+                rho,
+                rho_dot,
+                ref_positions,
+                ref_velocities,
+                force_prediction,
+                centers,
+                radii,
+                linearize_at,
+                self._fixed_centers if center_velocities is None else center_velocities,
             )
             rho_r = self._E[:h]
             if self._qp is None or min_upper >= 0.0:
@@ -413,7 +428,7 @@ class MpviProblem:
                 d0 = max(math.sqrt(float(r @ r)), 1e-12)
                 n0 = instant_normals[o]
                 np.multiply(r, 1.0 / d0, out=n0)
-                vn = float(n0 @ rho_dot)
+                vn = float(n0 @ (rho_dot if center_velocities is None else rho_dot - center_velocities[o]))
                 psi = d0 - R - self.instant_margin + vn / gamma
                 # n0^T W (F_ref + u^r_0) / gamma, F_ref = K e_p + D e_v (the rows of Z)
                 f = self._fref_gains @ Z[:3]

@@ -27,13 +27,20 @@ barrier (Eqs. 36-39), the horizon rows (Eqs. 51-55, 58-59), the current-state ro
 Eq. 44 keeps its structure with ``n_obs n_prim`` spheres instead of ``n_obs`` (one row block
 each); the Hessian and the condensed model do not change.
 
+The current-state row of :mod:`pandahrc.mpvi.problem` (``psi = h + h_dot / gamma``) takes each
+point's own velocity: the moved centre moves at ``-omega x d_oi`` while the EE turns at
+``omega`` (:meth:`ProtectedPoints.center_velocities`), so ``h_dot = n^T (rho_dot + omega x d_oi)``.
+Without it, a hand held against the barrier by the operator while the EE turns at a few
+centiradians per second (``mpvi_assembly_camera``, 30 N) sat ~1.3 mm below the row's 1 mm margin
+(min h -0.28 mm); with it, +0.11 mm.
+
 What the construction neglects, and why it is kept: over the horizon, the rotation of the EE
-(the point's velocity ``omega x d_oi``) and the closest point sliding along a capsule axis. Both
-are re-evaluated every 1 ms cycle (offsets and closest points from the measured state), so they
-enter as a model error of the kind the current-state row's margin absorbs, not as a drift; the
-alternative, each point's own Jacobian in the prediction, needs the rotational dynamics in MPVI's
-model (Paper VI decouples the translation in modal coordinates, Eqs. 10-11), which the paper
-does not have. ``tcp`` (the default) is Paper VI: one sphere per obstacle, ``R = r_o + D_s``, the
+(the point's velocity ``omega x d_oi`` beyond the current state) and the closest point sliding
+along a capsule axis. Both are re-evaluated every 1 ms cycle (offsets and closest points from
+the measured state), so they enter as a model error of the kind the current-state row's margin
+absorbs, not as a drift; the alternative, each point's own Jacobian in the prediction, needs the
+rotational dynamics in MPVI's model (Paper VI decouples the translation in modal coordinates,
+Eqs. 10-11), which the paper does not have. ``tcp`` (the default) is Paper VI: one sphere per obstacle, ``R = r_o + D_s``, the
 arithmetic unchanged bit for bit.
 """
 
@@ -117,6 +124,17 @@ class ProtectedPoints:
         self.points = points
         np.subtract(np.broadcast_to(c, (c.shape[0], self.count, 3)).reshape(-1, 3), points, out=out)
         out += rho
+        return out
+
+    def center_velocities(self, rho: np.ndarray, omega: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``out[o n + i] = -omega x (c_oi - rho)``: the velocity of moved centre ``o n + i`` while the
+        EE turns at ``omega`` [rad/s] (base frame), the closest points ``c_oi`` of the last
+        :meth:`centers` held fixed to the EE (their sliding along the axis neglected)."""
+        d = self.points - rho
+        wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
+        out[:, 0] = wz * d[:, 1] - wy * d[:, 2]
+        out[:, 1] = wx * d[:, 2] - wz * d[:, 0]
+        out[:, 2] = wy * d[:, 0] - wx * d[:, 1]
         return out
 
 

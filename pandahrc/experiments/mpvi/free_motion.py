@@ -24,6 +24,7 @@ from pandahrc.experiments.mpvi.run import (
     run_mpvi,
     run_summary,
     runs_through_nodes,
+    scene_without,
     stats,
     vec,
 )
@@ -47,8 +48,10 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
     risk = float(ctx.get("risk_margin", 0.01))
     n_eval = int(round(t_max * 1000))
     reference = PathReference.linear_ramp(start, end, t_max)
-    # rho_un: the same loop without obstacles (the reference impedance behaviour)
-    unperturbed = run_mpvi(ctx, base.with_changes(obstacles=()), reference, sim_time, start)
+    # rho_un: the same loop without obstacles (the reference impedance behaviour), and without the
+    # scene objects among them: its path passes through them
+    free_scene = scene_without(ctx, [o.name for o in obstacles])
+    unperturbed = run_mpvi(ctx, base.with_changes(obstacles=()), reference, sim_time, start, scene=free_scene)
     digests = [unperturbed.digest]
     rho_un = unperturbed.position
 
@@ -134,6 +137,9 @@ def free_motion(ctx: ScenarioContext) -> ScenarioOutcome:
         "dynamics_time_median": dmed,
         "dynamics_time_p99": dp99,
         **{k: head["mpvi"][k] for k in PROTECTION_KEYS},  # MPVI at the headline gamma (per_gamma: all)
+        "safety_passed_every_gamma": all(r["mpvi"]["safety_passed"] for r in per_gamma.values()),
+        "baseline_safety_passed": head["baseline"]["safety_passed"],
+        "baseline_contact_time": head["baseline"]["contact_time"],
         "per_gamma": per_gamma,
     }
     return ScenarioOutcome(

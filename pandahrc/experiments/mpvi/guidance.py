@@ -125,6 +125,8 @@ def guidance(ctx: ScenarioContext) -> ScenarioOutcome:
         "law_time_median": results["mpvi"]["law_time_median"],
         "law_time_p99": results["mpvi"]["law_time_p99"],
         **{k: results["mpvi"][k] for k in PROTECTION_KEYS},  # MPVI (the baselines: under their names)
+        "baseline_safety_passed": results["baseline"]["safety_passed"],
+        "baseline_contact_time": results["baseline"]["contact_time"],
         "mpvi": results["mpvi"],
         "baseline": results["baseline"],
         f"baseline_{alt_name}": results[f"baseline_{alt_name}"],

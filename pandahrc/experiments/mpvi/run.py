@@ -42,7 +42,7 @@ from pandahrc.mpvi.reference import PathReference
 from pandahrc.ros import topics
 from pandahrc.safety.capsules import RobotCapsules
 from pandahrc.safety.obstacle_tracking import MovingObstacle
-from pandahrc.safety.protected import hand_geometry
+from pandahrc.safety.protected import TCP_RADIUS, hand_geometry, protected_geometry, protected_objects
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import ScenarioError
 
@@ -87,8 +87,8 @@ class ObstacleDistances:
     finger capsules (:func:`pandahrc.safety.protected.hand_geometry`, the geometry MuJoCo
     collides with), ``protected_distance`` that of the protected geometry (``tcp``: the EE point,
     ``hand``: the capsules), and ``contact_time`` the time any robot geom touched the scene
-    object of the obstacle's name (the simulator's contacts; ``None`` when it is no scene object:
-    the virtual obstacles of Paper VI). Minima over the states at ``0 < t <= t_end``.
+    object of the obstacle's name (the simulator's contacts; ``None`` when it is no colliding scene
+    object: the virtual obstacles of Paper VI). Minima over the states at ``0 < t <= t_end``.
     """
 
     def __init__(
@@ -185,21 +185,107 @@ def unit(value: Any, what: str) -> np.ndarray:
     return v / norm
 
 
+#: ``params`` keys a ``protect`` block declares (the geometry is declared once).
+PROTECT_DECLARES = ("safety_distance", "protected_geometry", "protection_clearance")
+
+
+def _protect_spec(ctx: ScenarioContext) -> dict[str, Any] | None:
+    spec = ctx.get("protect")
+    if spec is None:
+        return None
+    spec = {"robot": spec} if isinstance(spec, str) else spec
+    if not isinstance(spec, dict):
+        raise ScenarioError(f"{ctx.name}: protect must be a mapping or tcp|hand, got {spec!r}")
+    return dict(spec)
+
+
 def obstacle_spheres(ctx: ScenarioContext) -> tuple[Sphere, ...]:
-    """The scenario's ``obstacles`` as spheres."""
-    items = ctx.get("obstacles") or []
-    return tuple(
-        Sphere(str(o.get("name", f"obstacle{i}")), o["center"], float(o.get("radius", 0.0)))
-        for i, o in enumerate(items)
-    )
+    """The barrier obstacles of an MPVI scenario, as spheres.
+
+    With a ``protect`` block (``{robot: tcp|hand, tcp_radius, clearance, objects: [names]}``) they
+    are the named scene objects, with their own position and size (the scene, the barrier and the
+    metric see one body); without it the papers' form: the virtual obstacles of ``obstacles``
+    (``{name, center, radius}``, radius 0 a point of Paper VI).
+    """
+    spec = _protect_spec(ctx)
+    if spec is None:
+        items = ctx.get("obstacles") or []
+        return tuple(
+            Sphere(str(o.get("name", f"obstacle{i}")), o["center"], float(o.get("radius", 0.0)))
+            for i, o in enumerate(items)
+        )
+    if ctx.get("obstacles"):
+        raise ScenarioError(
+            f"{ctx.name}: obstacles and protect both declare the obstacles; keep protect.objects "
+            "(scene objects) or the papers' virtual obstacles"
+        )
+    names = [str(n) for n in (spec.get("objects") or [])]
+    if not names:
+        raise ScenarioError(f"{ctx.name}: protect.objects must name at least one scene object")
+    try:
+        objects = protected_objects(ctx.get("scene"), names)
+    except ValueError as exc:
+        raise ScenarioError(f"{ctx.name}: {exc}") from None
+    for o in objects:
+        if not isinstance(o, Sphere):
+            raise ScenarioError(
+                f"{ctx.name}: MPVI's barrier (Paper VI Eq. 25) is written for spheres; "
+                f"{o.name!r} is a {type(o).__name__}"
+            )
+    return tuple(o for o in objects if isinstance(o, Sphere))
+
+
+def protection_changes(ctx: ScenarioContext) -> dict[str, Any]:
+    """The :class:`MpviParameters` a ``protect`` block gives ({} without one).
+
+    ``robot: tcp``: the papers' EE point with ``D_s = tcp_radius + clearance``, so Eq. 25's
+    ``R = r_o + D_s`` is the object's radius, the TCP sphere's and the kept clearance;
+    ``robot: hand``: the hand and finger capsules with ``R_oi = r_i + r_o + clearance``
+    (:mod:`pandahrc.mpvi.protection`), ``D_s`` the same TCP sphere (the current-state margin's
+    bound and the "past the obstacle" radius of the guidance scenario).
+    """
+    spec = _protect_spec(ctx)
+    if spec is None:
+        return {}
+    declared = sorted(set(PROTECT_DECLARES) & set(dict(ctx.get("params") or {})))
+    if declared:
+        raise ScenarioError(
+            f"{ctx.name}: params {declared} are declared by protect (robot, tcp_radius, clearance)"
+        )
+    try:
+        geometry = protected_geometry(spec)
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{ctx.name}: {exc}") from None
+    robot = "tcp" if geometry.is_tcp_sphere else "hand"
+    tcp_radius = float(spec.get("tcp_radius", TCP_RADIUS))
+    return {
+        "safety_distance": tcp_radius + geometry.clearance,
+        "protected_geometry": robot,
+        "protection_clearance": 0.0 if robot == "tcp" else geometry.clearance,
+    }
 
 
 def mpvi_parameters(ctx: ScenarioContext) -> MpviParameters:
-    """The scenario's ``params`` block as :class:`MpviParameters`; a refused value is a ScenarioError."""
+    """The scenario's ``params`` block as :class:`MpviParameters`, with what ``protect`` declares
+    (:func:`protection_changes`); a refused value is a ScenarioError."""
+    changes = protection_changes(ctx)
     try:
-        return parameters_from_mapping(ctx.get("params"))
+        params = parameters_from_mapping(ctx.get("params"))
+        if changes:
+            params = params.with_changes(**changes)
+            reasons = params.validate()
+            if reasons:
+                raise ValueError("; ".join(reasons))
+        return params
     except (TypeError, ValueError) as exc:
         raise ScenarioError(f"{ctx.name}: params: {exc}") from None
+
+
+def scene_without(ctx: ScenarioContext, names: Sequence[str]) -> dict[str, Any]:
+    """The scenario's scene without the objects called ``names`` (a run that must not meet them)."""
+    scene = dict(ctx.get("scene") or {})
+    scene["objects"] = [o for o in (scene.get("objects") or []) if str(o.get("name")) not in set(names)]
+    return scene
 
 
 def other_realization(name: str) -> str:
@@ -278,13 +364,15 @@ def run_mpvi(
     mode: str = "mpvi",
     person: Any = None,
     record_motion: bool = False,
+    scene: dict[str, Any] | None = None,
 ) -> MpviRun:
     """``sim_time`` s of ``mpvi_controller`` (``mode`` mpvi or one_step, ``params`` as its
     parameters) from the EE at ``start`` following ``reference``, on a fresh plant (seed
     ``ctx.seed``, the scenario's ``plant`` block as hardware parameters, its ``scene``), through
     ``ctx.via``. ``person``: a stage answering every state with an applied wrench.
     ``record_motion`` also keeps the measured EE velocity and the effective TCP mass (what the
-    ``jerk`` reading of Eq. 77 needs)."""
+    ``jerk`` reading of Eq. 77 needs). ``scene``: the plant's scene instead of the scenario's
+    (:func:`scene_without`: the unperturbed run of free motion, which passes through the object)."""
     from pandahrc.stages.mpvi_controller import values_from_parameters
 
     model = RobotModel()
@@ -298,7 +386,9 @@ def run_mpvi(
     positions = reference.positions
     hardware: dict[str, Any] = {**dict(ctx.get("plant") or {}), "q0": [float(v) for v in q0]}
     tap = _Tap(record_motion)
-    scene_objects = [str(o.get("name")) for o in (dict(ctx.get("scene") or {}).get("objects") or [])]
+    scene = dict(ctx.get("scene") or {}) if scene is None else scene
+    # contacts exist for the objects that collide (a ``collide: false`` object is seen, not touched)
+    scene_objects = [str(o.get("name")) for o in (scene.get("objects") or []) if o.get("collide", True)]
     truth = ObstacleDistances(params.obstacles, params.protected_geometry, scene_objects, sim_time, model)
     if ctx.via == "direct":
         from pandahrc.experiments.closed_loop import run_closed_loop, scene_parameter
@@ -311,7 +401,7 @@ def run_mpvi(
         hw_values = {
             **hardware,
             "seed": int(ctx.seed),
-            "scene": scene_parameter(ctx.get("scene")),
+            "scene": scene_parameter(scene),
             "clock_mode": "lockstep",
         }
         try:
@@ -338,7 +428,7 @@ def run_mpvi(
         spec = {
             "kind": "chain",
             "duration": sim_time,
-            "scene": dict(ctx.get("scene") or {}),
+            "scene": scene,
             "hardware": hardware,
             # an empty list cannot be typed as a ROS parameter; empty lists here are the defaults
             "nodes": [{"type": NODE, "parameters": {k: v for k, v in values.items() if v != []}}],
@@ -462,6 +552,8 @@ def run_summary(run: MpviRun, risk_margin: float, n_eval: int) -> dict[str, Any]
 
 
 PROTECTION_KEYS = (
+    "safety_passed",
+    "h_nonnegative",
     "protected_geometry",
     "min_protected_distance",
     "min_tcp_distance",
@@ -475,14 +567,21 @@ PROTECTION_KEYS = (
 def protection_summary(run: MpviRun) -> dict[str, Any]:
     """The protected geometry and, over the obstacles, the smallest true distances [m] of the
     protected geometry, the EE point and the hand and finger capsules, the contact time [s] with
-    the scene objects among them (None: none is), and the per-obstacle records."""
+    the scene objects among them (None: none is), and the per-obstacle records.
+
+    ``safety_passed``: the run's pass criterion, ``h >= 0`` at every step (the law's own barrier,
+    every protected sphere) **and** no robot geom touching any scene object among the obstacles.
+    """
     records = run.obstacles or {}
     contacts = [r["contact_time"] for r in records.values() if r["contact_time"] is not None]
+    h_nonnegative = bool(run.h.size == 0 or float(np.min(run.h)) >= 0.0)
 
     def smallest(key: str) -> float | None:
         return min((r[key] for r in records.values()), default=None)
 
     return {
+        "safety_passed": h_nonnegative and not any(contacts),
+        "h_nonnegative": h_nonnegative,
         "protected_geometry": run.protected_geometry,
         "min_protected_distance": smallest("protected_distance"),
         "min_tcp_distance": smallest("tcp_distance"),

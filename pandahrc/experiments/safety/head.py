@@ -5,8 +5,11 @@ assembly-like motion on a minimum-jerk path, ``nullspace_target: mid_range``: Pa
 Eq. 15 toward ``q_D`` of Eq. 16, decoupled) -> ``cbf_safety_filter`` (``mode: nullspace``: varies
 ``k_n``, ``d_n``) -> the hardware, and the operator's head as a moving obstacle
 (:class:`~pandahrc.experiments.safety.operators.MovingHead`) whose pose the filter receives on
-``~/obstacle_poses/head`` (velocity estimated from the stamps). The head does not collide in
-MuJoCo, so the runs stay comparable: the baseline shows how deep the robot would enter it.
+``~/obstacle_poses/head`` (velocity estimated from the stamps). The head collides in MuJoCo (a
+mocap body: kinematic, it pushes the robot and is not pushed); ``contact_time`` counts the steps
+any robot geom touches it (the simulator's contacts) and a run passes on ``h >= 0`` and no
+contact; ``min_surface_distance`` (the link capsules, the geometry MuJoCo collides with) shows
+how close each run came.
 ``via`` nodes or direct as :mod:`pandahrc.experiments.safety.egg`: same seed, same digest.
 
 ``params.filter_enabled: false`` gives the unfiltered baseline; ``params.compare_baseline: true``
@@ -157,6 +160,7 @@ def head_trial(
     ttc_t: list[float] = []
     ee: list[np.ndarray] = []
     qdev: list[float] = []
+    touched = [0]  # steps any robot geom touched the head (the simulator's contacts)
 
     def observe(s: Any) -> None:
         """Truth after the step: per-link h, surface distance, time to collision, EE, q - q_mid."""
@@ -178,6 +182,7 @@ def head_trial(
         ttc_t.append(best[1])
         ee.append(model.ee_pose(s.q)[0].copy())
         qdev.append(float(np.linalg.norm(s.q - PANDA_LIMITS.q_mid)))
+        touched[0] += int(any(g == head.name for _, g in s.gt_contact_bodies))
 
     done = run_filtered(ctx, impedance, values, q0, (times, poses), observe, via, tap, obstacle=head)
     run, stage, filter_tap = done.run, done.filter, done.tap
@@ -191,6 +196,8 @@ def head_trial(
         "D_min": float(dist_t[i]),
         "TTC": float(ttc_t[i]) if np.isfinite(ttc_t[i]) else None,
         "min_surface_distance": float(np.min(dist_t)),
+        "contact_time": touched[0] * 1e-3,
+        "passed": bool(h_min_t[i] >= 0.0 and touched[0] == 0),
         "q_mid_distance_final": qdev[-1],
         "q_mid_distance_mean": float(np.mean(qdev)),
         "robot_mode": run.robot_mode,
