@@ -40,8 +40,8 @@ along a capsule axis. Both are re-evaluated every 1 ms cycle (offsets and closes
 the measured state), so they enter as a model error of the kind the current-state row's margin
 absorbs, not as a drift; the alternative, each point's own Jacobian in the prediction, needs the
 rotational dynamics in MPVI's model (Paper VI decouples the translation in modal coordinates,
-Eqs. 10-11), which the paper does not have. ``tcp`` (the default) is Paper VI: one sphere per obstacle, ``R = r_o + D_s``, the
-arithmetic unchanged bit for bit.
+Eqs. 10-11), which the paper does not have. ``tcp`` (the node's default) is Paper VI: one
+sphere per obstacle, ``R = r_o + D_s``, the arithmetic unchanged bit for bit.
 """
 
 from __future__ import annotations
