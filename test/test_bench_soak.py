@@ -51,3 +51,40 @@ def test_short_soak_recovers_every_fault(monkeypatch: pytest.MonkeyPatch, tmp_pa
     assert all(f["refused"] == 20 for f in bursts)
     assert out["commands_refused"] == 20 * len(bursts)
     assert out["process_exits"] == []
+
+
+def test_scheduling_goes_to_the_named_process_only() -> None:
+    from pandahrc.bench.soak import Scheduling, process_commands
+
+    s = Scheduling({"hardware": 60, "controller": 50}, {"hardware": "1"}, spin_margin=0.0)
+    assert s.env("hardware") == {"PANDAHRC_RT_PRIORITY": "60", "PANDAHRC_CPUS": "1"}
+    assert s.env("controller") == {"PANDAHRC_RT_PRIORITY": "50"}
+    assert s.env("recorder") == {}
+    assert "spin_margin:=0.0" in process_commands(1.0, 0.0)["hardware"]
+    assert not any(a.startswith("spin_margin") for a in process_commands(1.0)["hardware"])
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--rt-priority", "hardware=0"], "priority must be 1-99"),
+        (["--rt-priority", "robot=50"], "ROLE one of hardware"),
+        (["--rt-priority", "controller=high"], "integer 1-99"),
+        (["--cpus", "hardware=7"], "this machine has CPUs"),
+        (["--spin-margin", "-1"], "spin-margin"),
+    ],
+)
+def test_bad_scheduling_options_get_one_line_and_exit_2(args: list[str], message: str) -> None:
+    import os
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, "-m", "pandahrc.cli.main", "bench", "soak", "--minutes", "1", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=os.environ.copy(),
+    )
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and message in err[0], r.stderr

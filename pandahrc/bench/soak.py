@@ -65,11 +65,19 @@ def _ros_run(node: str, *params: str) -> list[str]:
     return args
 
 
-def process_commands(speed_factor: float = 1.0) -> dict[str, list[str]]:
+#: The soak's processes, in the order ``--rt-priority`` and ``--cpus`` name them.
+ROLES = ("hardware", "controller", "classifier", "filter", "recorder")
+
+
+def process_commands(speed_factor: float = 1.0, spin_margin: float | None = None) -> dict[str, list[str]]:
     """The command line of each node process of the soak (``speed_factor``: the hardware's
-    simulated time per wall time; 1 is the real robot's wall-clock 1 kHz)."""
+    simulated time per wall time; 1 is the real robot's wall-clock 1 kHz; ``spin_margin``: the
+    hardware's, None for its default)."""
+    hardware = ["clock_mode:=realtime", f"speed_factor:={speed_factor}"]
+    if spin_margin is not None:
+        hardware.append(f"spin_margin:={spin_margin}")
     return {
-        "hardware": _ros_run("hardware_node", "clock_mode:=realtime", f"speed_factor:={speed_factor}"),
+        "hardware": _ros_run("hardware_node", *hardware),
         "controller": [
             *_ros_run(
                 "cartesian_impedance_controller", f"stiffness:={NOMINAL_K}", "nullspace_stiffness:=10.0"
@@ -100,6 +108,69 @@ def rss_mb(pid: int) -> float | None:
     return None
 
 
+@dataclass(frozen=True)
+class Scheduling:
+    """Per-process scheduling of a soak: ``SCHED_FIFO`` priorities and CPU affinities by role
+    (``PANDAHRC_RT_PRIORITY`` / ``PANDAHRC_CPUS`` in that process's environment,
+    :mod:`pandahrc.nodes.process_settings`) and the hardware's ``spin_margin``."""
+
+    priorities: dict[str, int] = field(default_factory=dict)
+    cpus: dict[str, str] = field(default_factory=dict)
+    spin_margin: float | None = None
+
+    def env(self, role: str) -> dict[str, str]:
+        out = {}
+        if role in self.priorities:
+            out["PANDAHRC_RT_PRIORITY"] = str(self.priorities[role])
+        if role in self.cpus:
+            out["PANDAHRC_CPUS"] = self.cpus[role]
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "rt_priority": dict(self.priorities),
+            "rt_priority_environment": os.environ.get("PANDAHRC_RT_PRIORITY") or None,
+            "cpus": dict(self.cpus),
+            "spin_margin": self.spin_margin,
+        }
+
+
+def _role_value(text: str) -> tuple[str, str]:
+    role, sep, value = text.partition("=")
+    if not sep or role not in ROLES or not value:
+        raise argparse.ArgumentTypeError(
+            f"must be ROLE=VALUE with ROLE one of {', '.join(ROLES)}, got {text!r}"
+        )
+    return role, value
+
+
+def role_priority(text: str) -> tuple[str, int]:
+    """``ROLE=N``, N a SCHED_FIFO priority 1-99."""
+    role, value = _role_value(text)
+    try:
+        priority = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{role}: priority must be an integer 1-99, got {value!r}") from None
+    if not 1 <= priority <= 99:
+        raise argparse.ArgumentTypeError(f"{role}: priority must be 1-99, got {priority}")
+    return role, priority
+
+
+def role_cpus(text: str) -> tuple[str, str]:
+    """``ROLE=CPUS``, CPUS comma-separated indices of this machine's CPUs."""
+    role, value = _role_value(text)
+    try:
+        cpus = [int(c) for c in value.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{role}: CPUs must be indices like 0 or 0,1, got {value!r}"
+        ) from None
+    count = os.cpu_count() or 1
+    if any(not 0 <= c < count for c in cpus):
+        raise argparse.ArgumentTypeError(f"{role}: this machine has CPUs 0..{count - 1}, got {value!r}")
+    return role, value
+
+
 @dataclass
 class Proc:
     """One child process and its memory samples ``(monotonic time, MB)`` since it started."""
@@ -111,6 +182,7 @@ class Proc:
     started: float = 0.0
     incarnation: int = 0
     samples: list[tuple[float, float]] = field(default_factory=list)
+    env: dict[str, str] = field(default_factory=dict)  # added to the environment (scheduling)
     ready: float = math.inf  # when this incarnation was seen doing its job (robot moving, bag growing)
     growth_before: float = 0.0  # growth of earlier incarnations (after their warm-up) [MB]
 
@@ -122,7 +194,8 @@ class Proc:
         with open(self.log, "ab") as out:
             out.write(f"--- start {self.incarnation} ---\n".encode())
             out.flush()
-            self.popen = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT)
+            env = {**os.environ, **self.env} if self.env else None
+            self.popen = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT, env=env)
         self.started = time.monotonic()
         self.samples = []
 
@@ -257,16 +330,26 @@ class Soak:
     """The processes, the monitor and the fault schedule of one soak run."""
 
     def __init__(
-        self, duration_s: float, warmup_s: float, fault_period_s: float, workdir: Path, speed_factor: float
+        self,
+        duration_s: float,
+        warmup_s: float,
+        fault_period_s: float,
+        workdir: Path,
+        speed_factor: float,
+        scheduling: Scheduling | None = None,
     ) -> None:
         self.duration_s, self.warmup_s, self.fault_period_s = duration_s, warmup_s, fault_period_s
         self.workdir, self.speed_factor = workdir, speed_factor
-        commands = process_commands(speed_factor)
+        self.scheduling = scheduling or Scheduling()
+        commands = process_commands(speed_factor, self.scheduling.spin_margin)
         self.procs = {
-            role: Proc(role, command, workdir / f"{role}.log") for role, command in commands.items()
+            role: Proc(role, command, workdir / f"{role}.log", env=self.scheduling.env(role))
+            for role, command in commands.items()
         }
         self.recorder_bags: list[Path] = []
-        self.procs["recorder"] = Proc("recorder", [], workdir / "recorder.log")
+        self.procs["recorder"] = Proc(
+            "recorder", [], workdir / "recorder.log", env=self.scheduling.env("recorder")
+        )
         self.faults: list[dict[str, Any]] = []
         self.monitor: Monitor | None = None
         self.t0 = 0.0
@@ -572,6 +655,7 @@ class Soak:
             "warmup_s": self.warmup_s,
             "fault_period_s": self.fault_period_s,
             "speed_factor": self.speed_factor,
+            "scheduling": self.scheduling.describe(),
             "rss_growth_mb": round(sum(growth.values()), 3),
             "rss_growth_mb_by_process": growth,
             "rss_mb_end": {r: (p.samples[-1][1] if p.samples else None) for r, p in self.procs.items()},
@@ -627,13 +711,14 @@ def soak(
     fault_period_s: float = 60.0,
     speed_factor: float = 1.0,
     progress: bool = True,
+    scheduling: Scheduling | None = None,
 ) -> dict[str, Any]:
     """Run the soak for ``minutes`` (after the robot first moves); the JSON-ready results."""
     duration = minutes * 60.0
     warmup = min(120.0, max(10.0, 0.1 * duration)) if warmup_s is None else warmup_s
     workdir = Path(tempfile.mkdtemp(prefix="pandahrc_soak_"))
     results: dict[str, Any] = {"machine": machine_info(), "minutes": minutes}
-    run = Soak(duration, warmup, fault_period_s, workdir, speed_factor)
+    run = Soak(duration, warmup, fault_period_s, workdir, speed_factor, scheduling)
     try:
         run.start()
         results.update(run.run(progress))
@@ -649,8 +734,14 @@ def handler(args: argparse.Namespace) -> int:
     from pandahrc.ros.environment import configure_dds_environment
 
     configure_dds_environment()
+    scheduling = Scheduling(dict(args.rt_priority or []), dict(args.cpus or []), args.spin_margin)
     results = soak(
-        args.minutes, args.warmup, args.fault_period, args.speed_factor, progress=not args.no_progress
+        args.minutes,
+        args.warmup,
+        args.fault_period,
+        args.speed_factor,
+        progress=not args.no_progress,
+        scheduling=scheduling,
     )
     text = json.dumps(results, indent=2, default=float)
     print(text)
@@ -690,6 +781,27 @@ def register(bench_subparsers: Any) -> None:
         default=1.0,
         help="the hardware's simulated time per wall time, 0.1-10 (1: the robot's wall-clock 1 kHz; "
         "below 1 for a machine too loaded to run the chain at 1 kHz)",
+    )
+    p.add_argument(
+        "--rt-priority",
+        type=role_priority,
+        action="append",
+        metavar="ROLE=N",
+        help=f"SCHED_FIFO priority 1-99 of one process ({', '.join(ROLES)}), repeatable; "
+        "the others keep the environment's PANDAHRC_RT_PRIORITY",
+    )
+    p.add_argument(
+        "--cpus",
+        type=role_cpus,
+        action="append",
+        metavar="ROLE=CPUS",
+        help="CPU affinity of one process, e.g. hardware=1, repeatable (PANDAHRC_CPUS)",
+    )
+    p.add_argument(
+        "--spin-margin",
+        type=non_negative_float,
+        default=None,
+        help="the hardware node's spin_margin [s] (its default: 0.001, poll the last ms; 0: only wait)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=handler)
