@@ -36,4 +36,5 @@
     baseline_max_gain_factor: 10.0         # compliance realization: K' <= f K, D' <= f D [-]
     baseline_min_stiffness_fraction: 0.05  # compliance realization: K' >= f K [-]
     reference_velocity_feedforward: false  # damping on rho_d_dot - rho_dot (true) or on rho_dot as Paper VI Eq. 7 (false)
+    solver: proxsuite                      # QP solver of Eq. 44: proxsuite (the default) or daqp (dual active set); a change builds a new QP (cold)
     transport: fast                  # 1 kHz message path: fast (fixed-layout CDR bytes) or ordinary (rclpy messages); same bytes on the wire; without this file PANDAHRC_TRANSPORT sets the default (ro)

@@ -6,7 +6,8 @@ Per cycle (:meth:`MpviController.compute`):
    error ``x_k = [rho_d - rho, rho_d_dot - rho_dot]`` (Eq. 8);
 2. human-force prediction ``U^r`` at ``t + j T_s``, j = 0..h-1 (Eqs. 45-46, 76-77);
 3. model update: ``W = J_t M^-1 J_t^T``, modal decomposition, ZOH (Eqs. 10-11, 41-42);
-4. condensing and barrier rows at every horizon step (Eqs. 49-55), QP (44) on proxsuite;
+4. condensing and barrier rows at every horizon step (Eqs. 49-55), QP (44) on proxsuite (or daqp,
+   ``params.solver``);
 5. first input applied: ``F = F_ref + [Delta u, 0]`` with ``F_ref = K (p_d - p) - D v`` the
    reference impedance force (Eq. 7, gravity excluded as the robot adds it; ``K (p_d - p) +
    D (v_d - v)`` with ``reference_velocity_feedforward``) and
@@ -20,13 +21,14 @@ closest point's offset from ``rho`` (the orientation held over the horizon), rec
 cycle before the condensing, so the QP, its rows and the 1-step law stay the paper's with more
 spheres. ``h`` is then the minimum over those spheres (surface distance minus the clearance).
 
-Fallback (documented, counted in ``fallbacks``): when proxsuite reports the QP infeasible (only
+Fallback (documented, counted in ``fallbacks``): when the solver reports the QP infeasible (only
 possible with a finite ``max_correction``) or not converged, the command is the 1-step SCBF
 filter of Paper IV (:mod:`pandahrc.safety.one_step`), which is always feasible; an unsolved QP
 never passes its (meaningless) iterate.
 
-Reconfiguration (:meth:`reconfigure`): a new :class:`MpviProblem` (new proxsuite QP) is built
-first when the QP's dimensions change (horizon, step, obstacle count, box on/off), then all
+Reconfiguration (:meth:`reconfigure`): a new :class:`MpviProblem` (new QP) is built
+first when the QP's dimensions or its solver change (horizon, step, obstacle count, box on/off,
+``solver``), then all
 references are swapped at once; weights and ``gamma`` update in place.
 """
 
@@ -106,6 +108,7 @@ def build_problem(params: MpviParameters, spheres_per_obstacle: int = 1) -> Mpvi
         instant_constraint=params.instant_constraint,
         instant_gain=params.instant_gain,
         instant_margin=params.instant_margin,
+        solver=params.solver,
     )
 
 

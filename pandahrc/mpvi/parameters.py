@@ -17,6 +17,7 @@ from typing import Any
 
 from pandahrc.geometry import Sphere
 from pandahrc.safety.protected import CHOICES
+from pandahrc.safety.qp_solver import QP_SOLVERS
 
 PREDICTORS = ("zero", "constant", "linear")
 REALIZATIONS = ("force", "compliance")
@@ -62,7 +63,8 @@ class MpviParameters:
     rotational_damping: float | None = None  # D_r [Nms/rad]; None -> 2 sqrt(K_r)
     nullspace_stiffness: float = 0.5  # k_n [Nm/rad]
     delta_tau_max: float = 1.0  # torque change limit per 1 ms cycle [Nm]
-    solver_eps: float = 1e-6  # proxsuite absolute tolerance
+    solver: str = "proxsuite"  # QP solver of Eq. 44: proxsuite | daqp (pandahrc.mpvi.problem)
+    solver_eps: float = 1e-6  # proxsuite absolute tolerance (daqp: its primal tolerance)
     solver_max_iter: int = 100  # proxsuite iteration limit (not converged -> fallback)
     baseline_braking_acceleration: float = 10.0  # a_br of Paper IV Eq. 31 [m/s^2]
     baseline_exponent: int = 1  # Z of Paper IV kappa(h) = gamma h^Z (1: the class-K function of Eq. 28)
@@ -150,6 +152,8 @@ class MpviParameters:
             reasons.append(f"nullspace_stiffness must be >= 0, got {self.nullspace_stiffness}")
         if finite("delta_tau_max") and self.delta_tau_max <= 0.0:
             reasons.append(f"delta_tau_max must be > 0 Nm, got {self.delta_tau_max}")
+        if self.solver not in QP_SOLVERS:
+            reasons.append(f"solver must be one of {list(QP_SOLVERS)}, got {self.solver!r}")
         if finite("solver_eps") and self.solver_eps <= 0.0:
             reasons.append(f"solver_eps must be > 0, got {self.solver_eps}")
         if not isinstance(self.solver_max_iter, int) or self.solver_max_iter < 1:
@@ -199,7 +203,8 @@ class MpviParameters:
             or self.instant_constraint != other.instant_constraint
             or self.instant_gain != other.instant_gain
             or self.instant_margin != other.instant_margin
-            or (self.solver_eps, self.solver_max_iter) != (other.solver_eps, other.solver_max_iter)
+            or (self.solver, self.solver_eps, self.solver_max_iter)
+            != (other.solver, other.solver_eps, other.solver_max_iter)
         )
 
 

@@ -1,4 +1,4 @@
-"""The MPVI optimization problem (Paper VI Eq. 44) in the error variables of Eqs. 56-62, on proxsuite.
+"""The MPVI optimization problem (Paper VI Eq. 44) in the error variables of Eqs. 56-62, on proxsuite or daqp.
 
 Decision variable: ``U_tilde = U^r - U`` (Eq. 56), the deviation of the effective input from the
 predicted human force ``U^r`` (Eq. 46), stacked per modal axis (``m h`` values). The reference
@@ -38,6 +38,15 @@ Toeplitz ``M_p``, the closed-form ``N_p`` and the modal basis folded in); the ba
 cached Toeplitz rows ``-(P + V/gamma)_j`` scaled per modal axis by ``n_j^T V``, and their norms
 follow from the cached row norms without forming the rows first.
 
+``solver="daqp"`` solves the same QP with daqp's dual active-set method (Arnström, Bemporad and
+Axehill, IEEE TAC 2022) instead: one ``daqp.Model`` set up on the first solve (and after
+:meth:`MpviProblem.reset`), ``update``-d with the rows and bounds (the Hessian after a model change)
+and solved from its previous working set; a failed solve is retried once from an empty working
+set. ``max_correction`` becomes daqp's simple bounds (the first ``m h`` entries of its bounds),
+its ``primal_tol`` is ``eps``. An active-set solve ends on the exact minimiser of its working set,
+so the rounded solution below agrees with proxsuite's unless a value lies within proxsuite's
+tolerance of a rounding boundary (``test/test_mpvi_problem.py``).
+
 The effective input during the current control period is ``u_0 = u^r_0 - u_tilde_0``: the force
 added to the reference impedance force is ``-V u_tilde_0`` ("first input applied").
 
@@ -59,12 +68,14 @@ import time
 from enum import IntEnum
 from typing import NamedTuple
 
+import daqp
 import numpy as np
 import proxsuite
 
 from pandahrc.mpvi.condensing_kernel import build_condensed, condense
 from pandahrc.mpvi.impedance_model import ModalModel
 from pandahrc.mpvi.prediction import CondensedPrediction, Prediction
+from pandahrc.safety.qp_solver import DAQP_INF, DAQP_MAX_ITER, QP_SOLVERS
 
 _INF = 1e20
 QUANTUM_OVER_TOLERANCE = 100.0
@@ -74,9 +85,9 @@ _PRIMAL_INFEASIBLE = proxsuite.proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
 
 
 class QpStatus(IntEnum):
-    SOLVED = 0  # proxsuite solved Eq. 44 with active constraints
+    SOLVED = 0  # the solver solved Eq. 44 with active constraints
     UNCONSTRAINED = 1  # U_tilde = 0 feasible, hence optimal: reference impedance behaviour
-    INFEASIBLE = 2  # proxsuite reported primal infeasibility -> fallback
+    INFEASIBLE = 2  # the solver reported primal infeasibility -> fallback
     NOT_CONVERGED = 3  # iteration limit or other failure -> fallback
     ONE_STEP = 4  # the command came from the 1-step law (the baseline)
 
@@ -84,8 +95,8 @@ class QpStatus(IntEnum):
 class MpviSolution(NamedTuple):
     correction: np.ndarray  # (m,) -V u_tilde_0: force added to the reference impedance force [N]
     status: QpStatus
-    iterations: int  # proxsuite iterations (0 when skipped)
-    solve_time: float  # wall time of qp.init/update + qp.solve [s] (0 when skipped)
+    iterations: int  # solver iterations (0 when skipped)
+    solve_time: float  # wall time of the solver's set-up/update + solve [s] (0 when skipped)
     reference_positions: np.ndarray  # (h, m) rho^r_{k+j} of the reference behaviour X^r, j = 1..h [m]
     modal_deviation: np.ndarray  # (m, h) U_tilde per modal axis [N] (zeros when skipped / failed)
 
@@ -118,7 +129,10 @@ class MpviProblem:
         instant_gain: float | None = None,
         instant_margin: float = 0.0,
         compiled: bool = True,
+        solver: str = "proxsuite",
     ) -> None:
+        if solver not in QP_SOLVERS:
+            raise ValueError(f"MpviProblem solver must be one of {list(QP_SOLVERS)}, got {solver!r}")
         if (
             int(dim) < 1
             or int(horizon) < 1
@@ -145,9 +159,14 @@ class MpviProblem:
         n_in = self.n_obstacles * self.rows_per_obstacle
         self.box = math.isfinite(max_correction)
         self.max_correction = float(max_correction)
+        self.solver = solver
         self._qp: proxsuite.proxqp.dense.QP | None = None
+        self._daqp: daqp.Model | None = None  # set up on the first solve (needs the Hessian)
+        self._daqp_settings = {"primal_tol": float(eps), "iter_limit": DAQP_MAX_ITER}
         self._decimals = 0
-        if n_in > 0:
+        if n_in > 0 and solver == "daqp":
+            self._decimals = max(0, round(-math.log10(QUANTUM_OVER_TOLERANCE * float(eps))))
+        elif n_in > 0:
             self._qp = proxsuite.proxqp.dense.QP(n, 0, n_in, self.box)
             s = self._qp.settings
             s.eps_abs = float(eps)
@@ -187,6 +206,13 @@ class MpviProblem:
         self._instant_normals = np.zeros((max(self.n_obstacles, 1), m))
         self._box_l = np.full(n, -self.max_correction) if self.box else None
         self._box_u = np.full(n, self.max_correction) if self.box else None
+        # daqp's bounds: [box; rows] with the box as its simple bounds (none without a box)
+        n_box = n if self.box else 0
+        self._daqp_upper = np.full(n_box + n_in, self.max_correction)
+        self._daqp_lower = np.full(n_box + n_in, -DAQP_INF)
+        self._daqp_lower[:n_box] = -self.max_correction
+        self._daqp_rows = self._daqp_upper[n_box:]
+        self._daqp_cold = np.zeros(n_box + n_in, dtype=np.int32)  # an empty working set
         self._zero_dev = np.zeros((m, h))
         self.builds = 0  # model-dependent rebuilds so far
         self.retries = 0  # cold restarts after a failed warm-started solve
@@ -379,7 +405,7 @@ class MpviProblem:
                 rho, rho_dot, ref_positions, ref_velocities, force_prediction, centers, radii, linearize_at
             )
             rho_r = self._E[:h]
-            if self._qp is None or min_upper >= 0.0:
+            if not self._lower.size or min_upper >= 0.0:
                 return self._skipped(rho_r)
             return self._solve_qp(rho_r)
         # reference behaviour X^r (Eq. 47) = N_p x_k + M_p U^r: one product with the cached map
@@ -391,7 +417,7 @@ class MpviProblem:
         Z[2 + 2 * h :] = ref_velocities[1:]
         np.dot(self._map, Z.reshape(-1), out=E.reshape(-1))
         rho_r, w_r = E[:h], E[h:]  # X^r positions and impedance variable rho + rho_dot / gamma
-        if self._qp is None:
+        if not self._lower.size:
             return self._skipped(rho_r)
         lin = rho_r if linearize_at is None else linearize_at
         rows, upper = self.rows_per_obstacle, self._upper
@@ -437,10 +463,8 @@ class MpviProblem:
         return self._solve_qp(rho_r)
 
     def _solve_qp(self, rho_r: np.ndarray) -> MpviSolution:
-        """proxsuite on the filled rows ``C`` and bounds (warm start, one cold retry)."""
+        """The solver on the filled rows ``C`` and bounds (warm start, one cold retry)."""
         h, upper, V = self.horizon, self._upper, self._basis
-        qp = self._qp
-        assert qp is not None
         new_H = self._hessian_dirty
         if new_H and not self._hessian_filled:
             assert self._pred is not None  # set with the model, before any solve
@@ -448,6 +472,10 @@ class MpviProblem:
         self._hessian_dirty = False
         if self.recorded is not None:
             self.recorded.append((self._H.copy(), self._C.copy(), upper.copy()))
+        if self.solver == "daqp":
+            return self._solve_daqp(rho_r, new_H)
+        qp = self._qp
+        assert qp is not None
         t0 = time.perf_counter()
         if not self._initialized:
             qp.init(self._H, self._g, None, None, self._C, self._lower, upper, self._box_l, self._box_u)
@@ -474,6 +502,41 @@ class MpviProblem:
             return MpviSolution(np.zeros(self.dim), status, iters, solve_time, rho_r.copy(), self._zero_dev)
         Ut = np.round(np.array(qp.results.x), self._decimals).reshape(self.dim, h)
         return MpviSolution(-(V @ Ut[:, 0]), QpStatus.SOLVED, iters, solve_time, rho_r.copy(), Ut)
+
+    def _solve_daqp(self, rho_r: np.ndarray, new_H: bool) -> MpviSolution:
+        """daqp on the filled rows ``C`` and bounds (previous working set, one retry from none)."""
+        t0 = time.perf_counter()
+        self._daqp_rows[:] = self._upper
+        model = self._daqp
+        flag = 0
+        if model is None or not self._initialized:
+            model = daqp.Model()
+            model.settings = self._daqp_settings
+            flag, _ = model.setup(self._H, self._g, self._C, self._daqp_upper, self._daqp_lower)
+            self._daqp = model
+            self._initialized = flag >= 0
+        elif new_H:
+            flag = model.update(H=self._H, A=self._C, bupper=self._daqp_upper)
+        else:
+            flag = model.update(A=self._C, bupper=self._daqp_upper)
+        iters = 0
+        if flag >= 0:
+            x, _, flag, info = model.solve()
+            iters = int(info["iterations"])
+            if flag != 1:
+                # a previous working set far from this problem: once more from an empty one
+                model.update(sense=self._daqp_cold)
+                x, _, flag, info = model.solve()
+                iters += int(info["iterations"])
+                self.retries += 1
+        else:
+            self._initialized = False  # a refused set-up or update: set up anew next time
+        solve_time = time.perf_counter() - t0
+        if flag != 1:
+            status = QpStatus.INFEASIBLE if flag == -1 else QpStatus.NOT_CONVERGED
+            return MpviSolution(np.zeros(self.dim), status, iters, solve_time, rho_r.copy(), self._zero_dev)
+        Ut = np.round(x, self._decimals).reshape(self.dim, self.horizon)
+        return MpviSolution(-(self._basis @ Ut[:, 0]), QpStatus.SOLVED, iters, solve_time, rho_r.copy(), Ut)
 
     def _skipped(self, rho_r: np.ndarray) -> MpviSolution:
         """``U_tilde = 0``: the reference impedance behaviour."""

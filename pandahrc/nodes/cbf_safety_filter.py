@@ -92,6 +92,7 @@ from pandahrc.ros.parameters import (
 )
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, ArrayOutlet, Outlet, subscribe
 from pandahrc.safety.protected import CHOICES
+from pandahrc.safety.qp_solver import QP_SOLVERS
 from pandahrc.stages.cbf_safety_filter import (
     QP_STATUS_CODES,
     STATE_LABELS,
@@ -204,6 +205,13 @@ PARAMETERS = (
     ),
     ParameterSpec(
         "obstacle_names", [""], "names of the parameter obstacles (spheres first); [''] = auto", names(128)
+    ),
+    ParameterSpec(
+        "solver",
+        "proxsuite",
+        "QP solver of both filters: proxsuite (the default) | daqp (dual active set); a change rebuilds "
+        "the filters, as every parameter change does",
+        one_of(*QP_SOLVERS),
     ),
     ParameterSpec(
         "marker_rate",

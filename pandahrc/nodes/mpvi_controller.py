@@ -73,6 +73,7 @@ from pandahrc.ros.parameters import (
     one_of,
 )
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
+from pandahrc.safety.qp_solver import QP_SOLVERS
 from pandahrc.stages.mpvi_controller import (
     MpviCommand,
     MpviInput,
@@ -177,6 +178,13 @@ PARAMETERS = (
         "reference_velocity_feedforward",
         False,
         "damping on rho_d_dot - rho_dot (true) or on rho_dot as Paper VI Eq. 7 (false)",
+    ),
+    ParameterSpec(
+        "solver",
+        "proxsuite",
+        "QP solver of Eq. 44: proxsuite (the default) | daqp (dual active set); a change builds a new "
+        "QP (cold)",
+        one_of(*QP_SOLVERS),
     ),
     TRANSPORT_PARAMETER,
 )

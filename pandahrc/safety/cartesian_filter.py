@@ -45,7 +45,8 @@ exactly, so the nominal torque is returned unchanged (bit for bit) and the solve
 
 ``solve_time`` covers one Cholesky solve ``M^-1 [J^T, drive]`` and one product with ``J`` (they
 give ``M_xi^-1`` and the free EE acceleration together), the per-obstacle rows in scalar arithmetic
-and, when a row is violated, the proxsuite QP; the compliance variation, tank and Lyapunov
+and, when a row is violated, the QP (proxsuite, or daqp with ``params.solver``:
+:func:`pandahrc.safety.qp_solver.dense_qp`); the compliance variation, tank and Lyapunov
 bookkeeping after it (Eqs. 48-67) are not in it.
 """
 
@@ -69,7 +70,7 @@ from pandahrc.safety.energy_tank import EnergyTank, cartesian_alpha
 from pandahrc.safety.fallback import StandstillFallback
 from pandahrc.safety.obstacle_tracking import MovingObstacle
 from pandahrc.safety.parameters import CartesianFilterParameters, FallbackParameters
-from pandahrc.safety.qp_solver import RecordedProblem, WarmStartedQP
+from pandahrc.safety.qp_solver import RecordedProblem, dense_qp
 
 
 class CartesianTerms(NamedTuple):
@@ -154,7 +155,7 @@ class CartesianSafetyFilter(ControlLaw[CartesianFilterInputs, CartesianFilterOut
             nv = self.capsules.model.nv  # kernel columns: [[dq, M^-1 drive, g_x, 0, g_y, g_z],
             self._X = np.zeros((2 * nv, 6))  # [0, 0, 0, dq, 0, 0]] with g = M^-1 J^T [I_3; 0]
         m = self.params.max_obstacles * self.params.rows_per_obstacle
-        self.qp = WarmStartedQP(np.eye(6), m, record=record)
+        self.qp = dense_qp(self.params.solver, np.eye(6), m, record=record)
         self._rows = np.zeros((m, 6))  # A_j (Eq. 43); columns 3-5 stay zero (pure force)
         self._b = np.zeros(m)  # b_j (Eq. 44 shifted by the nominal)
         self._h = np.zeros(m)

@@ -52,7 +52,7 @@ from pandahrc.safety.nullspace_coordinates import NullspaceTerms
 from pandahrc.safety.nullspace_kernel import INERTIA_NOT_POSITIVE_DEFINITE, SINGULAR_JACOBIAN, nullspace_drive
 from pandahrc.safety.obstacle_tracking import MovingObstacle
 from pandahrc.safety.parameters import FallbackParameters, NullspaceFilterParameters
-from pandahrc.safety.qp_solver import QPResult, RecordedProblem, WarmStartedQP
+from pandahrc.safety.qp_solver import QPResult, RecordedProblem, dense_qp
 
 _ZERO_ROW = 1e-12  # a QP row of smaller norm is treated as independent of z
 
@@ -114,7 +114,7 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         beta = self.params.beta
         self.H = np.diag([1.0, beta * beta])
         self.n_rows = 5  # merged barrier rows (<= 2), tank, positivity x 2: see _solve_reduced
-        self.qp = WarmStartedQP(self.H, self.n_rows, record=record, duality_gap_rel=1e-14)
+        self.qp = dense_qp(self.params.solver, self.H, self.n_rows, record=record, duality_gap_rel=1e-14)
         self._C = np.zeros((self.n_rows, 2))
         self._u = np.zeros(self.n_rows)
         self.dk_prev = 0.0

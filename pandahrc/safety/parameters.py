@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pandahrc.safety.qp_solver import QP_SOLVERS
+
 if TYPE_CHECKING:
     from pandahrc.safety.protected import ProtectedGeometry
 
@@ -30,6 +32,13 @@ class _Checked:
         reasons = self.validate()
         if reasons:
             raise ValueError(f"invalid {type(self).__name__}: " + "; ".join(reasons))
+
+
+def solver_reasons(solver: object) -> list[str]:
+    """Why ``solver`` is refused as a QP solver name (empty: one of ``QP_SOLVERS``)."""
+    if solver in QP_SOLVERS:
+        return []
+    return [f"solver must be one of {list(QP_SOLVERS)}, got {solver!r}"]
 
 
 @dataclass(frozen=True)
@@ -117,6 +126,7 @@ class CartesianFilterParameters(_Checked):
     # TCP point with D_s,eff = barrier.safety_distance + r_o. Given: one row per primitive i and
     # obstacle, D_s,i = r_i + r_o + clearance (barrier.safety_distance is then not used)
     protected: ProtectedGeometry | None = None
+    solver: str = "proxsuite"  # QP solver of Eq. 47 (pandahrc.safety.qp_solver.QP_SOLVERS)
 
     @property
     def rows_per_obstacle(self) -> int:
@@ -150,6 +160,7 @@ class CartesianFilterParameters(_Checked):
             reasons.append(f"max_obstacles must be an integer >= 1, got {self.max_obstacles}")
         if self.protected is not None:
             reasons += self.protected.validate()
+        reasons += solver_reasons(self.solver)
         return reasons
 
 
@@ -173,6 +184,7 @@ class NullspaceFilterParameters(_Checked):
     tank_margin: float = 1e-6  # J kept above the floor by the tank row (solver tolerance)
     constraint_tolerance: float = 1e-6
     max_rows: int = 24  # barrier rows allocated once (links x obstacles)
+    solver: str = "proxsuite"  # QP solver of Eq. 45 (pandahrc.safety.qp_solver.QP_SOLVERS)
 
     def damping_value(self) -> float:
         return (
@@ -199,6 +211,7 @@ class NullspaceFilterParameters(_Checked):
             reasons.append(f"constraint_tolerance must be >= 0, got {self.constraint_tolerance}")
         if not isinstance(self.max_rows, int) or self.max_rows < 1:
             reasons.append(f"max_rows must be an integer >= 1, got {self.max_rows}")
+        reasons += solver_reasons(self.solver)
         return reasons
 
 

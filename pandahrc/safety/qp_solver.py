@@ -1,4 +1,4 @@
-"""proxsuite dense QPs, created once, updated and warm-started every step.
+"""Dense QPs of the SCBF filters, created once, updated and warm-started every step: proxsuite or daqp.
 
 ``min 1/2 x^T H x + g^T x  s.t.  C x <= u`` with ``k <= n_in`` inequality rows. One
 ``proxsuite.proxqp.dense.QP(n, 0, k)`` is created (and ``init``-ed) per row count ``k`` at
@@ -23,6 +23,12 @@ A warm start far from the new problem can make proxsuite stop early with a false
 ``primal_infeasible`` (measured: 76 of 3000 random feasible problems in a row with 3 variables and
 <= 4 rows; never seen on the filters' slowly varying problems); a failed solve is therefore
 repeated once from a cold start before it is reported (and the filter falls back).
+
+:class:`DaqpQP` is the same interface on daqp (the dual active-set solver of Arnström, Bemporad
+and Axehill, IEEE TAC 2022), selected by the filters' ``solver`` parameter (:func:`dense_qp`;
+proxsuite stays the default). An active-set solve ends on the exact minimiser of its final
+working set (no complementarity tolerance, so no duality-gap test or preconditioner), within
+1e-8 of proxsuite on the filters' problems (``test/test_safety_qp_solver.py``).
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import daqp
 import numpy as np
 import proxsuite
 
@@ -42,7 +49,7 @@ class QPResult(NamedTuple):
     """The solver's answer; ``ok`` also checks the rows with ``tolerance``."""
 
     x: np.ndarray  # minimiser (n,)
-    status: str  # proxsuite status name, lower case without prefix (e.g. "solved", "primal_infeasible")
+    status: str  # "solved", or the solver's failure in lower case (e.g. "primal_infeasible", DAQP_STATUS)
     iterations: int
     violation: float  # max(C x - u) over the used rows (<= 0 when feasible)
     ok: bool  # status solved, finite, violation <= tolerance
@@ -53,7 +60,7 @@ class RecordedProblem(NamedTuple):
     g: np.ndarray
     C: np.ndarray
     u: np.ndarray
-    x: np.ndarray  # proxsuite's solution
+    x: np.ndarray  # the solver's solution
 
 
 class WarmStartedQP:
@@ -161,3 +168,151 @@ class WarmStartedQP:
         else:
             violation = -math.inf if math.isfinite(float(x.sum())) else math.nan
         return x, status, int(info.iter), violation, solved and violation <= tolerance
+
+
+QP_SOLVERS = ("proxsuite", "daqp")
+"""The solvers behind :func:`dense_qp` (the filters' and MPVI's ``solver`` parameter)."""
+
+DAQP_STATUS = {
+    1: "solved",
+    2: "soft_optimal",  # soft constraints relaxed: these QPs have none, so never accepted
+    -1: "primal_infeasible",
+    -2: "cycling",
+    -3: "unbounded",
+    -4: "max_iter_reached",
+    -5: "non_convex",
+    -6: "overdetermined_initial",
+    -7: "time_limit",
+    -8: "unsupported",
+}
+"""daqp exit flags (``DAQP_EXIT_*`` of its ``constants.h``) as status names; the names proxsuite
+also has (``solved``, ``primal_infeasible``, ``max_iter_reached``) are spelled as proxsuite's, so
+a fallback counts the same reason whichever solver ran."""
+
+DAQP_INF = 1e30
+"""daqp's infinity (``DAQP_INF``): a bound at or beyond it is no bound."""
+
+DAQP_MAX_ITER = 1000
+"""Active-set iterations per daqp solve (each adds or drops one row; the filters' problems need
+<= 2 per row, and an exhausted limit is a counted failure, not a stall)."""
+
+
+def daqp_status(flag: int) -> str:
+    """The status name of a daqp exit flag (``daqp_exit_<flag>`` for a flag this table lacks)."""
+    return DAQP_STATUS.get(int(flag), f"daqp_exit_{int(flag)}")
+
+
+class DaqpQP:
+    """:class:`WarmStartedQP`'s interface on one ``daqp.Model`` per row count ``k = 0..n_in``.
+
+    Each model is ``setup`` once at construction (daqp factors ``H`` there); a step ``update``-s
+    ``A`` and ``bupper`` (and ``f`` when ``g`` is given or was given last time) of the model of
+    its size and solves it from that model's previous working set (daqp's warm start). A failed
+    solve is repeated once from an empty working set (``sense`` reset) before it is reported.
+    ``primal_tol`` is ``eps_abs`` (daqp's default 1e-6 would accept a row violated by that much).
+
+    Cost (the cheapest correct path of daqp 0.11's Python interface, measured on this 2-core
+    machine under load, 6 variables and 3 rows): ``Model.update`` + ``Model.solve`` ~4 us per
+    call against ~5.5 us for ``daqp.solve`` (which sets the workspace up on every call) and
+    ~26 us for :class:`WarmStartedQP` on the same problem. The wheel also exports the C entry
+    points (``daqp_solve``, ``daqp_quadprog``), but calling them through ctypes needs the C
+    structs' layouts, which the wheel does not publish: a mismatch after an upgrade would read
+    memory silently, for at most the ~1.5 us of ``update``'s argument handling.
+    """
+
+    def __init__(
+        self,
+        H: np.ndarray,
+        n_in: int,
+        eps_abs: float = 1e-9,
+        max_iter: int = DAQP_MAX_ITER,
+        record: list[RecordedProblem] | None = None,
+    ) -> None:
+        self.n = H.shape[0]
+        self.n_in = n_in
+        self.H = np.ascontiguousarray(H, dtype=float)
+        self.g = np.zeros(self.n)
+        self.record = record
+        self._settings = {"primal_tol": float(eps_abs), "iter_limit": int(max_iter)}
+        self._models = [self._create(k) for k in range(n_in + 1)]
+        self._g_set = [False] * (n_in + 1)  # model k holds a non-default g
+        self._cold = [np.zeros(k, dtype=np.int32) for k in range(n_in + 1)]  # empty working sets
+        self.solves = 0
+        self.cold_retries = 0  # solves repeated from an empty working set after a failed one
+
+    def _create(self, k: int) -> daqp.Model:
+        model = daqp.Model()
+        model.settings = self._settings
+        flag, _ = model.setup(self.H, self.g, np.zeros((k, self.n)), np.ones(k), np.full(k, -DAQP_INF))
+        if flag < 0:
+            raise ValueError(f"daqp refused the QP set-up (exit flag {flag}: {daqp_status(flag)})")
+        return model
+
+    def solve(
+        self, rows: np.ndarray, bounds: np.ndarray, g: np.ndarray | None = None, tolerance: float = 1e-6
+    ) -> QPResult:
+        """Solve with ``rows`` (k, n) ``x <= bounds`` (k,), k <= n_in; ``g`` defaults to zero."""
+        k = rows.shape[0]
+        if k > self.n_in:
+            raise ValueError(f"{k} constraint rows but the QP was created with {self.n_in}")
+        total = float(rows.sum()) + float(bounds.sum())  # as WarmStartedQP.solve: one finiteness test
+        if g is not None:
+            self.g[:] = g
+            total += float(self.g.sum())
+        elif self._g_set[k]:
+            self.g[:] = 0.0
+        if not math.isfinite(total):
+            return QPResult(np.zeros(self.n), "non_finite_input", 0, float("inf"), False)
+        model = self._models[k]
+        if g is not None or self._g_set[k]:
+            flag = model.update(f=self.g, A=rows, bupper=bounds) if k else model.update(f=self.g)
+            self._g_set[k] = g is not None
+        elif k:
+            flag = model.update(A=rows, bupper=bounds)
+        else:
+            flag = 0
+        if flag < 0:
+            return QPResult(np.zeros(self.n), daqp_status(flag), 0, float("inf"), False)
+        self.solves += 1
+        x, status, iterations, violation, ok = self._result(model.solve(), rows, bounds, tolerance)
+        if not ok and k:
+            model.update(sense=self._cold[k])
+            self.cold_retries += 1
+            x, status, retry_iterations, violation, ok = self._result(model.solve(), rows, bounds, tolerance)
+            iterations += retry_iterations
+        if self.record is not None and ok:
+            g_used = self.g.copy() if g is not None else np.zeros(self.n)
+            self.record.append(RecordedProblem(self.H.copy(), g_used, rows.copy(), bounds.copy(), x.copy()))
+        return QPResult(x, status, iterations, violation, ok)
+
+    @staticmethod
+    def _result(
+        answer: tuple[np.ndarray, float, int, dict[str, object]],
+        rows: np.ndarray,
+        bounds: np.ndarray,
+        tolerance: float,
+    ) -> tuple[np.ndarray, str, int, float, bool]:
+        x, _, flag, info = answer
+        status = daqp_status(flag)
+        if rows.shape[0]:  # NaN anywhere in x makes the violation NaN, which fails the test below
+            violation = float((rows @ x - bounds).max())
+        else:
+            violation = -math.inf if math.isfinite(float(x.sum())) else math.nan
+        iterations = int(info["iterations"])  # type: ignore[call-overload]  # daqp: an int
+        return x, status, iterations, violation, flag == 1 and violation <= tolerance
+
+
+def dense_qp(
+    solver: str,
+    H: np.ndarray,
+    n_in: int,
+    record: list[RecordedProblem] | None = None,
+    duality_gap_rel: float = 0.0,
+) -> WarmStartedQP | DaqpQP:
+    """The filters' QP on ``solver`` (:data:`QP_SOLVERS`): :class:`WarmStartedQP` (proxsuite, with
+    ``duality_gap_rel``) or :class:`DaqpQP` (the active-set solve has no duality-gap test)."""
+    if solver == "proxsuite":
+        return WarmStartedQP(H, n_in, record=record, duality_gap_rel=duality_gap_rel)
+    if solver == "daqp":
+        return DaqpQP(H, n_in, record=record)
+    raise ValueError(f"solver must be one of {list(QP_SOLVERS)}, got {solver!r}")

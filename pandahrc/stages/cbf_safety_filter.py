@@ -14,6 +14,10 @@ torque on the robot and the nominal impedance's pose error ``dxi = xi_d - xi``:
 4. the command: the filtered torque when a row was active or a filter fell back, else the
    nominal bit for bit; with it the ``~/state`` row (:data:`STATE_LABELS`, then every ``h``).
 
+Both filters solve their QPs with ``solver`` (proxsuite, the default, or daqp:
+:func:`~pandahrc.safety.qp_solver.dense_qp`); like every other parameter change, a new value builds
+both filters anew (new QPs, cold).
+
 Obstacles live in the stage's :class:`~pandahrc.safety.obstacle_tracking.ObstacleTracker`
 (parameters at configure, moved by :meth:`SafetyFilterStage.move_obstacle` with stamps: the
 velocities are estimated from them).
@@ -136,6 +140,7 @@ def filter_parameters(
         stiffness=np.asarray(v["stiffness"], dtype=float),
         damping=None if damping.size == 0 else damping,
         protected=protected,
+        solver=str(v["solver"]),
     )
     d_n = float(v["nullspace_damping"])
     ns = NullspaceFilterParameters(
@@ -145,6 +150,7 @@ def filter_parameters(
         nullspace_damping=None if d_n < 0 else d_n,
         beta=float(v["beta"]),
         activation_distance=float(v["activation_distance"]),
+        solver=str(v["solver"]),
     )
     fb = FallbackParameters(
         np.asarray(v["fallback_joint_damping"], dtype=float), float(v["fallback_nullspace_damping"])

@@ -13,7 +13,8 @@ robot at the EE, base frame):
    shell): ``tau = J^T F + null-space posture + C dq``.
 
 A mode change hands the torque history and the force history over (bumpless); any other change
-of the parameters reconfigures the law in place (a new QP when its dimensions change).
+of the parameters reconfigures the law in place (a new QP, cold, when its dimensions or its
+``solver`` change).
 """
 
 from __future__ import annotations
@@ -137,6 +138,7 @@ def parameters_from_values(values: Mapping[str, Any]) -> MpviParameters:
         baseline_max_gain_factor=float(values["baseline_max_gain_factor"]),
         baseline_min_stiffness_fraction=float(values["baseline_min_stiffness_fraction"]),
         reference_velocity_feedforward=bool(values["reference_velocity_feedforward"]),
+        solver=str(values["solver"]),
     )
 
 
@@ -184,6 +186,7 @@ def values_from_parameters(params: MpviParameters, mode: str = "mpvi") -> dict[s
         "baseline_max_gain_factor": float(params.baseline_max_gain_factor),
         "baseline_min_stiffness_fraction": float(params.baseline_min_stiffness_fraction),
         "reference_velocity_feedforward": bool(params.reference_velocity_feedforward),
+        "solver": str(params.solver),
     }
 
 

@@ -128,6 +128,7 @@ def filter_values(ctx: ScenarioContext, enabled: bool) -> dict[str, Any]:
         "tank_initial_energy": tank.initial_energy,
         "tank_floor": tank.floor,
         "tank_ceiling": tank.ceiling,
+        "solver": str(p.get("solver", "proxsuite")),
         **_obstacle_values(objects),
     }
 

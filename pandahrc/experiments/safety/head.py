@@ -94,6 +94,7 @@ def filter_values(p: dict[str, Any], enabled: bool, head: MovingHead) -> dict[st
         "tank_initial_energy": tank.initial_energy,
         "tank_floor": tank.floor,
         "tank_ceiling": tank.ceiling,
+        "solver": str(p.get("solver", "proxsuite")),
         "sphere_obstacles": [*map(float, head.at(0).position), head.radius],
         "obstacle_names": [head.name],
     }
