@@ -204,3 +204,94 @@ def test_sizes_are_checked():
         MpviProblem(3, 0, 0.1, 1)
     with pytest.raises(ValueError, match="step > 0"):
         MpviProblem(3, 10, 0.0, 1)
+
+
+def _approach(rng, m=3):
+    """A state 1-4 cm outside the sphere with the reference pulling through it (as above)."""
+    c, R = np.array([0.4, 0.0, 0.45]), 0.05
+    direction = rng.normal(size=m)
+    direction /= np.linalg.norm(direction)
+    rho = c + (R + rng.uniform(0.01, 0.04)) * direction
+    v = -direction * rng.uniform(0.0, 0.1) + rng.normal(size=m) * 0.01
+    times = T * np.arange(H + 1)
+    ref_v = np.broadcast_to(-direction * 0.05, (H + 1, m)).copy()
+    ref_p = rho - 0.01 * direction + times[:, None] * ref_v
+    return rho, v, ref_p, ref_v, rng.normal(size=(H, m)) * 2.0, c, R
+
+
+def test_daqp_solves_the_same_qp_as_proxsuite():
+    """``solver="daqp"`` on the problems of the dense-construction test and more, one problem object
+    per solver kept over all of them (warm starts, a new model each time): the same status, U_tilde
+    at most one step of the 1e-8 N rounding grid (eps 1e-10) apart, and the dense optimum (1e-8)."""
+    m = 3
+    problems = {
+        s: MpviProblem(m, H, T, 1, gamma=GAMMA, instant_gain=G0, instant_margin=MARGIN, eps=1e-10, solver=s)
+        for s in ("proxsuite", "daqp")
+    }
+    solved = 0
+    for seed in range(30):
+        rng = np.random.default_rng(seed)
+        W = _spd(rng, m)
+        rho, v, ref_p, ref_v, Ur, c, R = _approach(rng)
+        model = modal_model(W, K, D)
+        a, b = (
+            p.solve(model, rho, v, ref_p, ref_v, Ur, c[None], np.array([R]), None) for p in problems.values()
+        )
+        assert a.status == b.status
+        np.testing.assert_array_equal(a.reference_positions, b.reference_positions)
+        if b.status == QpStatus.SOLVED:
+            steps = np.rint((b.modal_deviation - a.modal_deviation) / 1e-8)  # both on the 1e-8 N grid
+            assert np.abs(steps).max() <= 1.0, np.abs(steps).max()
+            expected = _dense_solution(W, rho, v, ref_p, ref_v, Ur, c, R)
+            np.testing.assert_allclose(b.correction, expected, rtol=0.0, atol=1e-8)
+            assert b.iterations > 0
+            solved += 1
+    assert solved >= 25 and problems["daqp"].retries == 0
+
+
+def test_daqp_takes_the_box_as_simple_bounds_and_reports_an_infeasible_box():
+    """``max_correction`` is daqp's simple bounds: an active box gives proxsuite's answer; a box too
+    small for the barrier rows is infeasible on both (the controller then falls back)."""
+    rng = np.random.default_rng(2)
+    W = _spd(rng, 3)
+    model = modal_model(W, K, D)
+    rho, v, ref_p, ref_v, Ur, c, R = _approach(rng)
+    args = (model, rho, v, ref_p, ref_v, Ur, c[None], np.array([R]), None)
+    free = MpviProblem(
+        3, H, T, 1, gamma=GAMMA, instant_gain=G0, instant_margin=MARGIN, eps=1e-10, solver="daqp"
+    )
+    peak = float(np.abs(free.solve(*args).modal_deviation).max())
+    assert peak > 0.1
+    statuses = set()
+    for bound in (0.9 * peak, 1e-3):
+        out = []
+        for solver in ("proxsuite", "daqp"):
+            p = MpviProblem(
+                3,
+                H,
+                T,
+                1,
+                gamma=GAMMA,
+                instant_gain=G0,
+                instant_margin=MARGIN,
+                eps=1e-10,
+                max_correction=bound,
+                solver=solver,
+            )
+            out.append(p.solve(*args))
+        a, b = out
+        assert a.status == b.status
+        statuses.add(b.status)
+        if b.status == QpStatus.SOLVED:
+            assert float(np.abs(b.modal_deviation).max()) == pytest.approx(0.9 * peak, abs=1e-8)
+            steps = np.rint((b.modal_deviation - a.modal_deviation) / 1e-8)
+            assert np.abs(steps).max() <= 1.0, np.abs(steps).max()
+        else:
+            np.testing.assert_array_equal(b.correction, np.zeros(3))
+            assert p.retries == 1  # daqp (built last): retried from an empty working set, then reported
+    assert statuses == {QpStatus.SOLVED, QpStatus.INFEASIBLE}
+
+
+def test_an_unknown_solver_is_refused():
+    with pytest.raises(ValueError, match=r"solver must be one of \['proxsuite', 'daqp'\], got 'osqp'"):
+        MpviProblem(3, 10, 0.1, 1, solver="osqp")
