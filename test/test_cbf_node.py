@@ -26,6 +26,7 @@ from pandahrc.ros import topics  # noqa: E402
 from pandahrc.ros.conventions import stamp_to_ns  # noqa: E402
 from pandahrc.ros.transport import STATE_QOS  # noqa: E402
 from pandahrc.safety.barrier import barrier_value  # noqa: E402
+from pandahrc.safety.qp_solver import DaqpQP  # noqa: E402
 
 NOMINAL = "/cbf_safety_filter/nominal_torque"
 
@@ -163,6 +164,7 @@ def test_moving_obstacle_topic_is_honoured_and_bad_parameters_refused(chain):
         (Parameter("mode", value="sideways"), "one of"),
         (Parameter("protected_geometry", value="elbow"), "one of"),
         (Parameter("protection_clearance", value=-0.01), "must be in [0.0, 1.0]"),
+        (Parameter("solver", value="osqp"), "must be one of ['proxsuite', 'daqp'], got 'osqp'"),
     ):
         result = _set(tester, ex, [bad])
         assert not result.successful, bad.name
@@ -175,3 +177,10 @@ def test_moving_obstacle_topic_is_honoured_and_bad_parameters_refused(chain):
     rec["state"].clear()
     assert spin_until(ex, lambda: len(rec["state"]) > 5, 10.0)
     assert len(rec["state"][-1]) == len(STATE_LABELS) + 3
+
+    # 5) the QPs on daqp: both filters rebuilt on it, the obstacle still acted on
+    assert _set(tester, ex, [Parameter("solver", value="daqp")]).successful
+    assert isinstance(flt.cartesian.qp, DaqpQP) and isinstance(flt.nullspace.qp, DaqpQP)
+    solves = flt.cartesian.qp.solves
+    assert spin_until(ex, lambda: flt.cartesian.qp.solves > solves + 20, 20.0)
+    assert flt.fallback_count == 0

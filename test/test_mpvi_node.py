@@ -64,6 +64,7 @@ def test_node_answers_states_and_refuses_bad_parameters(ros):
             (Parameter("r_input", value=-1.0), "r_input must be >= 0"),
             (Parameter("predictor", value="quadratic"), "predictor must be one of"),
             (Parameter("obstacles", value=[0.1, 0.2, 0.3]), "multiple of 4"),
+            (Parameter("solver", value="osqp"), "must be one of ['proxsuite', 'daqp'], got 'osqp'"),
         ):
             result = _set(tester, ex, [bad])
             assert not result.successful
@@ -79,6 +80,14 @@ def test_node_answers_states_and_refuses_bad_parameters(ros):
             ex, lambda: hw.plant.time_ns >= t_switch + 100_000_000 and len(status) > n_status, 20.0
         )
         assert hw.plant.state.control_command_success_rate == 1.0
+
+        # daqp: a new QP on it (cold), every state still answered
+        problem = ctrl.law._problem
+        assert _set(tester, ex, [Parameter("solver", value="daqp")]).successful
+        assert ctrl.law._problem is not problem and ctrl.law._problem.solver == "daqp"
+        t_switch = hw.plant.time_ns
+        assert spin_until(ex, lambda: hw.plant.time_ns >= t_switch + 100_000_000, 20.0)
+        assert hw.plant.state.control_command_success_rate == 1.0 and ctrl.law.fallbacks == 0
     finally:
         for n in (hw, ctrl, tester):
             ex.remove_node(n)

@@ -67,3 +67,32 @@ def test_a_refused_combination_changes_nothing_and_obstacles_move_with_stamps() 
     assert ball.acceleration[1] == pytest.approx(0.2 * 1000.0) and ball.acceleration[0] == 0.0
     with pytest.raises(KeyError):
         stage.move_obstacle("cup", np.zeros(3), 3_000_000)
+
+
+def test_solver_selects_both_filters_qps_and_a_stage_on_daqp_filters_as_on_proxsuite() -> None:
+    """``solver`` reaches both filters' parameters; near an obstacle both stages give the same
+    command (du within 1e-8 N through J^T: 1e-7 Nm) and the same status; a bad name is refused."""
+    from pandahrc.model.dynamics import RobotModel
+    from pandahrc.safety.qp_solver import DaqpQP, WarmStartedQP
+
+    p = RobotModel().compute(Q_READY, np.zeros(7)).position
+    obstacle = [*map(float, p + [0.0, 0.0, -0.06]), 0.0]  # under the hand, inside D_s
+    stages = {s: _stage(mode="both", sphere_obstacles=obstacle, solver=s) for s in ("proxsuite", "daqp")}
+    assert isinstance(stages["daqp"].cartesian.qp, DaqpQP) and isinstance(stages["daqp"].nullspace.qp, DaqpQP)
+    assert isinstance(stages["proxsuite"].cartesian.qp, WarmStartedQP)
+    assert stages["daqp"].cartesian.params.solver == stages["daqp"].nullspace.params.solver == "daqp"
+    push = SafetyFilterInput(
+        0, np.array([0.0, 3.0, 0.0, -3.0, 0.0, 1.0, 0.0]), Q_READY, np.zeros(7), np.zeros(7)
+    )
+    a, b = (s.step(push) for s in stages.values())
+    assert (
+        a.filtered and a.active and (a.active, a.fallback, a.qp_status) == (b.active, b.fallback, b.qp_status)
+    )
+    np.testing.assert_allclose(b.tau, a.tau, rtol=0.0, atol=1e-7)
+    stage = stages["daqp"]
+    before = stage.cartesian
+    with pytest.raises(ValueError, match=r"solver must be one of \['proxsuite', 'daqp'\], got 'osqp'"):
+        stage.configure({"solver": "osqp"})
+    assert stage.cartesian is before and stage.values["solver"] == "daqp"
+    stage.configure({"solver": "proxsuite"})
+    assert isinstance(stage.cartesian.qp, WarmStartedQP) and isinstance(stage.nullspace.qp, WarmStartedQP)
