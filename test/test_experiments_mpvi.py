@@ -59,6 +59,11 @@ def test_the_stage_takes_the_node_values_of_the_scenario_parameters():
     assert parameters_from_values(values_from_parameters(hand)) == hand
     with pytest.raises(ValueError, match="solver_eps"):
         values_from_parameters(MpviParameters(solver_eps=1e-3))
+    on_daqp = values_from_parameters(MpviParameters(solver="daqp"))
+    assert on_daqp["solver"] == "daqp" and parameters_from_values(on_daqp).solver == "daqp"
+    assert MpviParameters(solver="osqp").validate() == [
+        "solver must be one of ['proxsuite', 'daqp'], got 'osqp'"
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -83,6 +88,18 @@ def test_assembly_camera_keeps_the_peg_out_of_the_camera_sphere_while_correcting
     assert m["first_correction"] is not None and m["first_correction"]["time"] < 1.2
     assert m["time_modified"] > 0.1  # the barrier acted for more than 0.1 s
     assert m["peak_operator_force"] > 5.0  # the operator pushed
+
+
+def test_assembly_camera_on_daqp_gives_the_same_digest_both_ways_and_keeps_the_peg_out(assembly_short):
+    """``params.solver: daqp`` (the scenario's MpviParameters -> the node's ``solver``): direct and
+    nodes agree; the claims hold. The digest is not proxsuite's: proxsuite's solutions lie up to its
+    tolerance off the exact ones, which moves a value across the 1e-4 N rounding grid now and then."""
+    runs = _both("mpvi_assembly_camera", ["duration=1.2", "params.solver=daqp"])
+    _assert_same(runs)
+    m = runs["direct"]["metrics"]
+    assert m["min_h"] >= 0.0 and m["fallbacks"] == 0 and m["robot_errors"] == []
+    assert m["time_modified"] > 0.1 and m["peak_operator_force"] > 5.0
+    assert runs["direct"]["digest"] != assembly_short["direct"]["digest"]
 
 
 @pytest.mark.slow

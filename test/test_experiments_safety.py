@@ -62,3 +62,19 @@ def test_head_filter_keeps_the_elbow_off_with_the_ee_where_it_was_both_ways() ->
     assert m["ee_deviation"] < 1e-3  # the null-space correction leaves the EE where it was
     assert m["baseline_min_h"] < 0.0 and not m["baseline_h_nonnegative"]
     assert m["no_nullspace_q_mid_distance_final"] > m["q_mid_distance_final"]  # the posture task works
+
+
+@pytest.mark.parametrize(
+    ("name", "duration", "qp_solves"), [("cbf_egg_guidance", "1.8", 158), ("cbf_head_nullspace", "1.4", 96)]
+)
+def test_filters_on_daqp_run_both_ways_and_follow_the_proxsuite_run(name, duration, qp_solves) -> None:
+    """``params.solver: daqp`` reaches the node and the direct stage: both ways the same digest; the
+    same QP count as the proxsuite run and its h within 1e-9 (the solvers' minimisers differ by
+    ~1e-9, so the joint states differ in the last bits and the digests differ)."""
+    short = [f"duration={duration}", "params.compare_baseline=false"]
+    daqp, _ = _both_ways([*short, "params.solver=daqp"], name)
+    prox = run_scenario(name, overrides=short, progress=False, via="direct")
+    m, ref = daqp["metrics"], prox["metrics"]
+    assert (m["qp_solves"], ref["qp_solves"]) == (qp_solves, qp_solves) and m["fallback_count"] == 0
+    assert m["min_h"] == pytest.approx(ref["min_h"], abs=1e-9) and m["h_nonnegative"]
+    assert m["min_tank_energy"] >= m["tank_floor"]
