@@ -1,6 +1,7 @@
 """``pandahrc bench cbf-step`` on short runs: both versions timed in the loop and on replayed
 inputs, same activity on every replayed step, outputs equal within the QP tolerance; the Cartesian
-filter with the hand rows in the loop keeps h >= 0 without fallback."""
+filter with the hand rows in the loop keeps h >= 0 without fallback; proxsuite and daqp side by
+side, in the loop and replayed."""
 
 from __future__ import annotations
 
@@ -27,6 +28,17 @@ def test_bench_reports_before_after_and_agreement():
             or abs(il["before"]["min_h"] - il["after"]["min_h"]) < 1e-9
         )
         assert il["after"]["fallback_count"] == 0 and il["before"]["fallback_count"] == 0
+        # the same filter on each QP solver, side by side in the same run
+        sv = r["solvers"]
+        assert sv["in_loop"]["proxsuite"] is il["after"]
+        daqp, prox = sv["in_loop"]["daqp"], sv["in_loop"]["proxsuite"]
+        assert daqp["fallback_count"] == 0 and abs(daqp["min_h"] - prox["min_h"]) < 1e-9
+        assert sv["in_loop"]["ratio"]["all"]["median"] == daqp["all"]["median"] / prox["all"]["median"]
+        sr = sv["replay"]
+        assert sr["active_steps"] == rp["active_steps"] and sr["steps_with_different_active_or_fallback"] == 0
+        for key in ("all", "active", "whole_compute"):
+            assert sr[key]["ratio"]["median"] == sr[key]["daqp"]["median"] / sr[key]["proxsuite"]["median"]
+        assert max(sr["max_abs_difference"].values()) < 1e-5
     hand = out["cartesian"]["in_loop"]["hand"]
     assert hand["min_h"] >= 0.0 and hand["fallback_count"] == 0 and hand["all"]["median"] > 0
     ratio = out["cartesian"]["in_loop"]["hand_ratio"]["all"]["median"]

@@ -7,7 +7,9 @@ problem in the recorded order, by
 - ``proxsuite`` (dense, created once, ``update`` + warm start: what the filter does),
 - ``osqp`` (created once, ``update`` + warm start; eps 1e-9, polishing),
 - ``quadprog`` (Goldfarb-Idnani, dense, no warm start),
-- ``daqp`` (dual active set, dense).
+- ``daqp`` (dual active set, dense: ``daqp.solve`` per problem), and ``daqp_warm``
+  (:class:`pandahrc.safety.qp_solver.DaqpQP`, one ``daqp.Model`` per row count, ``update`` + warm
+  start: what the filter does with ``solver: daqp``).
 
 Reported per solver: median / p99 / max wall time of the solve call [s], the ratio of each to
 proxsuite's, the largest distance of its solution to proxsuite's recorded one [N] and the
@@ -25,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from pandahrc.cli.argument_types import output_file, positive_float, positive_int
-from pandahrc.safety.qp_solver import RecordedProblem, WarmStartedQP
+from pandahrc.safety.qp_solver import DaqpQP, RecordedProblem, WarmStartedQP
 from pandahrc.scenarios.runner import write_summary
 
 Solver = Callable[[RecordedProblem], np.ndarray]
@@ -112,11 +114,24 @@ def _daqp(n: int, n_in: int) -> Solver:
     return solve
 
 
+def _daqp_warm(n: int, n_in: int) -> Solver:
+    qp = DaqpQP(np.eye(n), n_in)
+
+    def solve(p: RecordedProblem) -> np.ndarray:
+        res = qp.solve(p.C, p.u, p.g)
+        if not res.ok:
+            raise RuntimeError(f"daqp: {res.status}")
+        return res.x
+
+    return solve
+
+
 SOLVERS: dict[str, Callable[[int, int], Solver]] = {
     "proxsuite": _proxsuite,
     "osqp": _osqp,
     "quadprog": _quadprog,
     "daqp": _daqp,
+    "daqp_warm": _daqp_warm,
 }
 
 

@@ -14,7 +14,12 @@
    the wall time of the whole ``compute`` call (incl. the compliance/tank bookkeeping after the QP).
    Both see the same inputs, so the ratios are robust to the machine's load; the replay also
    reports the largest output differences (the optimised filter must agree within the QP tolerance)
-   and whether both were active on the same steps.
+   and whether both were active on the same steps;
+3. **solvers** (``<filter>.solvers``): the same two measures for the filter on each QP solver of
+   :data:`pandahrc.safety.qp_solver.QP_SOLVERS`, side by side: ``in_loop.proxsuite`` is the
+   "after" run above, ``in_loop.daqp`` the scenario once more with ``params.solver: daqp``; the
+   replay feeds the "after" run's inputs to a proxsuite and a daqp filter, alternating which goes
+   first. ``ratio`` is daqp / proxsuite (median and p99).
 
 Timings are wall clock on a shared machine: the load average is reported with them.
 """
@@ -22,6 +27,7 @@ Timings are wall clock on a shared machine: the load average is reported with th
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 from collections.abc import Callable
@@ -59,29 +65,34 @@ def _in_loop(metrics: dict[str, Any]) -> dict[str, Any]:
 
 
 def _replay(
-    inputs: list[Any], make_after: Callable[[], Any], make_before: Callable[[], Any], fields: tuple[str, ...]
+    inputs: list[Any],
+    make_after: Callable[[], Any],
+    make_before: Callable[[], Any],
+    fields: tuple[str, ...],
+    names: tuple[str, str] = ("after", "before"),
 ) -> dict[str, Any]:
+    """Both filters on the same inputs, alternating which goes first; ``ratio`` is
+    ``names[0] / names[1]``."""
+    first, second = names
     after, before = make_after(), make_before()
-    window: dict[str, list[float]] = {"after": [], "before": []}
-    window_active: dict[str, list[float]] = {"after": [], "before": []}
-    whole: dict[str, list[float]] = {"after": [], "before": []}
+    window: dict[str, list[float]] = {first: [], second: []}
+    window_active: dict[str, list[float]] = {first: [], second: []}
+    whole: dict[str, list[float]] = {first: [], second: []}
     diff = dict.fromkeys(fields, 0.0)
     mismatched = 0
     for i, x in enumerate(inputs):
-        order = (
-            (("after", after), ("before", before)) if i % 2 == 0 else (("before", before), ("after", after))
-        )
+        order = ((first, after), (second, before)) if i % 2 == 0 else ((second, before), (first, after))
         out = {}
         for name, flt in order:
             t0 = time.perf_counter()
             out[name] = flt.compute(x)
             whole[name].append(time.perf_counter() - t0)
-        a, b = out["after"], out["before"]
-        for name in ("after", "before"):
+        a, b = out[first], out[second]
+        for name in names:
             window[name].append(out[name].solve_time)
         if b.active:
-            window_active["after"].append(a.solve_time)
-            window_active["before"].append(b.solve_time)
+            window_active[first].append(a.solve_time)
+            window_active[second].append(b.solve_time)
         mismatched += int(a.active != b.active or a.fallback != b.fallback)
         for f in fields:
             va, vb = np.asarray(getattr(a, f), dtype=float), np.asarray(getattr(b, f), dtype=float)
@@ -89,14 +100,23 @@ def _replay(
             if va.shape != vb.shape:
                 d = float("inf")
             diff[f] = max(diff[f], d)
-    res: dict[str, Any] = {"steps": len(inputs), "active_steps": len(window_active["before"])}
+    res: dict[str, Any] = {"steps": len(inputs), "active_steps": len(window_active[second])}
     for label, data in (("all", window), ("active", window_active), ("whole_compute", whole)):
         st = {name: _stats(v) for name, v in data.items()}
-        res[label] = {**st, "ratio": _ratio(st["after"], st["before"])}
+        res[label] = {**st, "ratio": _ratio(st[first], st[second])}
     res["max_abs_difference"] = diff
     res["steps_with_different_active_or_fallback"] = mismatched
     res["load_average_1min"] = os.getloadavg()[0]
     return res
+
+
+def _solvers(in_loop: dict[str, dict[str, Any]], replay: dict[str, Any]) -> dict[str, Any]:
+    """The per-solver block: in-loop figures per solver and the replay, ratios daqp / proxsuite."""
+    prox, daqp = in_loop["proxsuite"], in_loop["daqp"]
+    return {
+        "in_loop": {**in_loop, "ratio": {k: _ratio(daqp[k], prox[k]) for k in ("all", "active")}},
+        "replay": replay,
+    }
 
 
 def run(egg_duration: float, head_duration: float, seed: int, progress: bool) -> dict[str, Any]:
@@ -138,6 +158,9 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
     hand_spec = {**spec, "protect": {**spec["protect"], "robot": "hand"}}
     hand_ctx = ScenarioContext("cbf_egg_guidance", hand_spec, seed=seed, progress=progress)
     hand = _in_loop(egg_trial(hand_ctx, True, "direct", bench_tap(trace=[])))
+    daqp_spec = {**spec, "params": {**p, "solver": "daqp"}}
+    daqp_ctx = ScenarioContext("cbf_egg_guidance", daqp_spec, seed=seed, progress=progress)
+    on_daqp = _in_loop(egg_trial(daqp_ctx, True, "direct", bench_tap(trace=[])))
     out["cartesian"] = {
         "scenario": "cbf_egg_guidance",
         "duration": egg_duration,
@@ -153,6 +176,16 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
             lambda: CartesianSafetyFilter(cparams),
             lambda: ReferenceCartesianFilter(papers_parameters(cparams)),
             ("tau", "correction", "h", "stiffness", "damping", "tank_energy"),
+        ),
+        "solvers": _solvers(
+            {"proxsuite": after, "daqp": on_daqp},
+            _replay(
+                trace,
+                lambda: CartesianSafetyFilter(dataclasses.replace(cparams, solver="daqp")),
+                lambda: CartesianSafetyFilter(cparams),
+                ("tau", "correction", "h", "stiffness", "damping", "tank_energy"),
+                ("daqp", "proxsuite"),
+            ),
         ),
     }
     # Paper V, head
@@ -172,6 +205,9 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
     trace = []
     before = _in_loop(head.head_trial(ctx, True, via="direct", tap=head.bench_tap(trace=[], reference=True)))
     after = _in_loop(head.head_trial(ctx, True, via="direct", tap=head.bench_tap(trace=trace)))
+    daqp_spec = {**spec, "params": {**p, "solver": "daqp"}}
+    daqp_ctx = ScenarioContext("cbf_head_nullspace", daqp_spec, seed=seed, progress=progress)
+    on_daqp = _in_loop(head.head_trial(daqp_ctx, True, via="direct", tap=head.bench_tap(trace=[])))
     model = RobotModel()
     out["nullspace"] = {
         "scenario": "cbf_head_nullspace",
@@ -186,6 +222,18 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
             lambda: NullspaceSafetyFilter(nparams, RobotCapsules(model)),
             lambda: ReferenceNullspaceFilter(nparams, RobotCapsules(model)),
             ("tau", "variation", "h", "stiffness", "damping"),
+        ),
+        "solvers": _solvers(
+            {"proxsuite": after, "daqp": on_daqp},
+            _replay(
+                trace,
+                lambda: NullspaceSafetyFilter(
+                    dataclasses.replace(nparams, solver="daqp"), RobotCapsules(model)
+                ),
+                lambda: NullspaceSafetyFilter(nparams, RobotCapsules(model)),
+                ("tau", "variation", "h", "stiffness", "damping"),
+                ("daqp", "proxsuite"),
+            ),
         ),
     }
     return out
@@ -235,6 +283,31 @@ def handler(args: argparse.Namespace) -> int:
                     f"{_us(il['after'][key]['p99'])} {_us(h[key]['median'])}  {_us(h[key]['p99'])} "
                     f"{_r(ratio[key]['median'])} {_r(ratio[key]['p99'])}   [TCP row -> hand rows]"
                 )
+        sv = r["solvers"]
+        solver_lines = [
+            (
+                "daqp vs proxsuite, in loop, all",
+                sv["in_loop"]["proxsuite"]["all"],
+                sv["in_loop"]["daqp"]["all"],
+                sv["in_loop"]["ratio"]["all"],
+            ),
+            (
+                "daqp vs proxsuite, in loop, active",
+                sv["in_loop"]["proxsuite"]["active"],
+                sv["in_loop"]["daqp"]["active"],
+                sv["in_loop"]["ratio"]["active"],
+            ),
+        ]
+        for key in ("all", "active", "whole_compute"):
+            rk = sv["replay"][key]
+            solver_lines.append(
+                (f"daqp vs proxsuite, replay, {key}", rk["proxsuite"], rk["daqp"], rk["ratio"])
+            )
+        for label, b, a, ratio in solver_lines:
+            print(
+                f"{name:10s} {label:28s} {_us(b['median'])}  {_us(b['p99'])} {_us(a['median'])}  "
+                f"{_us(a['p99'])} {_r(ratio['median'])} {_r(ratio['p99'])}   [proxsuite -> daqp]"
+            )
         print(
             f"{name:10s} min h before/after {il['before']['min_h']:.4f}/{il['after']['min_h']:.4f}, "
             f"replay: {rp['steps_with_different_active_or_fallback']} steps with a different active flag, "
@@ -252,7 +325,8 @@ def handler(args: argparse.Namespace) -> int:
 
 def register(bench_subparsers: Any) -> None:
     p = bench_subparsers.add_parser(
-        "cbf-step", help="SCBF filters (Papers IV, V): per-step solve + assembly time, before / after"
+        "cbf-step",
+        help="SCBF filters (Papers IV, V): per-step solve + assembly time, before / after, proxsuite / daqp",
     )
     p.add_argument("--egg-duration", type=positive_float, default=6.0, help="simulated s of cbf_egg_guidance")
     p.add_argument(

@@ -9,13 +9,21 @@ in the same process, every recorded problem is solved in sequence by:
   (what the controller does), and cold (``init`` + ``solve`` per problem);
 - ``osqp`` (sparse ADMM), set up once, ``update`` + ``solve`` warm-started;
 - ``quadprog`` (Goldfarb-Idnani dual active set, dense, no warm start);
-- ``daqp`` (dual active set, dense, no warm start).
+- ``daqp`` (dual active set, dense, no warm start: ``daqp.solve``), and ``daqp_warm`` (one
+  ``daqp.Model`` set up once, ``update`` + ``solve`` from the previous working set: what the
+  controller does with ``solver: daqp``).
 
 Reported: per solver the median / p99 solve wall time (Python call included, as the controller
 pays it), the ratio of its median to proxsuite-warm's, the largest distance of its solution to
 quadprog's (exact active-set solution; [N], the decision variable is a force) and the largest
-constraint violation (rows have unit norm: [m]). The machine is shared: the JSON records the
-load average; numbers move with it.
+constraint violation (rows have unit norm: [m]).
+
+The whole step per QP solver (``solvers_in_loop``): the same closed-loop run once with each of
+:data:`pandahrc.safety.qp_solver.QP_SOLVERS` as the controller's ``solver``, its step breakdown
+under ``solvers_in_loop.<solver>`` (``step_breakdown`` is proxsuite's) and
+``solvers_in_loop.ratio`` daqp / proxsuite of the medians and p99s of the whole step's CPU time
+(all and active steps) and of each part on the active steps. The machine is shared: the JSON
+records the load average; numbers move with it.
 """
 
 from __future__ import annotations
@@ -47,11 +55,11 @@ def _stats(values: list[float] | np.ndarray) -> dict[str, float | None]:
 
 
 def record(
-    sim_time: float, seed: int = 0, progress: bool = True
+    sim_time: float, seed: int = 0, progress: bool = True, solver: str = "proxsuite"
 ) -> tuple[list[tuple[Any, ...]], dict[str, Any]]:
     """Closed-loop MPVI run on the direct closed loop (the ``mpvi_controller`` stage on the
-    plant, :func:`pandahrc.experiments.closed_loop.run_closed_loop`); returns the recorded
-    problems and the step-time breakdown."""
+    plant, :func:`pandahrc.experiments.closed_loop.run_closed_loop`, its QP on ``solver``);
+    returns the recorded problems and the step-time breakdown."""
     from pandahrc.experiments.closed_loop import run_closed_loop
     from pandahrc.experiments.mpvi.start_posture import ee_start_configuration
     from pandahrc.geometry import Sphere
@@ -63,7 +71,9 @@ def record(
     rho0 = np.array([0.358, -0.2, 0.395])
     delta = np.array([0.1, 0.5, 0.1])
     start = rho0 + 0.3 * delta
-    params = MpviParameters(obstacles=(Sphere("obstacle", np.array([0.4, 0.0, 0.45]), 0.0),), gamma=5.0)
+    params = MpviParameters(
+        obstacles=(Sphere("obstacle", np.array([0.4, 0.0, 0.45]), 0.0),), gamma=5.0, solver=solver
+    )
     model = RobotModel()
     q0 = ee_start_configuration(model, start)
     orientation = orientation_of(model.compute(q0, np.zeros(7)))
@@ -208,6 +218,52 @@ def _daqp(problems: list[tuple[Any, ...]]) -> tuple[list[float], list[np.ndarray
     return times, xs
 
 
+def _daqp_warm(problems: list[tuple[Any, ...]]) -> tuple[list[float], list[np.ndarray]]:
+    import daqp
+
+    from pandahrc.safety.qp_solver import DAQP_INF, DAQP_MAX_ITER
+
+    H0, C0, u0 = problems[0]
+    n, m = H0.shape[0], C0.shape[0]
+    model = daqp.Model()
+    model.settings = {"primal_tol": 1e-6, "iter_limit": DAQP_MAX_ITER}
+    flag, _ = model.setup(H0, np.zeros(n), C0, u0, np.full(m, -DAQP_INF))
+    if flag < 0:
+        raise RuntimeError(f"daqp set-up exit flag {flag}")
+    times, xs = [], []
+    for i, (H, C, u) in enumerate(problems):
+        t0 = time.perf_counter()
+        if i and not np.array_equal(H, problems[i - 1][0]):
+            model.update(H=H, A=C, bupper=u)
+        else:
+            model.update(A=C, bupper=u)
+        x, _, flag, _ = model.solve()
+        times.append(time.perf_counter() - t0)
+        xs.append(np.asarray(x, dtype=float) if flag >= 1 else np.full(n, np.nan))
+    return times, xs
+
+
+def _ratio(a: dict[str, float | None], b: dict[str, float | None]) -> dict[str, float | None]:
+    """``a / b`` of the median and the p99 (None where either is missing)."""
+    out: dict[str, float | None] = {}
+    for k in ("median", "p99"):
+        x, y = a.get(k), b.get(k)
+        out[k] = x / y if x and y else None
+    return out
+
+
+def solver_ratios(daqp: dict[str, Any], prox: dict[str, Any]) -> dict[str, Any]:
+    """daqp / proxsuite of two :func:`record` step breakdowns: the whole step's CPU time (all and
+    active steps) and every part on the active steps."""
+    out: dict[str, Any] = {
+        scope: _ratio(daqp[scope], prox[scope]) for scope in ("step_cpu_time_all", "step_cpu_time_active")
+    }
+    out["active_steps"] = {
+        key: _ratio(daqp["active_steps"][key], value) for key, value in prox["active_steps"].items()
+    }
+    return out
+
+
 def compare(problems: list[tuple[Any, ...]]) -> dict[str, Any]:
     ref_t, prox_x = _proxsuite(problems, warm=True)
     _, ref_x = _quadprog(problems)  # exact active-set solutions: the accuracy reference
@@ -218,6 +274,7 @@ def compare(problems: list[tuple[Any, ...]]) -> dict[str, Any]:
         "osqp_warm": lambda: _osqp(problems),
         "quadprog": lambda: _quadprog(problems),
         "daqp": lambda: _daqp(problems),
+        "daqp_warm": lambda: _daqp_warm(problems),
     }
     base = float(np.median(ref_t))
     for name, run in runners.items():
@@ -246,6 +303,8 @@ def handler(args: argparse.Namespace) -> int:
     if not problems:
         print("no active QP recorded")
         return 1
+    _, on_daqp = record(args.sim_time, args.seed, progress=not args.no_progress, solver="daqp")
+    in_loop = {"proxsuite": breakdown, "daqp": on_daqp, "ratio": solver_ratios(on_daqp, breakdown)}
     n, m = problems[0][0].shape[0], problems[0][1].shape[0]
     solvers = compare(problems)
     load = os.getloadavg()[0]
@@ -259,6 +318,7 @@ def handler(args: argparse.Namespace) -> int:
         "constraints": m,
         "step_breakdown": breakdown,
         "solvers": solvers,
+        "solvers_in_loop": in_loop,
     }
     print(
         f"MPVI QP: {len(problems)} recorded problems, {n} variables, {m} inequality rows "
@@ -275,8 +335,14 @@ def handler(args: argparse.Namespace) -> int:
             f"viol {r['max_constraint_violation']:.1e}"
         )
     for scope in ("step_cpu_time_all", "step_cpu_time_active"):
-        v = breakdown[scope]
-        print(f"  {scope}: median {v['median'] * 1e6:.1f} us  p99 {v['p99'] * 1e6:.1f} us")
+        for name in ("proxsuite", "daqp"):
+            v = in_loop[name][scope]
+            if v["median"] is None:
+                print(f"  {scope} ({name}): no steps")
+                continue
+            print(f"  {scope} ({name}): median {v['median'] * 1e6:.1f} us  p99 {v['p99'] * 1e6:.1f} us")
+        r = in_loop["ratio"][scope]
+        print(f"  {scope} daqp / proxsuite: median {_fmt_ratio(r['median'])}  p99 {_fmt_ratio(r['p99'])}")
     for scope in ("all_steps", "active_steps"):
         parts = breakdown[scope]
         print(
@@ -293,9 +359,13 @@ def handler(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fmt_ratio(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2f}"
+
+
 def register(bench_subparsers: Any) -> None:
     p = bench_subparsers.add_parser(
-        "mpvi-qp", help="MPVI QP: proxsuite vs osqp/quadprog/daqp; step breakdown"
+        "mpvi-qp", help="MPVI QP: proxsuite vs osqp/quadprog/daqp; step breakdown per QP solver"
     )
     p.add_argument("--json", type=output_file, metavar="FILE")
     p.add_argument(

@@ -349,7 +349,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         if self.timings is not None:
             # model update: W, modal decomposition, condensed-matrix build (Eqs. 10-11, 41-42, 50);
             # condensing: protected points (hand), X^r, barrier rows, Hessian assembly (Eqs. 47,
-            # 51-55, 62); QP: proxsuite;
+            # 51-55, 62); QP: the solver (proxsuite or daqp);
             # mpvi = the three (the law itself); other: reference sampling, force prediction,
             # torque shell, h
             build = self._problem.last_build_time if status != QpStatus.ONE_STEP else 0.0
