@@ -14,6 +14,10 @@ Modes (``mode``): ``cartesian`` (Paper IV, :class:`pandahrc.safety.cartesian_fil
 :class:`pandahrc.safety.nullspace_filter.NullspaceSafetyFilter`), ``both`` (Cartesian first, then the
 null-space filter on its output).
 
+QP solver (``solver``): proxsuite (the default) or daqp behind the same interface
+(:func:`pandahrc.safety.qp_solver.dense_qp`); a change rebuilds both filters, as every parameter
+change does.
+
 Nominal impedance terms: the QPs need only the nominal torque and the robot state. The
 interpretation of the Cartesian correction as ``K'``, ``D'`` (Eqs. 48-51) and the tank need the
 nominal ``K``, ``D`` (parameters ``stiffness``/``damping``, which must equal the controller's) and the

@@ -29,8 +29,9 @@ palm or a finger is not seen by the EE barrier), ``R_i = r_i + r_o + protection_
 Parameters: :data:`PARAMETERS`, all reconfigurable at run time; a set is refused with the
 reasons of :meth:`pandahrc.mpvi.MpviParameters.validate` (horizon < 1, negative weights,
 ``D_s <= 0``, unknown predictor...). A change of horizon (or of anything else that changes the QP's
-dimensions) builds the new QP in the parameter callback and swaps it in; the 1 kHz state
-callback never creates a solver.
+dimensions, or of ``solver``: proxsuite, the default, or daqp) builds the new QP in the parameter
+callback and swaps it in; the 1 kHz state callback never creates a solver (daqp's model is set up
+on the first active step, as proxsuite's ``init``).
 """
 
 from __future__ import annotations
