@@ -39,13 +39,15 @@ cached Toeplitz rows ``-(P + V/gamma)_j`` scaled per modal axis by ``n_j^T V``, 
 follow from the cached row norms without forming the rows first.
 
 ``solver="daqp"`` solves the same QP with daqp's dual active-set method (Arnström, Bemporad and
-Axehill, IEEE TAC 2022) instead: one ``daqp.Model`` set up on the first solve (and after
-:meth:`MpviProblem.reset`), ``update``-d with the rows and bounds (the Hessian after a model change)
-and solved from its previous working set; a failed solve is retried once from an empty working
-set. ``max_correction`` becomes daqp's simple bounds (the first ``m h`` entries of its bounds),
-its ``primal_tol`` is ``eps``. An active-set solve ends on the exact minimiser of its working set,
-so the rounded solution below agrees with proxsuite's unless a value lies within proxsuite's
-tolerance of a rounding boundary (``test/test_mpvi_problem.py``).
+Axehill, IEEE TAC 2022) instead: one ``daqp.Model``, created with the problem and set up on the
+first solve (again after :meth:`MpviProblem.reset`), ``update``-d with the rows and bounds (the
+Hessian after a model change) and solved from its previous working set; a failed solve is
+retried once from an empty working set. ``max_correction`` becomes daqp's simple bounds (the
+first ``m h`` entries of its bounds), its ``primal_tol`` is ``eps``. An active-set solve ends on
+the exact minimiser of its working set; proxsuite's solution lies up to its tolerance off it
+(``bench mpvi-qp``: up to 7.5e-5 N at ``eps`` 1e-6 on a short recording), so the rounded
+solutions below differ by one grid step now and then and a run on daqp has its own digest
+(``test/test_mpvi_problem.py``: the same QPs at ``eps`` 1e-10 agree within one step of 1e-8 N).
 
 The effective input during the current control period is ``u_0 = u^r_0 - u_tilde_0``: the force
 added to the reference impedance force is ``-V u_tilde_0`` ("first input applied").
@@ -161,10 +163,11 @@ class MpviProblem:
         self.max_correction = float(max_correction)
         self.solver = solver
         self._qp: proxsuite.proxqp.dense.QP | None = None
-        self._daqp: daqp.Model | None = None  # set up on the first solve (needs the Hessian)
-        self._daqp_settings = {"primal_tol": float(eps), "iter_limit": DAQP_MAX_ITER}
+        self._daqp: daqp.Model | None = None  # created here, set up on the first solve (needs H)
         self._decimals = 0
         if n_in > 0 and solver == "daqp":
+            self._daqp = daqp.Model()
+            self._daqp.settings = {"primal_tol": float(eps), "iter_limit": DAQP_MAX_ITER}
             self._decimals = max(0, round(-math.log10(QUANTUM_OVER_TOLERANCE * float(eps))))
         elif n_in > 0:
             self._qp = proxsuite.proxqp.dense.QP(n, 0, n_in, self.box)
@@ -508,12 +511,10 @@ class MpviProblem:
         t0 = time.perf_counter()
         self._daqp_rows[:] = self._upper
         model = self._daqp
+        assert model is not None  # created with the rows
         flag = 0
-        if model is None or not self._initialized:
-            model = daqp.Model()
-            model.settings = self._daqp_settings
+        if not self._initialized:
             flag, _ = model.setup(self._H, self._g, self._C, self._daqp_upper, self._daqp_lower)
-            self._daqp = model
             self._initialized = flag >= 0
         elif new_H:
             flag = model.update(H=self._H, A=self._C, bupper=self._daqp_upper)

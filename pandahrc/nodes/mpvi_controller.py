@@ -30,8 +30,8 @@ Parameters: :data:`PARAMETERS`, all reconfigurable at run time; a set is refused
 reasons of :meth:`pandahrc.mpvi.MpviParameters.validate` (horizon < 1, negative weights,
 ``D_s <= 0``, unknown predictor...). A change of horizon (or of anything else that changes the QP's
 dimensions, or of ``solver``: proxsuite, the default, or daqp) builds the new QP in the parameter
-callback and swaps it in; the 1 kHz state callback never creates a solver (daqp's model is set up
-on the first active step, as proxsuite's ``init``).
+callback and swaps it in; the 1 kHz state callback never creates a solver (it sets up proxsuite's
+``init`` or daqp's ``setup`` on the first active step).
 """
 
 from __future__ import annotations
