@@ -203,7 +203,8 @@ def daqp_status(flag: int) -> str:
 
 
 class DaqpQP:
-    """:class:`WarmStartedQP`'s interface on one ``daqp.Model`` per row count ``k = 0..n_in``.
+    """:class:`WarmStartedQP`'s interface on one ``daqp.Model`` per row count ``k = 0..n_in``: the
+    filters' QPs (Paper IV Eq. 47, Paper V Eq. 45) by a dual active-set method.
 
     Each model is ``setup`` once at construction (daqp factors ``H`` there); a step ``update``-s
     ``A`` and ``bupper`` (and ``f`` when ``g`` is given or was given last time) of the model of
@@ -211,13 +212,16 @@ class DaqpQP:
     solve is repeated once from an empty working set (``sense`` reset) before it is reported.
     ``primal_tol`` is ``eps_abs`` (daqp's default 1e-6 would accept a row violated by that much).
 
-    Cost (the cheapest correct path of daqp 0.11's Python interface, measured on this 2-core
-    machine under load, 6 variables and 3 rows): ``Model.update`` + ``Model.solve`` ~4 us per
-    call against ~5.5 us for ``daqp.solve`` (which sets the workspace up on every call) and
-    ~26 us for :class:`WarmStartedQP` on the same problem. The wheel also exports the C entry
-    points (``daqp_solve``, ``daqp_quadprog``), but calling them through ctypes needs the C
-    structs' layouts, which the wheel does not publish: a mismatch after an upgrade would read
-    memory silently, for at most the ~1.5 us of ``update``'s argument handling.
+    Cost: ``Model.update`` + ``Model.solve`` is the cheapest correct path of daqp 0.11's Python
+    interface. Measured on this shared 2-core machine (medians of 5000 interleaved calls, 6
+    variables and 3 rows; the load moved every figure by up to 2x between runs): ``update`` +
+    ``solve`` 4-11 us, ``daqp.solve`` (which sets a workspace up on every call) 5.5-20 us; the
+    whole :meth:`solve` 16-36 us against 26-54 us for :meth:`WarmStartedQP.solve`, whose
+    finite-input test and row-violation test (three small numpy reductions, ~2 us each unloaded)
+    it shares. The wheel also exports daqp's C entry points (``daqp_solve``, ``daqp_quadprog``),
+    but calling them through ctypes needs the C structs' layouts, which the wheel does not
+    publish: a mismatch after an upgrade would read memory silently, to save at most
+    ``update``'s ~1.5 us of argument handling.
     """
 
     def __init__(
