@@ -286,27 +286,20 @@ def handler(args: argparse.Namespace) -> int:
         sv = r["solvers"]
         solver_lines = [
             (
-                "daqp vs proxsuite, in loop, all",
-                sv["in_loop"]["proxsuite"]["all"],
-                sv["in_loop"]["daqp"]["all"],
-                sv["in_loop"]["ratio"]["all"],
-            ),
-            (
-                "daqp vs proxsuite, in loop, active",
-                sv["in_loop"]["proxsuite"]["active"],
-                sv["in_loop"]["daqp"]["active"],
-                sv["in_loop"]["ratio"]["active"],
-            ),
-        ]
-        for key in ("all", "active", "whole_compute"):
-            rk = sv["replay"][key]
-            solver_lines.append(
-                (f"daqp vs proxsuite, replay, {key}", rk["proxsuite"], rk["daqp"], rk["ratio"])
+                f"solvers, in loop, {key}",
+                sv["in_loop"]["proxsuite"][key],
+                sv["in_loop"]["daqp"][key],
+                sv["in_loop"]["ratio"][key],
             )
+            for key in ("all", "active")
+        ]
+        for key, label in (("all", "all"), ("active", "active"), ("whole_compute", "compute()")):
+            rk = sv["replay"][key]
+            solver_lines.append((f"solvers, replay, {label}", rk["proxsuite"], rk["daqp"], rk["ratio"]))
         for label, b, a, ratio in solver_lines:
             print(
                 f"{name:10s} {label:28s} {_us(b['median'])}  {_us(b['p99'])} {_us(a['median'])}  "
-                f"{_us(a['p99'])} {_r(ratio['median'])} {_r(ratio['p99'])}   [proxsuite -> daqp]"
+                f"{_us(a['p99'])} {_r(ratio['median'])} {_r(ratio['p99'])}   [before: proxsuite, after: daqp]"
             )
         print(
             f"{name:10s} min h before/after {il['before']['min_h']:.4f}/{il['after']['min_h']:.4f}, "
