@@ -14,6 +14,10 @@ Modes (``mode``): ``cartesian`` (Paper IV, :class:`pandahrc.safety.cartesian_fil
 :class:`pandahrc.safety.nullspace_filter.NullspaceSafetyFilter`), ``both`` (Cartesian first, then the
 null-space filter on its output).
 
+QP solver (``solver``): proxsuite (the default) or daqp behind the same interface
+(:func:`pandahrc.safety.qp_solver.dense_qp`); a change rebuilds both filters, as every parameter
+change does.
+
 Nominal impedance terms: the QPs need only the nominal torque and the robot state. The
 interpretation of the Cartesian correction as ``K'``, ``D'`` (Eqs. 48-51) and the tank need the
 nominal ``K``, ``D`` (parameters ``stiffness``/``damping``, which must equal the controller's) and the
@@ -92,6 +96,7 @@ from pandahrc.ros.parameters import (
 )
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, ArrayOutlet, Outlet, subscribe
 from pandahrc.safety.protected import CHOICES
+from pandahrc.safety.qp_solver import QP_SOLVERS
 from pandahrc.stages.cbf_safety_filter import (
     QP_STATUS_CODES,
     STATE_LABELS,
@@ -204,6 +209,13 @@ PARAMETERS = (
     ),
     ParameterSpec(
         "obstacle_names", [""], "names of the parameter obstacles (spheres first); [''] = auto", names(128)
+    ),
+    ParameterSpec(
+        "solver",
+        "proxsuite",
+        "QP solver of both filters: proxsuite (the default) | daqp (dual active set); a change rebuilds "
+        "the filters, as every parameter change does",
+        one_of(*QP_SOLVERS),
     ),
     ParameterSpec(
         "marker_rate",

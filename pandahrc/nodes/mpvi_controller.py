@@ -29,8 +29,9 @@ palm or a finger is not seen by the EE barrier), ``R_i = r_i + r_o + protection_
 Parameters: :data:`PARAMETERS`, all reconfigurable at run time; a set is refused with the
 reasons of :meth:`pandahrc.mpvi.MpviParameters.validate` (horizon < 1, negative weights,
 ``D_s <= 0``, unknown predictor...). A change of horizon (or of anything else that changes the QP's
-dimensions) builds the new QP in the parameter callback and swaps it in; the 1 kHz state
-callback never creates a solver.
+dimensions, or of ``solver``: proxsuite, the default, or daqp) builds the new QP in the parameter
+callback and swaps it in; the 1 kHz state callback never creates a solver (it sets up proxsuite's
+``init`` or daqp's ``setup`` on the first active step).
 """
 
 from __future__ import annotations
@@ -73,6 +74,7 @@ from pandahrc.ros.parameters import (
     one_of,
 )
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
+from pandahrc.safety.qp_solver import QP_SOLVERS
 from pandahrc.stages.mpvi_controller import (
     MpviCommand,
     MpviInput,
@@ -177,6 +179,13 @@ PARAMETERS = (
         "reference_velocity_feedforward",
         False,
         "damping on rho_d_dot - rho_dot (true) or on rho_dot as Paper VI Eq. 7 (false)",
+    ),
+    ParameterSpec(
+        "solver",
+        "proxsuite",
+        "QP solver of Eq. 44: proxsuite (the default) | daqp (dual active set); a change builds a new "
+        "QP (cold)",
+        one_of(*QP_SOLVERS),
     ),
     TRANSPORT_PARAMETER,
 )
