@@ -255,7 +255,11 @@ def _approach(rng, m=3):
 def test_daqp_solves_the_same_qp_as_proxsuite():
     """``solver="daqp"`` on the problems of the dense-construction test and more, one problem object
     per solver kept over all of them (warm starts, a new model each time): the same status, U_tilde
-    at most one step of the 1e-8 N rounding grid (eps 1e-10) apart, and the dense optimum (1e-8)."""
+    at most one step of the rounding grid (1e-5 N at eps 1e-10) apart, and within one step of the
+    dense optimum."""
+    from pandahrc.mpvi.problem import QUANTUM_OVER_TOLERANCE
+
+    grid = QUANTUM_OVER_TOLERANCE * 1e-10
     m = 3
     problems = {
         s: MpviProblem(m, H, T, 1, gamma=GAMMA, instant_gain=G0, instant_margin=MARGIN, eps=1e-10, solver=s)
@@ -273,10 +277,10 @@ def test_daqp_solves_the_same_qp_as_proxsuite():
         assert a.status == b.status
         np.testing.assert_array_equal(a.reference_positions, b.reference_positions)
         if b.status == QpStatus.SOLVED:
-            steps = np.rint((b.modal_deviation - a.modal_deviation) / 1e-8)  # both on the 1e-8 N grid
+            steps = np.rint((b.modal_deviation - a.modal_deviation) / grid)  # both on the grid
             assert np.abs(steps).max() <= 1.0, np.abs(steps).max()
             expected = _dense_solution(W, rho, v, ref_p, ref_v, Ur, c, R)
-            np.testing.assert_allclose(b.correction, expected, rtol=0.0, atol=1e-8)
+            np.testing.assert_allclose(b.correction, expected, rtol=0.0, atol=grid)
             assert b.iterations > 0
             solved += 1
     assert solved >= 25 and problems["daqp"].retries == 0
@@ -285,6 +289,8 @@ def test_daqp_solves_the_same_qp_as_proxsuite():
 def test_daqp_takes_the_box_as_simple_bounds_and_reports_an_infeasible_box():
     """``max_correction`` is daqp's simple bounds: an active box gives proxsuite's answer; a box too
     small for the barrier rows is infeasible on both (the controller then falls back)."""
+    from pandahrc.mpvi.problem import QUANTUM_OVER_TOLERANCE
+
     rng = np.random.default_rng(2)
     W = _spd(rng, 3)
     model = modal_model(W, K, D)
@@ -316,8 +322,9 @@ def test_daqp_takes_the_box_as_simple_bounds_and_reports_an_infeasible_box():
         assert a.status == b.status
         statuses.add(b.status)
         if b.status == QpStatus.SOLVED:
-            assert float(np.abs(b.modal_deviation).max()) == pytest.approx(0.9 * peak, abs=1e-8)
-            steps = np.rint((b.modal_deviation - a.modal_deviation) / 1e-8)
+            grid = QUANTUM_OVER_TOLERANCE * 1e-10  # the solution's rounding grid at eps 1e-10
+            assert float(np.abs(b.modal_deviation).max()) == pytest.approx(0.9 * peak, abs=grid)
+            steps = np.rint((b.modal_deviation - a.modal_deviation) / grid)
             assert np.abs(steps).max() <= 1.0, np.abs(steps).max()
         else:
             np.testing.assert_array_equal(b.correction, np.zeros(3))

@@ -64,7 +64,7 @@ class MpviParameters:
     nullspace_stiffness: float = 0.5  # k_n [Nm/rad]
     delta_tau_max: float = 1.0  # torque change limit per 1 ms cycle [Nm]
     solver: str = "proxsuite"  # QP solver of Eq. 44: proxsuite | daqp (pandahrc.mpvi.problem)
-    solver_eps: float = 1e-6  # proxsuite absolute tolerance (daqp: its primal tolerance)
+    solver_eps: float = 1e-9  # proxsuite absolute tolerance (daqp: its primal tolerance)
     solver_max_iter: int = 100  # proxsuite iteration limit (not converged -> fallback)
     baseline_braking_acceleration: float = 10.0  # a_br of Paper IV Eq. 31 [m/s^2]
     baseline_exponent: int = 1  # Z of Paper IV kappa(h) = gamma h^Z (1: the class-K function of Eq. 28)

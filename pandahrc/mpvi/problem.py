@@ -53,14 +53,17 @@ The effective input during the current control period is ``u_0 = u^r_0 - u_tilde
 added to the reference impedance force is ``-V u_tilde_0`` ("first input applied").
 
 The solution is rounded to a grid :data:`QUANTUM_OVER_TOLERANCE` times the solver's absolute
-tolerance (1e-4 N with the default ``solver_eps`` 1e-6, far below any force the robot resolves):
+tolerance (1e-4 N with the default ``solver_eps`` 1e-9, far below any force the robot resolves):
 proxsuite's dense solve returns results that differ in the last bits for the same problem
 depending on where its workspace lands in memory (SIMD alignment), and now and then by up to its
-tolerance when such a difference moves the iteration at which it stops; its warm start carries
-either to the next solve. Rounding on a grid coarser than the tolerance makes the command stream
-independent of both unless a value lies that close to a rounding boundary, so runs repeat bit for
-bit in any process (the scenario digests, ``--via nodes`` against ``--via direct``). A grid of
-1e-9 N, below the tolerance, did not: 1 of 4 full ``mpvi_assembly_camera`` runs differed.
+solution error when such a difference moves the iteration at which it stops; its warm start
+carries either to the next solve. That error is not the tolerance: on 1918 recorded MPVI problems
+proxsuite's warm-started solutions lay up to ~200 ``eps_abs`` from the exact ones (daqp's), cold
+ones up to ~3e4 ``eps_abs``. Rounding on a grid coarser than the solution error makes the command
+stream independent of both unless a value lies that close to a rounding boundary, so runs repeat
+bit for bit in any process (the scenario digests, ``--via nodes`` against ``--via direct``). With
+``solver_eps`` 1e-6 and a 1e-4 N grid (100 ``eps_abs``, below the warm solution error) they did
+not: the full ``mpvi_guidance`` with the hand protected gave two digests in two processes.
 """
 
 from __future__ import annotations
@@ -80,7 +83,7 @@ from pandahrc.mpvi.prediction import CondensedPrediction, Prediction
 from pandahrc.safety.qp_solver import DAQP_INF, DAQP_MAX_ITER, QP_SOLVERS
 
 _INF = 1e20
-QUANTUM_OVER_TOLERANCE = 100.0
+QUANTUM_OVER_TOLERANCE = 1e5
 """The QP solution's rounding grid in units of the solver's tolerance (see the module docstring)."""
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _PRIMAL_INFEASIBLE = proxsuite.proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
