@@ -131,6 +131,8 @@ def record(
 def _proxsuite(problems: list[tuple[Any, ...]], warm: bool) -> tuple[list[float], list[np.ndarray]]:
     import proxsuite
 
+    from pandahrc.mpvi import MpviParameters
+
     H0, C0, _ = problems[0]
     n, m = H0.shape[0], C0.shape[0]
     lower = np.full(m, -_INF)
@@ -141,7 +143,7 @@ def _proxsuite(problems: list[tuple[Any, ...]], warm: bool) -> tuple[list[float]
         t0 = time.perf_counter()
         if qp is None or not warm:
             qp = proxsuite.proxqp.dense.QP(n, 0, m)
-            qp.settings.eps_abs, qp.settings.eps_rel = 1e-6, 0.0
+            qp.settings.eps_abs, qp.settings.eps_rel = MpviParameters().solver_eps, 0.0  # the controller's
             qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             qp.init(H, g, None, None, C, lower, u)
         else:
