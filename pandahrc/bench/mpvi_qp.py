@@ -10,7 +10,7 @@ in the same process, every recorded problem is solved in sequence by:
 - ``osqp`` (sparse ADMM), set up once, ``update`` + ``solve`` warm-started;
 - ``quadprog`` (Goldfarb-Idnani dual active set, dense, no warm start);
 - ``daqp`` (dual active set, dense, no warm start: ``daqp.solve``), and ``daqp_warm`` (one
-  ``daqp.Model`` set up once, ``update`` + ``solve`` from the previous working set: what the
+  ``daqp.Model`` set up once, ``update`` + ``solve`` from the last solve's working set: what the
   controller does with ``solver: daqp``).
 
 Reported: per solver the median / p99 solve wall time (Python call included, as the controller

@@ -41,7 +41,7 @@ follow from the cached row norms without forming the rows first.
 ``solver="daqp"`` solves the same QP with daqp's dual active-set method (Arnström, Bemporad and
 Axehill, IEEE TAC 2022) instead: one ``daqp.Model``, created with the problem and set up on the
 first solve (again after :meth:`MpviProblem.reset`), ``update``-d with the rows and bounds (the
-Hessian after a model change) and solved from its previous working set; a failed solve is
+Hessian after a model change) and solved from its last working set; a failed solve is
 retried once from an empty working set. ``max_correction`` becomes daqp's simple bounds (the
 first ``m h`` entries of its bounds), its ``primal_tol`` is ``eps``. An active-set solve ends on
 the exact minimiser of its working set; proxsuite's solution lies up to its tolerance off it
@@ -525,7 +525,7 @@ class MpviProblem:
         return MpviSolution(-(V @ Ut[:, 0]), QpStatus.SOLVED, iters, solve_time, rho_r.copy(), Ut)
 
     def _solve_daqp(self, rho_r: np.ndarray, new_H: bool) -> MpviSolution:
-        """daqp on the filled rows ``C`` and bounds (previous working set, one retry from none)."""
+        """daqp on the filled rows ``C`` and bounds (the last working set, one retry from none)."""
         t0 = time.perf_counter()
         self._daqp_rows[:] = self._upper
         model = self._daqp
@@ -543,7 +543,7 @@ class MpviProblem:
             x, _, flag, info = model.solve()
             iters = int(info["iterations"])
             if flag != 1:
-                # a previous working set far from this problem: once more from an empty one
+                # a last working set far from this problem: once more from an empty one
                 model.update(sense=self._daqp_cold)
                 x, _, flag, info = model.solve()
                 iters += int(info["iterations"])

@@ -208,7 +208,7 @@ class DaqpQP:
 
     Each model is ``setup`` once at construction (daqp factors ``H`` there); a step ``update``-s
     ``A`` and ``bupper`` (and ``f`` when ``g`` is given or was given last time) of the model of
-    its size and solves it from that model's previous working set (daqp's warm start). A failed
+    its size and solves it from that model's last working set (daqp's warm start). A failed
     solve is repeated once from an empty working set (``sense`` reset) before it is reported.
     ``primal_tol`` is ``eps_abs`` (daqp's default 1e-6 would accept a row violated by that much).
 
