@@ -58,12 +58,13 @@ proxsuite's dense solve returns results that differ in the last bits for the sam
 depending on where its workspace lands in memory (SIMD alignment), and now and then by up to its
 solution error when such a difference moves the iteration at which it stops; its warm start
 carries either to the next solve. That error is not the tolerance: on 1918 recorded MPVI problems
-proxsuite's warm-started solutions lay up to ~200 ``eps_abs`` from the exact ones (daqp's), cold
-ones up to ~3e4 ``eps_abs``. Rounding on a grid coarser than the solution error makes the command
-stream independent of both unless a value lies that close to a rounding boundary, so runs repeat
-bit for bit in any process (the scenario digests, ``--via nodes`` against ``--via direct``). With
-``solver_eps`` 1e-6 and a 1e-4 N grid (100 ``eps_abs``, below the warm solution error) they did
-not: the full ``mpvi_guidance`` with the hand protected gave two digests in two processes.
+proxsuite's warm-started solutions lie up to ~200-450 ``eps_abs`` from the exact ones (daqp's),
+cold ones up to ~1e4-3e4 ``eps_abs`` (``pandahrc bench mpvi-qp``). Rounding on a grid coarser than
+that error makes the command stream independent of both unless a value lies that close to a
+rounding boundary, so runs repeat bit for bit in any process (the scenario digests, ``--via
+nodes`` against ``--via direct``). A grid below the warm error does not: at ``solver_eps`` 1e-6
+with a 1e-4 N grid (100 ``eps_abs``) the full ``mpvi_guidance`` with the hand protected gives two
+digests in two processes.
 """
 
 from __future__ import annotations

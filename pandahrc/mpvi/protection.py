@@ -30,9 +30,10 @@ each); the Hessian and the condensed model do not change.
 The current-state row of :mod:`pandahrc.mpvi.problem` (``psi = h + h_dot / gamma``) takes each
 point's own velocity: the moved centre moves at ``-omega x d_oi`` while the EE turns at
 ``omega`` (:meth:`ProtectedPoints.center_velocities`), so ``h_dot = n^T (rho_dot + omega x d_oi)``.
-Without it, a hand held against the barrier by the operator while the EE turns at a few
-centiradians per second (``mpvi_assembly_camera``, 30 N) sat ~1.3 mm below the row's 1 mm margin
-(min h -0.28 mm); with it, +0.11 mm.
+The rotation term matters when the operator holds the hand against the barrier while the EE
+turns at a few centiradians per second (``mpvi_assembly_camera``, 30 N): with the EE's velocity
+alone the hand settles ~1.3 mm below the row's 1 mm margin (min h -0.28 mm), with each point's
+own velocity above it (min h +0.25 mm).
 
 What the construction neglects, and why it is kept: over the horizon, the rotation of the EE
 (the point's velocity ``omega x d_oi`` beyond the current state) and the closest point sliding

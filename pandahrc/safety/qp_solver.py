@@ -63,7 +63,47 @@ class RecordedProblem(NamedTuple):
     x: np.ndarray  # the solver's solution
 
 
-class WarmStartedQP:
+class _DenseQP:
+    """What both backends share: the problem's size, ``H``, the ``g`` each row count last used and
+    the recording; :meth:`_take` checks and loads a step's inputs, :meth:`_keep` records it."""
+
+    n: int
+    n_in: int
+    H: np.ndarray
+    g: np.ndarray
+    record: list[RecordedProblem] | None
+    _g_set: list[bool]
+
+    def _take(self, rows: np.ndarray, bounds: np.ndarray, g: np.ndarray | None) -> bool:
+        """Size check (``ValueError``), ``g`` into :attr:`g` (zero when not given); False when an
+        input is not finite."""
+        k = rows.shape[0]
+        if k > self.n_in:
+            raise ValueError(f"{k} constraint rows but the QP was created with {self.n_in}")
+        # one reduction instead of three isfinite passes: a NaN or inf anywhere makes the sum
+        # non-finite (so can an overflow of huge finite entries: refused too, the safe side)
+        total = float(rows.sum()) + float(bounds.sum())
+        if g is not None:
+            self.g[:] = g
+            total += float(self.g.sum())
+        elif self._g_set[k]:
+            self.g[:] = 0.0
+        return math.isfinite(total)
+
+    def _keep(self, g: np.ndarray | None, rows: np.ndarray, bounds: np.ndarray, x: np.ndarray) -> None:
+        if self.record is not None:
+            g_used = self.g.copy() if g is not None else np.zeros(self.n)
+            self.record.append(RecordedProblem(self.H.copy(), g_used, rows.copy(), bounds.copy(), x.copy()))
+
+
+def _violation(rows: np.ndarray, bounds: np.ndarray, x: np.ndarray) -> float:
+    """``max(rows x - bounds)``; NaN anywhere in x makes it NaN, which fails every tolerance test."""
+    if rows.shape[0]:
+        return float((rows @ x - bounds).max())
+    return -math.inf if math.isfinite(float(x.sum())) else math.nan
+
+
+class WarmStartedQP(_DenseQP):
     """One ``proxsuite.proxqp.dense.QP(n, 0, k)`` per row count ``k = 0..n_in``, ``init`` once."""
 
     def __init__(
@@ -116,17 +156,7 @@ class WarmStartedQP:
     ) -> QPResult:
         """Solve with ``rows`` (k, n) ``x <= bounds`` (k,), k <= n_in; ``g`` defaults to zero."""
         k = rows.shape[0]
-        if k > self.n_in:
-            raise ValueError(f"{k} constraint rows but the QP was created with {self.n_in}")
-        # one reduction instead of three isfinite passes: a NaN or inf anywhere makes the sum
-        # non-finite (so can an overflow of huge finite entries: refused too, the safe side)
-        total = float(rows.sum()) + float(bounds.sum())
-        if g is not None:
-            self.g[:] = g
-            total += float(self.g.sum())
-        elif self._g_set[k]:
-            self.g[:] = 0.0
-        if not math.isfinite(total):
+        if not self._take(rows, bounds, g):
             return QPResult(np.zeros(self.n), "non_finite_input", 0, float("inf"), False)
         qp = self._qps[k]
         if g is not None or self._g_set[k]:
@@ -149,9 +179,8 @@ class WarmStartedQP:
             self.cold_retries += 1
             x, status, retry_iterations, violation, ok = self._result(qp, rows, bounds, tolerance)
             iterations += retry_iterations
-        if self.record is not None and ok:
-            g_used = self.g.copy() if g is not None else np.zeros(self.n)
-            self.record.append(RecordedProblem(self.H.copy(), g_used, rows.copy(), bounds.copy(), x.copy()))
+        if ok:
+            self._keep(g, rows, bounds, x)
         return QPResult(x, status, iterations, violation, ok)
 
     @staticmethod
@@ -163,10 +192,7 @@ class WarmStartedQP:
         info = res.info
         solved = info.status == _SOLVED
         status = "solved" if solved else info.status.name.removeprefix("PROXQP_").lower()
-        if rows.shape[0]:  # NaN anywhere in x makes the violation NaN, which fails the test below
-            violation = float((rows @ x - bounds).max())
-        else:
-            violation = -math.inf if math.isfinite(float(x.sum())) else math.nan
+        violation = _violation(rows, bounds, x)
         return x, status, int(info.iter), violation, solved and violation <= tolerance
 
 
@@ -202,7 +228,7 @@ def daqp_status(flag: int) -> str:
     return DAQP_STATUS.get(int(flag), f"daqp_exit_{int(flag)}")
 
 
-class DaqpQP:
+class DaqpQP(_DenseQP):
     """:class:`WarmStartedQP`'s interface on one ``daqp.Model`` per row count ``k = 0..n_in``: the
     filters' QPs (Paper IV Eq. 47, Paper V Eq. 45) by a dual active-set method.
 
@@ -257,15 +283,7 @@ class DaqpQP:
     ) -> QPResult:
         """Solve with ``rows`` (k, n) ``x <= bounds`` (k,), k <= n_in; ``g`` defaults to zero."""
         k = rows.shape[0]
-        if k > self.n_in:
-            raise ValueError(f"{k} constraint rows but the QP was created with {self.n_in}")
-        total = float(rows.sum()) + float(bounds.sum())  # as WarmStartedQP.solve: one finiteness test
-        if g is not None:
-            self.g[:] = g
-            total += float(self.g.sum())
-        elif self._g_set[k]:
-            self.g[:] = 0.0
-        if not math.isfinite(total):
+        if not self._take(rows, bounds, g):  # as WarmStartedQP.solve
             return QPResult(np.zeros(self.n), "non_finite_input", 0, float("inf"), False)
         model = self._models[k]
         if g is not None or self._g_set[k]:
@@ -284,9 +302,8 @@ class DaqpQP:
             self.cold_retries += 1
             x, status, retry_iterations, violation, ok = self._result(model.solve(), rows, bounds, tolerance)
             iterations += retry_iterations
-        if self.record is not None and ok:
-            g_used = self.g.copy() if g is not None else np.zeros(self.n)
-            self.record.append(RecordedProblem(self.H.copy(), g_used, rows.copy(), bounds.copy(), x.copy()))
+        if ok:
+            self._keep(g, rows, bounds, x)
         return QPResult(x, status, iterations, violation, ok)
 
     @staticmethod
@@ -298,10 +315,7 @@ class DaqpQP:
     ) -> tuple[np.ndarray, str, int, float, bool]:
         x, _, flag, info = answer
         status = daqp_status(flag)
-        if rows.shape[0]:  # NaN anywhere in x makes the violation NaN, which fails the test below
-            violation = float((rows @ x - bounds).max())
-        else:
-            violation = -math.inf if math.isfinite(float(x.sum())) else math.nan
+        violation = _violation(rows, bounds, x)
         iterations = int(info["iterations"])  # type: ignore[call-overload]  # daqp: an int
         return x, status, iterations, violation, flag == 1 and violation <= tolerance
 
