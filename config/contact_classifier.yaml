@@ -29,4 +29,5 @@
     moment_threshold: 0.3    # robust mode: re-arm on an off-tool moment change above this [Nm]; 0 = off
     rise_factor: 3.0         # robust mode: re-arm on F_w of an active axis rising this many times; 0 = off [-]
     rise_lag: 0.05           # robust mode: ... over this lag [s]
+    poll_period: 0.0         # 0: a step as each input arrives (lockstep); > 0 (real time): inputs taken every this long [s], one wake per poll and bounded memory on a machine short of CPU (ro)
     transport: fast                  # 1 kHz message path: fast (fixed-layout CDR bytes) or ordinary (rclpy messages); same bytes on the wire; without this file PANDAHRC_TRANSPORT sets the default (ro)

@@ -9,6 +9,7 @@ nothing up to its kill.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -26,6 +27,7 @@ KEYS = (
     "bag_messages_lost",
     "time_to_recover_s",
     "commands_refused",
+    "cpu_percent_by_process",
     "machine",
 )
 
@@ -51,6 +53,10 @@ def test_short_soak_recovers_every_fault(monkeypatch: pytest.MonkeyPatch, tmp_pa
     assert all(f["refused"] == 20 for f in bursts)
     assert out["commands_refused"] == 20 * len(bursts)
     assert out["process_exits"] == []
+    cpu = out["cpu_percent_by_process"]
+    assert set(cpu) == {"hardware", "controller", "classifier", "filter", "recorder", "soak"}
+    assert all(v is None or 0.0 <= v <= 100.0 * (os.cpu_count() or 1) for v in cpu.values()), cpu
+    assert cpu["hardware"] is not None and cpu["hardware"] > 0.0
 
 
 def test_scheduling_goes_to_the_named_process_only() -> None:
@@ -62,6 +68,33 @@ def test_scheduling_goes_to_the_named_process_only() -> None:
     assert s.env("recorder") == {}
     assert "spin_margin:=0.0" in process_commands(1.0, 0.0)["hardware"]
     assert not any(a.startswith("spin_margin") for a in process_commands(1.0)["hardware"])
+    assert "poll_period:=0.01" in process_commands(1.0)["classifier"]
+    assert "poll_period:=0.0" in process_commands(1.0, classifier_poll_period=0.0)["classifier"]
+
+
+def test_composed_layout_runs_controller_and_filter_as_the_processes_do(tmp_path: Path) -> None:
+    from pandahrc.bench.soak import composed_launch_file, process_commands
+    from pandahrc.nodes.launch_file import load_launch_file
+
+    separate = process_commands(1.0)
+    launch = composed_launch_file(tmp_path / "cf.launch.yaml")
+    composed = process_commands(1.0, composed_launch=launch)
+    assert set(composed) == {"hardware", "controller", "classifier"}
+    assert composed["controller"][-2:] == ["launch", str(launch)]
+    plan = load_launch_file(launch, {})
+    by_exec = {n.executable: list(n.ros_args) for n in plan.nodes}
+    assert set(by_exec) == {"cartesian_impedance_controller", "cbf_safety_filter"}
+
+    def pairs(args: list[str]) -> set[tuple[str, str]]:
+        flags = args[args.index("--ros-args") + 1 :]
+        return {(f, v) for f, v in zip(flags[::2], flags[1::2], strict=True) if not v.startswith("__node")}
+
+    for executable, role in (
+        ("cartesian_impedance_controller", "controller"),
+        ("cbf_safety_filter", "filter"),
+    ):
+        # the same parameters and remaps as the separate process
+        assert pairs(by_exec[executable]) == pairs(separate[role])
 
 
 @pytest.mark.parametrize(
@@ -72,6 +105,8 @@ def test_scheduling_goes_to_the_named_process_only() -> None:
         (["--rt-priority", "controller=high"], "integer 1-99"),
         (["--cpus", "hardware=7"], "this machine has CPUs"),
         (["--spin-margin", "-1"], "spin-margin"),
+        (["--classifier-poll-period", "0.5"], "must be in [0, 0.1]"),
+        (["--compose-filter", "--rt-priority", "filter=50"], "runs in the controller's process"),
     ],
 )
 def test_bad_scheduling_options_get_one_line_and_exit_2(args: list[str], message: str) -> None:

@@ -126,3 +126,70 @@ def test_classifier_chain_on_dds(ros):
         for n in nodes:
             ex.remove_node(n)
             n.destroy_node()
+
+
+@pytest.mark.timeout(90)
+def test_polled_inputs_give_the_per_message_results(ros):
+    """``poll_period`` > 0 takes the same inputs in batches: the same steps and the same events as
+    the classifier that steps on each message, side by side on one hardware."""
+    hw = HardwareNode(
+        parameter_overrides=[
+            Parameter("wait_for_applied_wrench", value=True),
+            Parameter("max_sim_time", value=0.8),
+        ],
+        use_global_arguments=False,
+    )
+    ctrl = CartesianImpedanceControllerNode(use_global_arguments=False)
+    op = HumanOperatorNode(
+        parameter_overrides=[
+            Parameter("profile", value="operator_4"),
+            Parameter("seed", value=3),
+            Parameter("engage_at", value=0.15),
+            Parameter("displacement", value=[0.0, 0.1, 0.0]),
+        ],
+        use_global_arguments=False,
+    )
+    each = ContactClassifierNode(
+        parameter_overrides=[Parameter("F_th", value=0.1)], use_global_arguments=False
+    )
+    polled = ContactClassifierNode(
+        "contact_classifier_polled",
+        parameter_overrides=[Parameter("F_th", value=0.1), Parameter("poll_period", value=0.01)],
+        use_global_arguments=False,
+    )
+    ex = make_executor()
+    nodes = (hw, ctrl, op, each, polled)
+    for n in nodes:
+        ex.add_node(n)
+    try:
+        assert spin_until(ex, lambda: hw.finished, 60.0), hw.plant.time_ns
+        assert spin_until(ex, lambda: polled._last_ns == each._last_ns, 5.0), (polled._last_ns, each._last_ns)
+        assert each.steps >= 550 and polled.steps == each.steps
+        assert polled.first_ns == each.first_ns
+        assert [_event_key(e) for e in polled.events] == [_event_key(e) for e in each.events]
+        assert polled.events, "the push was classified"
+        # the polled classifier's inputs live on a companion node that no executor spins
+        subs = {
+            n
+            for n, _ in polled.get_subscriber_names_and_types_by_node("contact_classifier_polled_inputs", "/")
+        }
+        assert subs == {topics.EXTERNAL_WRENCH, topics.JOINT_STATES}, subs
+        (result,) = polled.set_parameters([Parameter("poll_period", value=0.0)])
+        assert not result.successful and "read-only" in result.reason
+    finally:
+        for n in nodes:
+            ex.remove_node(n)
+            n.destroy_node()
+
+
+def _event_key(e):
+    label = e.classification.label if e.classification is not None else None
+    return (
+        e.previous,
+        e.state,
+        e.detection_time_ns,
+        e.contact_time_ns,
+        e.directions.tolist(),
+        e.spectrum.tolist(),
+        label,
+    )

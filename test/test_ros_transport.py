@@ -93,6 +93,38 @@ def test_fast_subscriber_takes_other_layouts_by_the_ordinary_path_or_refuses(ros
     node.destroy_node()
 
 
+@pytest.mark.parametrize("fast", [True, False])
+def test_polled_inputs_hold_messages_until_drained_in_order(ros: Any, fast: bool) -> None:
+    import time
+
+    from pandahrc.ros.transport import PolledInputs
+
+    path = "fast" if fast else "ordinary"
+    node = ros.create_node(
+        f"transport_polled_{path}", cli_args=["--ros-args", "-r", "/transport/polled:=/transport/polled_here"]
+    )
+    codec = JointStateCodec(7, 7, 7, names=JOINT_NAMES)
+    polled = PolledInputs(node)
+    taken: list[int] = []
+    polled.add(codec, "/transport/polled", lambda s: taken.append(s.stamp_ns), fast)
+    talker = ros.create_node(f"transport_polled_talker_{path}")
+    outlet = Outlet(talker, codec, "/transport/polled_here", STATE_QOS, fast=fast)  # the remapped name
+    ex = _executor(node, talker)
+    assert spin_until(ex, lambda: outlet.get_subscription_count() > 0, 5.0)
+    time.sleep(0.3)  # the reader's side of the match
+    for stamp in range(1, 8):
+        outlet.publish(stamp, Q, -Q, Q)
+    spin_until(ex, lambda: False, 0.3)  # the executor does not take them: no event, no callback
+    assert taken == []
+    assert polled.drain() == 7 and taken == list(range(1, 8))
+    assert polled.drain() == 0 and taken == list(range(1, 8))
+    for n in (node, talker):
+        ex.remove_node(n)
+    polled.destroy()
+    node.destroy_node()
+    talker.destroy_node()
+
+
 def test_recorder_and_rosbags_read_fast_bytes(ros: Any, tmp_path: Path) -> None:
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore

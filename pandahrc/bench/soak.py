@@ -23,7 +23,17 @@ per kind, the check above holds). Reported (JSON): ``rss_growth_mb`` (summed ove
 from the end of each one's warm-up to the end), ``faults_injected``, ``faults_recovered``,
 ``unexpected_reflexes``, ``success_rate_outside_faults`` (fresh-command cycles over stepped
 cycles, after warm-up, outside every fault's window), ``bag_messages_lost``, ``time_to_recover_s``
-per fault kind, ``commands_refused`` and the machine (``pandahrc.bench.machine``).
+per fault kind, ``commands_refused``, ``cpu_percent_by_process`` (after warm-up, % of one core,
+this process as ``soak``) and the machine (``pandahrc.bench.machine``).
+
+The classifier is not in the control loop: on two cores it gets what the real-time processes
+leave. It takes its inputs every :data:`CLASSIFIER_POLL_PERIOD` (``--classifier-poll-period``;
+:class:`pandahrc.ros.transport.PolledInputs`): with a step per message, a classifier that falls
+behind grows its executor's event queue without bound and answers parameter requests only after
+it.
+
+``--compose-filter`` runs the controller and the filter in one process (``pandahrc launch`` of
+:func:`composed_launch_file`, role ``controller``): one hop and one process fewer per cycle.
 """
 
 from __future__ import annotations
@@ -46,6 +56,7 @@ from typing import Any
 
 from pandahrc.bench.machine import machine_info
 from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float
+from pandahrc.cli.errors import CliError
 
 COUNTER_TOPIC = "/soak/counter"
 COUNTER_HZ = 200.0
@@ -69,31 +80,88 @@ def _ros_run(node: str, *params: str) -> list[str]:
 ROLES = ("hardware", "controller", "classifier", "filter", "recorder")
 
 
-def process_commands(speed_factor: float = 1.0, spin_margin: float | None = None) -> dict[str, list[str]]:
+CONTROLLER_PARAMETERS = {"stiffness": NOMINAL_K, "nullspace_stiffness": "10.0"}
+CONTROLLER_REMAP = ("/hardware/torque_command", "/cbf_safety_filter/nominal_torque")
+FILTER_PARAMETERS = {
+    "dof": "7",
+    "stiffness": NOMINAL_K,
+    "nullspace_stiffness": "10.0",
+    "sphere_obstacles": OBSTACLE,
+}
+
+
+def composed_launch_file(path: Path) -> Path:
+    """A launch file (ROS 2 YAML frontend) with the soak's controller and filter, for one process
+    (``pandahrc launch``, composed): the two nodes as they run as two processes."""
+    import yaml
+
+    def node(executable: str, values: dict[str, str], remap: tuple[str, str] | None) -> dict[str, Any]:
+        entry: dict[str, Any] = {
+            "pkg": "pandahrc",
+            "exec": executable,
+            "name": executable,
+            "param": [{"name": k, "value": yaml.safe_load(v)} for k, v in values.items()],
+        }
+        if remap is not None:
+            entry["remap"] = [{"from": remap[0], "to": remap[1]}]
+        return {"node": entry}
+
+    plan = {
+        "launch": [
+            node("cartesian_impedance_controller", CONTROLLER_PARAMETERS, CONTROLLER_REMAP),
+            node("cbf_safety_filter", FILTER_PARAMETERS, None),
+        ]
+    }
+    path.write_text(yaml.safe_dump(plan, sort_keys=False))
+    return path
+
+
+CLASSIFIER_POLL_PERIOD = 0.01
+"""The soak's classifier takes its inputs every this long [s] (its ``poll_period``): it is not in
+the control loop and gets what the real-time processes leave."""
+
+
+def process_commands(
+    speed_factor: float = 1.0,
+    spin_margin: float | None = None,
+    composed_launch: Path | None = None,
+    classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
+) -> dict[str, list[str]]:
     """The command line of each node process of the soak (``speed_factor``: the hardware's
     simulated time per wall time; 1 is the real robot's wall-clock 1 kHz; ``spin_margin``: the
-    hardware's, None for its default)."""
+    hardware's, None for its default; ``classifier_poll_period``: the classifier's
+    ``poll_period`` [s], 0 for a step per message). With ``composed_launch`` (a
+    :func:`composed_launch_file`), the controller and the filter are one process, role
+    ``controller``, and there is no ``filter`` role."""
     hardware = ["clock_mode:=realtime", f"speed_factor:={speed_factor}"]
     if spin_margin is not None:
         hardware.append(f"spin_margin:={spin_margin}")
-    return {
+    commands = {
         "hardware": _ros_run("hardware_node", *hardware),
         "controller": [
             *_ros_run(
-                "cartesian_impedance_controller", f"stiffness:={NOMINAL_K}", "nullspace_stiffness:=10.0"
+                "cartesian_impedance_controller", *(f"{k}:={v}" for k, v in CONTROLLER_PARAMETERS.items())
             ),
             "-r",
-            "/hardware/torque_command:=/cbf_safety_filter/nominal_torque",
+            f"{CONTROLLER_REMAP[0]}:={CONTROLLER_REMAP[1]}",
         ],
-        "classifier": _ros_run("contact_classifier"),
-        "filter": _ros_run(
-            "cbf_safety_filter",
-            "dof:=7",
-            f"stiffness:={NOMINAL_K}",
-            "nullspace_stiffness:=10.0",
-            f"sphere_obstacles:={OBSTACLE}",
-        ),
+        "classifier": _ros_run("contact_classifier", f"poll_period:={float(classifier_poll_period)}"),
+        "filter": _ros_run("cbf_safety_filter", *(f"{k}:={v}" for k, v in FILTER_PARAMETERS.items())),
     }
+    if composed_launch is not None:
+        del commands["filter"]
+        commands["controller"] = [sys.executable, "-m", "pandahrc.cli.main", "launch", str(composed_launch)]
+    return commands
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time of ``pid`` so far [s] from /proc (None once it is gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def rss_mb(pid: int) -> float | None:
@@ -173,7 +241,8 @@ def role_cpus(text: str) -> tuple[str, str]:
 
 @dataclass
 class Proc:
-    """One child process and its memory samples ``(monotonic time, MB)`` since it started."""
+    """One child process and its samples ``(monotonic time, RSS [MB], CPU time [s])`` since it
+    started."""
 
     role: str
     command: list[str]
@@ -181,7 +250,7 @@ class Proc:
     popen: subprocess.Popen[bytes] | None = None
     started: float = 0.0
     incarnation: int = 0
-    samples: list[tuple[float, float]] = field(default_factory=list)
+    samples: list[tuple[float, float, float]] = field(default_factory=list)
     env: dict[str, str] = field(default_factory=dict)  # added to the environment (scheduling)
     ready: float = math.inf  # when this incarnation was seen doing its job (robot moving, bag growing)
     growth_before: float = 0.0  # growth of earlier incarnations (after their warm-up) [MB]
@@ -201,15 +270,22 @@ class Proc:
 
     def sample(self) -> None:
         if self.popen is not None and self.popen.poll() is None:
-            mb = rss_mb(self.popen.pid)
-            if mb is not None:
-                self.samples.append((time.monotonic(), mb))
+            mb, cpu = rss_mb(self.popen.pid), cpu_seconds(self.popen.pid)
+            if mb is not None and cpu is not None:
+                self.samples.append((time.monotonic(), mb, cpu))
 
     def growth(self, warmup_s: float) -> float:
         """RSS growth of this incarnation from the end of its warm-up (``warmup_s`` after it was
         seen doing its job) to its last sample [MB]."""
-        after = [mb for t, mb in self.samples if t >= self.ready + warmup_s]
+        after = [mb for t, mb, _cpu in self.samples if t >= self.ready + warmup_s]
         return after[-1] - after[0] if len(after) >= 2 else 0.0
+
+    def cpu_percent(self, warmup_s: float) -> float | None:
+        """CPU use of this incarnation after its warm-up [% of one core] (None without samples)."""
+        after = [(t, cpu) for t, _mb, cpu in self.samples if t >= self.ready + warmup_s]
+        if len(after) < 2 or after[-1][0] <= after[0][0]:
+            return None
+        return 100.0 * (after[-1][1] - after[0][1]) / (after[-1][0] - after[0][0])
 
     def kill(self) -> None:
         if self.popen is not None and self.popen.poll() is None:
@@ -256,7 +332,6 @@ class Monitor:
         counter_qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.counter_pub = self.node.create_publisher(Int64, COUNTER_TOPIC, counter_qos)
         self._counter_msg = Int64()
-        self.node.create_timer(1.0 / COUNTER_HZ, self._publish_counter)
         self.command_pub = self.node.create_publisher(JointState, topics.TORQUE_COMMAND, 10)
         self.recovery = self.node.create_client(Trigger, topics.ERROR_RECOVERY)
         self.trigger_request = Trigger.Request
@@ -269,10 +344,26 @@ class Monitor:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
+        # the counter from its own thread, not an executor timer: a wait-set executor turn per
+        # tick would cost this process ~8 % of a core the nodes under test are short of
+        self._counter_thread = threading.Thread(target=self._count, daemon=True)
+        self._counter_thread.start()
 
     def _spin(self) -> None:
         while not self._stop.is_set():
             self.executor.spin_once(timeout_sec=0.02)
+
+    def _count(self) -> None:
+        period = 1.0 / COUNTER_HZ
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            next_t += period
+            delay = next_t - time.monotonic()
+            if delay > 0.0:
+                time.sleep(delay)
+            else:
+                next_t = time.monotonic()  # behind: go on from now, never in a burst
+            self._publish_counter()
 
     def _on_status(self, msg: Any) -> None:
         values = {kv.key: kv.value for kv in msg.values}
@@ -322,6 +413,7 @@ class Monitor:
     def close(self) -> None:
         self._stop.set()
         self._thread.join(timeout=5)
+        self._counter_thread.join(timeout=5)
         self.executor.remove_node(self.node)
         self.node.destroy_node()
 
@@ -337,11 +429,16 @@ class Soak:
         workdir: Path,
         speed_factor: float,
         scheduling: Scheduling | None = None,
+        compose_filter: bool = False,
+        classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
     ) -> None:
         self.duration_s, self.warmup_s, self.fault_period_s = duration_s, warmup_s, fault_period_s
         self.workdir, self.speed_factor = workdir, speed_factor
         self.scheduling = scheduling or Scheduling()
-        commands = process_commands(speed_factor, self.scheduling.spin_margin)
+        self.compose_filter = compose_filter
+        self.classifier_poll_period = classifier_poll_period
+        launch = composed_launch_file(workdir / "controller_filter.launch.yaml") if compose_filter else None
+        commands = process_commands(speed_factor, self.scheduling.spin_margin, launch, classifier_poll_period)
         self.procs = {
             role: Proc(role, command, workdir / f"{role}.log", env=self.scheduling.env(role))
             for role, command in commands.items()
@@ -353,6 +450,7 @@ class Soak:
         self.faults: list[dict[str, Any]] = []
         self.monitor: Monitor | None = None
         self.t0 = 0.0
+        self.own_cpu: list[tuple[float, float]] = []  # this process: (monotonic time, CPU time [s])
 
     # -- processes ------------------------------------------------------------------------------
     def _start_recorder(self) -> Path:
@@ -378,7 +476,8 @@ class Soak:
         rclpy.init(args=[])
         self.monitor = Monitor(sample_every=max(1, int(10 * self.speed_factor)))  # status: 100 Hz simulated
         for role in ("controller", "classifier", "filter"):
-            self.procs[role].start(self.warmup_s)
+            if role in self.procs:
+                self.procs[role].start(self.warmup_s)
         time.sleep(2.0)  # the controller first, so the hardware's first state is answered
         self.procs["hardware"].start(self.warmup_s)
         self._start_recorder()
@@ -396,6 +495,7 @@ class Soak:
     def sample(self) -> None:
         for proc in self.procs.values():
             proc.sample()
+        self.own_cpu.append((time.monotonic(), time.process_time()))
 
     def exited(self) -> list[str]:
         return [r for r, p in self.procs.items() if p.popen is not None and p.popen.poll() is not None]
@@ -623,6 +723,17 @@ class Soak:
         if self.monitor.state()[0] == "reflex":
             self.wait_moving(RECOVER_TIMEOUT_S, recover=True)
 
+    def cpu_percent(self) -> dict[str, float | None]:
+        """CPU use after warm-up per process and of this one (``soak``) [% of one core]."""
+        out: dict[str, float | None] = {}
+        for role, proc in self.procs.items():
+            value = proc.cpu_percent(self.warmup_s)
+            out[role] = None if value is None else round(value, 1)
+        own = [(t, c) for t, c in self.own_cpu if t - self.t0 >= self.warmup_s]
+        ok = len(own) >= 2 and own[-1][0] > own[0][0]
+        out["soak"] = round(100.0 * (own[-1][1] - own[0][1]) / (own[-1][0] - own[0][0]), 1) if ok else None
+        return out
+
     def summary(self) -> dict[str, Any]:
         assert self.monitor is not None
         m = self.monitor
@@ -656,9 +767,12 @@ class Soak:
             "fault_period_s": self.fault_period_s,
             "speed_factor": self.speed_factor,
             "scheduling": self.scheduling.describe(),
+            "layout": "controller+filter composed" if self.compose_filter else "one process per node",
+            "classifier_poll_period": self.classifier_poll_period,
             "rss_growth_mb": round(sum(growth.values()), 3),
             "rss_growth_mb_by_process": growth,
             "rss_mb_end": {r: (p.samples[-1][1] if p.samples else None) for r, p in self.procs.items()},
+            "cpu_percent_by_process": self.cpu_percent(),
             "faults_injected": len(self.faults),
             "faults_recovered": sum(bool(f["recovered"]) for f in self.faults),
             "faults_by_kind": {k: sum(f["kind"] == k for f in self.faults) for k in FAULT_KINDS},
@@ -712,13 +826,24 @@ def soak(
     speed_factor: float = 1.0,
     progress: bool = True,
     scheduling: Scheduling | None = None,
+    compose_filter: bool = False,
+    classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
 ) -> dict[str, Any]:
     """Run the soak for ``minutes`` (after the robot first moves); the JSON-ready results."""
     duration = minutes * 60.0
     warmup = min(120.0, max(10.0, 0.1 * duration)) if warmup_s is None else warmup_s
     workdir = Path(tempfile.mkdtemp(prefix="pandahrc_soak_"))
     results: dict[str, Any] = {"machine": machine_info(), "minutes": minutes}
-    run = Soak(duration, warmup, fault_period_s, workdir, speed_factor, scheduling)
+    run = Soak(
+        duration,
+        warmup,
+        fault_period_s,
+        workdir,
+        speed_factor,
+        scheduling,
+        compose_filter,
+        classifier_poll_period,
+    )
     try:
         run.start()
         results.update(run.run(progress))
@@ -735,6 +860,11 @@ def handler(args: argparse.Namespace) -> int:
 
     configure_dds_environment()
     scheduling = Scheduling(dict(args.rt_priority or []), dict(args.cpus or []), args.spin_margin)
+    if args.compose_filter and ("filter" in scheduling.priorities or "filter" in scheduling.cpus):
+        raise CliError(
+            "with --compose-filter the filter runs in the controller's process: "
+            "give its scheduling as controller=..."
+        )
     results = soak(
         args.minutes,
         args.warmup,
@@ -742,6 +872,8 @@ def handler(args: argparse.Namespace) -> int:
         args.speed_factor,
         progress=not args.no_progress,
         scheduling=scheduling,
+        compose_filter=args.compose_filter,
+        classifier_poll_period=args.classifier_poll_period,
     )
     text = json.dumps(results, indent=2, default=float)
     print(text)
@@ -755,6 +887,14 @@ def speed_factor(text: str) -> float:
     value = positive_float(text)
     if not 0.1 <= value <= 10.0:
         raise argparse.ArgumentTypeError(f"must be in [0.1, 10], got {text}")
+    return value
+
+
+def poll_period(text: str) -> float:
+    """The classifier's ``poll_period`` range, 0-0.1 s."""
+    value = non_negative_float(text)
+    if value > 0.1:
+        raise argparse.ArgumentTypeError(f"must be in [0, 0.1], got {text}")
     return value
 
 
@@ -802,6 +942,19 @@ def register(bench_subparsers: Any) -> None:
         type=non_negative_float,
         default=None,
         help="the hardware node's spin_margin [s] (its default: 0.001, poll the last ms; 0: only wait)",
+    )
+    p.add_argument(
+        "--classifier-poll-period",
+        type=poll_period,
+        default=CLASSIFIER_POLL_PERIOD,
+        metavar="S",
+        help=f"the classifier's poll_period [s], 0-0.1 (default {CLASSIFIER_POLL_PERIOD}; "
+        "0: a step per message, as in lockstep)",
+    )
+    p.add_argument(
+        "--compose-filter",
+        action="store_true",
+        help="the controller and the filter in one process (pandahrc launch, composed; role controller)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=handler)

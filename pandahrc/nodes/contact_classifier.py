@@ -59,7 +59,7 @@ from pandahrc.ros.codecs import (
 )
 from pandahrc.ros.conventions import BASE_FRAME, MessageRejected, joint_vector, wrench_vector
 from pandahrc.ros.parameters import ParameterSpec, declare_parameters, finite_in, integer_in, one_of
-from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
+from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, PolledInputs, subscribe
 from pandahrc.stages.contact_classifier import (
     ClassifierInput,
     ContactClassifierStage,
@@ -169,6 +169,14 @@ PARAMETERS = (
         finite_in(0.0, 1e3),
     ),
     ParameterSpec("rise_lag", _D.rise_lag, "robust mode: ... over this lag [s]", finite_in(1e-5, 10.0)),
+    ParameterSpec(
+        "poll_period",
+        0.0,
+        "0: a step as each input arrives (lockstep); > 0 (real time): inputs taken every this "
+        "long [s], one wake per poll and bounded memory on a machine short of CPU",
+        finite_in(0.0, 0.1),
+        read_only=True,
+    ),
     TRANSPORT_PARAMETER,
 )
 
@@ -193,10 +201,18 @@ class ContactClassifierNode(Node):
             self, Float64MultiArrayCodec(3, SPECTRUM_LAYOUT), "~/spectrum", STATE_QOS, fast
         )
         self.pub_event = self.create_publisher(DiagnosticStatus, "~/event", 50)
-        subscribe(
-            self, WrenchStampedCodec(BASE_FRAME), topics.EXTERNAL_WRENCH, self._on_wrench, STATE_QOS, fast
-        )
-        subscribe(self, JointStateCodec(7, 7, 7), topics.JOINT_STATES, self._on_joint_state, STATE_QOS, fast)
+        wrench_codec, joint_codec = WrenchStampedCodec(BASE_FRAME), JointStateCodec(7, 7, 7)
+        self._polled: PolledInputs | None = None
+        period = float(self._values["poll_period"])
+        if period > 0.0:
+            self._polled = PolledInputs(self)
+            self._polled_samples: list[tuple[int, int, Any]] = []
+            self._polled.add(wrench_codec, topics.EXTERNAL_WRENCH, self._hold(0), fast)
+            self._polled.add(joint_codec, topics.JOINT_STATES, self._hold(1), fast)
+            self.create_timer(period, self._poll)
+        else:
+            subscribe(self, wrench_codec, topics.EXTERNAL_WRENCH, self._on_wrench, STATE_QOS, fast)
+            subscribe(self, joint_codec, topics.JOINT_STATES, self._on_joint_state, STATE_QOS, fast)
         self.create_service(Trigger, "~/reset", self._on_reset)
 
     # -- the stage's state -----------------------------------------------------------------
@@ -234,6 +250,34 @@ class ContactClassifierNode(Node):
         return response
 
     # -- inputs ----------------------------------------------------------------------------
+    def _hold(self, kind: int) -> Any:
+        held = self._polled_samples
+
+        def hold(sample: Any) -> None:
+            held.append((sample.stamp_ns, kind, sample))
+
+        return hold
+
+    def _poll(self) -> None:
+        """Every input held since the last poll, in stamp order (a stamp's wrench before its joint
+        state), through the same handlers as the per-message path."""
+        assert self._polled is not None
+        held = self._polled_samples
+        held.clear()
+        self._polled.drain()
+        held.sort(key=lambda entry: (entry[0], entry[1]))
+        for _stamp, kind, sample in held:
+            if kind == 0:
+                self._on_wrench(sample)
+            else:
+                self._on_joint_state(sample)
+        held.clear()
+
+    def destroy_node(self) -> None:
+        if self._polled is not None:
+            self._polled.destroy()
+        super().destroy_node()
+
     def _on_wrench(self, msg: WrenchSample) -> None:
         try:
             wrench = wrench_vector(msg)

@@ -21,6 +21,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -105,24 +106,14 @@ class ArrayOutlet:
         return self.publisher.get_subscription_count()
 
 
-def subscribe(
-    node: Node,
+def _reader(
     codec: FixedLayoutCodec[Any],
-    topic: str,
-    callback: Callable[[Any], None],
-    qos: QoSProfile | int,
     fast: bool,
-    on_rejected: Callable[[str], None] | None = None,
-) -> Any:
-    """Subscribe ``callback(sample)`` to ``topic``; a message ``codec.from_message`` refuses goes to
-    ``on_rejected(reason)`` (default: a throttled warning) and never to ``callback``."""
-    if on_rejected is None:
-        logger = node.get_logger()
-
-        def on_rejected(reason: str) -> None:
-            logger.warning(f"{topic}: refused: {reason}", throttle_duration_sec=1.0)
-
-    refuse = on_rejected
+    callback: Callable[[Any], None],
+    refuse: Callable[[str], None],
+) -> Callable[[Any], None]:
+    """``take(data)``: the bytes (fast) or the message (ordinary) as a sample to ``callback``, or
+    the reason to ``refuse``."""
     from_message = codec.from_message
     if fast:
         decode, msg_type = codec.decode, codec.msg_type
@@ -137,7 +128,7 @@ def subscribe(
                     return
             callback(sample)
 
-        return node.create_subscription(msg_type, topic, take_bytes, qos, raw=True)
+        return take_bytes
 
     def take_message(msg: Any) -> None:
         try:
@@ -147,4 +138,94 @@ def subscribe(
             return
         callback(sample)
 
-    return node.create_subscription(codec.msg_type, topic, take_message, qos)
+    return take_message
+
+
+def _warn_refused(node: Node, topic: str) -> Callable[[str], None]:
+    logger = node.get_logger()
+
+    def on_rejected(reason: str) -> None:
+        logger.warning(f"{topic}: refused: {reason}", throttle_duration_sec=1.0)
+
+    return on_rejected
+
+
+def subscribe(
+    node: Node,
+    codec: FixedLayoutCodec[Any],
+    topic: str,
+    callback: Callable[[Any], None],
+    qos: QoSProfile | int,
+    fast: bool,
+    on_rejected: Callable[[str], None] | None = None,
+) -> Any:
+    """Subscribe ``callback(sample)`` to ``topic``; a message ``codec.from_message`` refuses goes to
+    ``on_rejected(reason)`` (default: a throttled warning) and never to ``callback``."""
+    refuse = on_rejected if on_rejected is not None else _warn_refused(node, topic)
+    take = _reader(codec, fast, callback, refuse)
+    return node.create_subscription(codec.msg_type, topic, take, qos, raw=fast)
+
+
+POLLED_DEPTH = 1000
+"""QoS depth of a :class:`PolledInputs` subscription: what it holds between two drains (1 s of a
+1 kHz topic)."""
+
+
+class PolledInputs:
+    """Subscriptions that no executor takes: :meth:`drain` takes every message they hold, in order.
+
+    The EventsExecutor queues one event per delivered message and wakes the process for each;
+    when a process cannot keep up, that queue grows without bound (~140 bytes per message it is
+    behind) while the subscription itself keeps only its QoS depth, so every queued event takes an
+    old message and a service request waits behind the backlog. Polled from a timer instead, a
+    node pays one wake per drain and its memory is bounded by ``POLLED_DEPTH`` per topic: what
+    does not fit between two drains is dropped by DDS (counted by the caller from the stamps).
+
+    The subscriptions belong to a companion node ``<node>_inputs`` that is never added to an
+    executor; topic names are resolved (and remapped) by ``node``, so they are the ones ``node``
+    would subscribe.
+    """
+
+    def __init__(self, node: Node) -> None:
+        self.node = node
+        self.reader = rclpy.create_node(
+            f"{node.get_name()}_inputs",
+            namespace=node.get_namespace(),
+            context=node.context,
+            use_global_arguments=False,
+            start_parameter_services=False,
+        )
+        self._inputs: list[tuple[Any, Callable[[Any], None]]] = []
+
+    def add(
+        self,
+        codec: FixedLayoutCodec[Any],
+        topic: str,
+        callback: Callable[[Any], None],
+        fast: bool,
+        on_rejected: Callable[[str], None] | None = None,
+    ) -> None:
+        """Hold ``topic`` (reliable, keep last :data:`POLLED_DEPTH`) for ``callback(sample)``."""
+        name = self.node.resolve_topic_name(topic)
+        refuse = on_rejected if on_rejected is not None else _warn_refused(self.node, name)
+        qos = QoSProfile(depth=POLLED_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        sub = self.reader.create_subscription(codec.msg_type, name, lambda _msg: None, qos, raw=fast)
+        self._inputs.append((sub, _reader(codec, fast, callback, refuse)))
+
+    def drain(self) -> int:
+        """Take every held message, topic by topic in the order added, each in arrival order;
+        the number taken."""
+        taken = 0
+        for sub, take in self._inputs:
+            handle, msg_type, raw = sub.handle, sub.msg_type, sub.raw
+            with handle:
+                while True:
+                    got = handle.take_message(msg_type, raw)
+                    if got is None:
+                        break
+                    take(got[0])
+                    taken += 1
+        return taken
+
+    def destroy(self) -> None:
+        self.reader.destroy_node()
