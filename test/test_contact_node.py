@@ -44,10 +44,12 @@ def _set(node, ex, params):
     return fut.result().results[0]
 
 
-@pytest.mark.timeout(60)
-def test_classifier_chain_on_dds(ros):
+def _pushed_robot(*hardware_parameters):
+    """Lockstep hardware (waiting for the operator's wrench), the impedance controller and an
+    operator who grabs the hand at 0.15 s and pushes 10 cm along y."""
     hw = HardwareNode(
-        parameter_overrides=[Parameter("wait_for_applied_wrench", value=True)], use_global_arguments=False
+        parameter_overrides=[Parameter("wait_for_applied_wrench", value=True), *hardware_parameters],
+        use_global_arguments=False,
     )
     ctrl = CartesianImpedanceControllerNode(use_global_arguments=False)
     op = HumanOperatorNode(
@@ -59,6 +61,12 @@ def test_classifier_chain_on_dds(ros):
         ],
         use_global_arguments=False,
     )
+    return hw, ctrl, op
+
+
+@pytest.mark.timeout(60)
+def test_classifier_chain_on_dds(ros):
+    hw, ctrl, op = _pushed_robot()
     clf = ContactClassifierNode(
         parameter_overrides=[Parameter("F_th", value=0.1)], use_global_arguments=False
     )
@@ -132,23 +140,7 @@ def test_classifier_chain_on_dds(ros):
 def test_polled_inputs_give_the_per_message_results(ros):
     """``poll_period`` > 0 takes the same inputs in batches: the same steps and the same events as
     the classifier that steps on each message, side by side on one hardware."""
-    hw = HardwareNode(
-        parameter_overrides=[
-            Parameter("wait_for_applied_wrench", value=True),
-            Parameter("max_sim_time", value=0.8),
-        ],
-        use_global_arguments=False,
-    )
-    ctrl = CartesianImpedanceControllerNode(use_global_arguments=False)
-    op = HumanOperatorNode(
-        parameter_overrides=[
-            Parameter("profile", value="operator_4"),
-            Parameter("seed", value=3),
-            Parameter("engage_at", value=0.15),
-            Parameter("displacement", value=[0.0, 0.1, 0.0]),
-        ],
-        use_global_arguments=False,
-    )
+    hw, ctrl, op = _pushed_robot(Parameter("max_sim_time", value=0.8))
     each = ContactClassifierNode(
         parameter_overrides=[Parameter("F_th", value=0.1)], use_global_arguments=False
     )

@@ -344,8 +344,8 @@ class Monitor:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
-        # the counter from its own thread, not an executor timer: a wait-set executor turn per
-        # tick would cost this process ~8 % of a core the nodes under test are short of
+        # the counter runs on its own thread: on the wait-set executor each timer tick costs a
+        # turn, ~8 % of a core at 200 Hz, which the nodes under test are short of
         self._counter_thread = threading.Thread(target=self._count, daemon=True)
         self._counter_thread.start()
 

@@ -266,9 +266,9 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         return corr, sol.status, sol.iterations, sol.solve_time
 
     def _lpv_model(self, W: np.ndarray) -> ModalModel:
-        """Eqs. 8-11 at the current ``W`` in modal form; the previous model object while ``W`` moved by
-        at most ``model_tolerance`` (relative, max norm) since it was built, so that the QP keeps
-        its cached matrices (0: a new model every cycle)."""
+        """Eqs. 8-11 at the current ``W`` in modal form. The model object last built is kept while
+        ``W`` has moved by at most ``model_tolerance`` (relative, max norm) since it was built, so
+        that the QP keeps its cached matrices (0: a new model every cycle)."""
         model = self._model
         tol = self.params.model_tolerance
         if model is not None and tol > 0.0 and float(np.abs(W - self._W_model).max()) <= tol * self._W_scale:
