@@ -33,4 +33,5 @@
     solver: proxsuite                         # QP solver of both filters: proxsuite (the default) or daqp (dual active set); a change rebuilds the filters, as every parameter change does
     marker_rate: 10.0                         # ~/markers rate (obstacle shells of radius r + safety_distance) [Hz of simulated time] (0: off) (ro)
     impedance_status_topic: /cartesian_impedance_controller/status  # status [e (6), F (6)] of the nominal impedance controller (pose error for Eqs. 48-51) (ro)
+    poll_state: true                          # true: joint states and external torques taken when a nominal arrives (one wake per cycle); false: a callback per message (ro)
     transport: fast                  # 1 kHz message path: fast (fixed-layout CDR bytes) or ordinary (rclpy messages); same bytes on the wire; without this file PANDAHRC_TRANSPORT sets the default (ro)

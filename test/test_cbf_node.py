@@ -18,6 +18,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
+from pandahrc.model.limits import JOINT_NAMES, Q_READY  # noqa: E402
 from pandahrc.nodes.cartesian_impedance_controller import CartesianImpedanceControllerNode  # noqa: E402
 from pandahrc.nodes.cbf_safety_filter import STATE_LABELS, CbfSafetyFilterNode  # noqa: E402
 from pandahrc.nodes.composition import make_executor  # noqa: E402
@@ -184,3 +185,115 @@ def test_moving_obstacle_topic_is_honoured_and_bad_parameters_refused(chain):
     solves = flt.cartesian.qp.solves
     assert spin_until(ex, lambda: flt.cartesian.qp.solves > solves + 20, 20.0)
     assert flt.fallback_count == 0
+
+
+def test_polled_state_gives_the_per_message_commands(ros):
+    """``poll_state`` true (the default) takes the joint states and external torques when the nominal
+    arrives; a second filter with ``false`` (a callback per message) on the same nominals, with the
+    obstacle 3 cm below the hand so the constraint acts, publishes the same torques, bit for bit."""
+    hw = HardwareNode(use_global_arguments=False)
+    ee = hw.plant.state.ee_position
+    obstacle = [float(ee[0]), float(ee[1]), float(ee[2] - 0.03), 0.0]
+    ctrl = CartesianImpedanceControllerNode(
+        use_global_arguments=False,
+        cli_args=["--ros-args", "-r", f"{topics.TORQUE_COMMAND}:={NOMINAL}"],
+        parameter_overrides=[Parameter("translational_stiffness", value=250.0)],
+    )
+    params = [Parameter("sphere_obstacles", value=obstacle)]
+    polled = CbfSafetyFilterNode(use_global_arguments=False, parameter_overrides=params)
+    each = CbfSafetyFilterNode(
+        "cbf_each",
+        use_global_arguments=False,
+        cli_args=[
+            "--ros-args",
+            "-r",
+            f"~/nominal_torque:={NOMINAL}",
+            "-r",
+            f"{topics.TORQUE_COMMAND}:=/cbf_each/cmd",
+        ],
+        parameter_overrides=[*params, Parameter("poll_state", value=False)],
+    )
+    assert polled.get_parameter("poll_state").value and polled._polled is not None and each._polled is None
+    tester = ros.create_node("cbf_tester")
+    got: dict[str, dict[int, list[float]]] = {"polled": {}, "each": {}}
+    for key, topic in (("polled", topics.TORQUE_COMMAND), ("each", "/cbf_each/cmd")):
+        tester.create_subscription(
+            JointState,
+            topic,
+            lambda m, key=key: got[key].__setitem__(stamp_to_ns(m.header.stamp), list(m.effort)),
+            STATE_QOS,
+        )
+    nodes = (hw, ctrl, polled, each, tester)
+    ex = make_executor()
+    for n in nodes:
+        ex.add_node(n)
+    try:
+        assert spin_until(ex, lambda: hw.plant.time_ns >= 300_000_000, 60.0)
+        assert spin_until(
+            ex, lambda: each.filtered + each.pass_through == polled.filtered + polled.pass_through
+        )
+        common = sorted(set(got["polled"]) & set(got["each"]))
+        assert len(common) > 250
+        assert all(got["polled"][k] == got["each"][k] for k in common)  # exact equality of floats
+        assert polled.filtered > 50 and polled.filtered == each.filtered  # the constraint acted
+        assert hw.plant.state.control_command_success_rate == 1.0
+    finally:
+        for n in nodes:
+            ex.remove_node(n)
+            n.destroy_node()
+
+
+@pytest.mark.parametrize("poll_state", [True, False])
+def test_a_nominal_before_its_state_waits_and_order_is_kept(ros, poll_state):
+    """Two nominals published before their joint states: each is answered once its state is there,
+    in stamp order, on both deliveries (the polled one looks again every RETRY_PERIOD)."""
+    flt = CbfSafetyFilterNode(
+        use_global_arguments=False,
+        parameter_overrides=[
+            Parameter("sphere_obstacles", value=[2.0, 2.0, 2.0, 0.1]),
+            Parameter("poll_state", value=poll_state),
+        ],
+    )
+    tester = ros.create_node("cbf_tester")
+    nominal = tester.create_publisher(JointState, NOMINAL, STATE_QOS)
+    states = tester.create_publisher(JointState, topics.JOINT_STATES, STATE_QOS)
+    answered: list[int] = []
+    tester.create_subscription(
+        JointState, topics.TORQUE_COMMAND, lambda m: answered.append(stamp_to_ns(m.header.stamp)), STATE_QOS
+    )
+    ex = make_executor()
+    for n in (flt, tester):
+        ex.add_node(n)
+
+    def message(stamp_ns: int, with_state: bool) -> JointState:
+        m = JointState()
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        if with_state:
+            m.name = list(JOINT_NAMES)
+            m.position, m.velocity, m.effort = list(Q_READY), [0.0] * 7, [0.0] * 7
+        else:
+            m.effort = [0.1] * 7
+        return m
+
+    try:
+        assert spin_until(
+            ex,
+            lambda: (
+                nominal.get_subscription_count() > 0
+                and states.get_subscription_count() > 0
+                and tester.count_publishers(topics.TORQUE_COMMAND) > 0
+            ),
+            10.0,
+        )
+        for stamp in (1_000_000, 2_000_000):
+            nominal.publish(message(stamp, False))
+        spin_until(ex, lambda: False, 0.1)
+        assert answered == [] and len(flt._pending) == 2  # both wait for their states
+        for stamp in (1_000_000, 2_000_000):
+            states.publish(message(stamp, True))
+        assert spin_until(ex, lambda: len(answered) == 2, 5.0), answered
+        assert answered == [1_000_000, 2_000_000] and not flt._pending
+    finally:
+        for n in (flt, tester):
+            ex.remove_node(n)
+            n.destroy_node()

@@ -37,6 +37,12 @@ palm or a finger is not seen by the TCP row), ``D_s,i = r_i + r_o + protection_c
 External torque: ``/franka_robot_state_broadcaster/external_joint_torques`` (libfranka sign,
 flipped here to the force on the robot; zero until received).
 
+Input delivery (``poll_state``, read-only): with ``true`` (the default) the joint states and the
+external torques are held by DDS and taken when a nominal arrives, so one cycle wakes the process
+once for the nominal instead of three times; a nominal whose joint state is not there yet is
+retried every :data:`RETRY_PERIOD` until it is. ``false``: one executor callback per message. The
+filter sees the same inputs either way (tested: same digest).
+
 Obstacles: parameters ``sphere_obstacles`` ``[x, y, z, r] * n`` and ``capsule_obstacles``
 ``[ax, ay, az, bx, by, bz, r] * n`` with ``obstacle_names`` (spheres first); at run time
 ``~/obstacles`` (visualization_msgs/MarkerArray: ``ns`` = name; SPHERE with ``scale.x`` the diameter,
@@ -94,7 +100,14 @@ from pandahrc.ros.parameters import (
     one_of,
     text,
 )
-from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, ArrayOutlet, Outlet, subscribe
+from pandahrc.ros.transport import (
+    STATE_QOS,
+    TRANSPORT_PARAMETER,
+    ArrayOutlet,
+    Outlet,
+    PolledInputs,
+    subscribe,
+)
 from pandahrc.safety.protected import CHOICES
 from pandahrc.safety.qp_solver import QP_SOLVERS
 from pandahrc.stages.cbf_safety_filter import (
@@ -231,8 +244,18 @@ PARAMETERS = (
         text(256),
         read_only=True,
     ),
+    ParameterSpec(
+        "poll_state",
+        True,
+        "true: joint states and external torques taken when a nominal arrives (one wake per cycle); "
+        "false: a callback per message",
+        read_only=True,
+    ),
     TRANSPORT_PARAMETER,
 )
+
+RETRY_PERIOD = 2e-4
+"""[s] between two looks for the joint state of a nominal that arrived before it (``poll_state``)."""
 
 
 class CbfSafetyFilterNode(Node):
@@ -255,10 +278,23 @@ class CbfSafetyFilterNode(Node):
         self.pub_state = ArrayOutlet(self, "~/state", ",".join(STATE_LABELS) + ",h...", STATE_QOS, fast)
         self.pub_status = self.create_publisher(DiagnosticStatus, "~/status", 10)
         subscribe(self, JointStateCodec(0, 0, 7), "~/nominal_torque", self._on_nominal, STATE_QOS, fast)
-        subscribe(self, JointStateCodec(7, 7, 7), topics.JOINT_STATES, self._on_state, STATE_QOS, fast)
-        subscribe(
-            self, JointStateCodec(0, 0, 7), topics.EXTERNAL_JOINT_TORQUES, self._on_tau_ext, STATE_QOS, fast
-        )
+        self._polled: PolledInputs | None = None
+        if self._values["poll_state"]:
+            self._polled = PolledInputs(self)
+            self._polled.add(JointStateCodec(7, 7, 7), topics.JOINT_STATES, self._hold_state, fast)
+            self._polled.add(JointStateCodec(0, 0, 7), topics.EXTERNAL_JOINT_TORQUES, self._on_tau_ext, fast)
+            self._retry = self.create_timer(RETRY_PERIOD, self._retry_pending)
+            self._retry.cancel()
+        else:
+            subscribe(self, JointStateCodec(7, 7, 7), topics.JOINT_STATES, self._on_state, STATE_QOS, fast)
+            subscribe(
+                self,
+                JointStateCodec(0, 0, 7),
+                topics.EXTERNAL_JOINT_TORQUES,
+                self._on_tau_ext,
+                STATE_QOS,
+                fast,
+            )
         subscribe(
             self,
             Float64MultiArrayCodec(12, topics.IMPEDANCE_STATUS_LAYOUT),
@@ -375,18 +411,35 @@ class CbfSafetyFilterNode(Node):
     def tracker_radius(self, name: str) -> float:
         return next(o.radius for o in self.tracker.snapshot() if o.name == name)
 
-    def _on_state(self, msg: JointStateSample) -> None:
+    def destroy_node(self) -> None:
+        if self._polled is not None:
+            self._polled.destroy()
+        super().destroy_node()
+
+    def _hold_state(self, msg: JointStateSample) -> None:
         read = joint_state_or_refuse(msg, self.get_logger())
-        if read is None:
-            return
-        q, dq = read
-        self._states.append((msg.stamp_ns, q, dq))
+        if read is not None:
+            self._states.append((msg.stamp_ns, *read))
+
+    def _on_state(self, msg: JointStateSample) -> None:
+        self._hold_state(msg)
+        self._step_pending()
+
+    def _retry_pending(self) -> None:
+        assert self._polled is not None
+        self._polled.drain()
+        self._step_pending()
+        if not self._pending:
+            self._retry.cancel()
+
+    def _step_pending(self) -> None:
+        """Step every waiting nominal, oldest first, as long as its joint state is there."""
         while self._pending:
             nominal = self._pending[0]
             if self._state_for(nominal.stamp_ns) is None:
                 break
             self._pending.popleft()
-            self._on_nominal(nominal)
+            self._step(nominal)
 
     def _state_for(self, stamp: int) -> tuple[np.ndarray, np.ndarray] | None:
         for s, q, dq in reversed(self._states):
@@ -396,6 +449,15 @@ class CbfSafetyFilterNode(Node):
 
     # -- the cycle -------------------------------------------------------------------------
     def _on_nominal(self, msg: JointStateSample) -> None:
+        if self._polled is not None:
+            self._polled.drain()
+            if self._pending:  # older nominals still wait for their state: keep the order
+                self._pending.append(msg)
+                self._step_pending()
+                return
+        self._step(msg)
+
+    def _step(self, msg: JointStateSample) -> None:
         t0 = time.perf_counter()
         try:
             tau_nom = joint_vector(msg, "effort")
@@ -408,6 +470,8 @@ class CbfSafetyFilterNode(Node):
             state = self._state_for(stamp)
             if state is None:
                 self._pending.append(msg)  # its joint state has not arrived yet
+                if self._polled is not None:
+                    self._retry.reset()
                 return
             q, dq = state
         out = self.stage.step(SafetyFilterInput(stamp, tau_nom, q, dq, self._tau_ext, self._pose_error))

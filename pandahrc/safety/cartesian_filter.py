@@ -332,7 +332,9 @@ class CartesianSafetyFilter(ControlLaw[CartesianFilterInputs, CartesianFilterOut
         eig_min = float(dsyev(G, compute_v=0)[0][0])
         m_max = 1.0 / max(eig_min, 1e-12)  # largest eigenvalue of M_xi = G^-1
         K, D = self.planner.K, self.planner.D
-        alpha = cartesian_alpha(K, D, m_max, float(np.linalg.norm(error)), self.params.tank)
+        alpha = cartesian_alpha(
+            K, D, m_max, math.sqrt(float(error.dot(error))), self.params.tank
+        )  # |e|, as np.linalg.norm
         variation = self.planner.step(du, error, twist, alpha)
         Mv = dposv(G, twist)[1]  # M_xi xi_dot
         lyap = 0.5 * float(twist @ Mv) + 0.5 * float(error @ (K * error)) - alpha * float(error @ Mv)

@@ -63,8 +63,16 @@ class CompliancePlanner:
         self, du: np.ndarray, error: np.ndarray, velocity: np.ndarray, alpha: float
     ) -> CartesianVariation:
         """Interpret ``du`` (6,), with ``error = dxi = xi_d - xi`` (6,) and ``velocity = dxi_dot`` (6,)."""
-        eps = self.params.representable_threshold
         active = np.abs(du) > 1e-12
+        if not active.any():
+            return self._unvaried(error, velocity, alpha)
+        return self._varied(du, active, error, velocity, alpha)
+
+    def _varied(
+        self, du: np.ndarray, active: np.ndarray, error: np.ndarray, velocity: np.ndarray, alpha: float
+    ) -> CartesianVariation:
+        """:meth:`step` on the axes where ``active`` (``|du_j| > 1e-12``)."""
+        eps = self.params.representable_threshold
         can_k = np.abs(error) > eps
         can_d = np.abs(velocity) > eps
         e_safe = np.where(can_k, error, 1.0)
@@ -115,3 +123,16 @@ class CompliancePlanner:
         self.stiffness_prev = K_new
         share = np.where(active & ~lost, s0 - lam * slope, 1.0)
         return CartesianVariation(K_new, D_new, share, residual, E_D, E_K, update, raised, short)
+
+    def _unvaried(self, error: np.ndarray, velocity: np.ndarray, alpha: float) -> CartesianVariation:
+        """:meth:`step` for ``du = 0`` (no axis varies; most steps), bit for bit the same numbers
+        without the per-axis masks: ``K' = K``, ``D' = D``, ``s = 1``, no residual, and a tank short
+        of its floor cannot be helped by raising a damping that does not vary."""
+        K_new = self.K + 0.0
+        D_new = self.D + 0.0
+        E_D = damping_energy(D_new, velocity, error, alpha, self.dt)
+        E_K = stiffness_energy(error, K_new, self.stiffness_prev) + 0.0
+        short = self.tank.margin(E_D, E_K) < 0.0
+        update = self.tank.book(E_D, E_K)
+        self.stiffness_prev = K_new
+        return CartesianVariation(K_new, D_new, np.ones(6), np.zeros(6), E_D, E_K, update, False, short)
