@@ -70,6 +70,8 @@ def test_scheduling_goes_to_the_named_process_only() -> None:
     assert not any(a.startswith("spin_margin") for a in process_commands(1.0)["hardware"])
     assert "poll_period:=0.01" in process_commands(1.0)["classifier"]
     assert "poll_period:=0.0" in process_commands(1.0, classifier_poll_period=0.0)["classifier"]
+    assert "poll_state:=true" in process_commands(1.0)["filter"]
+    assert "poll_state:=false" in process_commands(1.0, filter_poll_state=False)["filter"]
 
 
 def test_composed_layout_runs_controller_and_filter_as_the_processes_do(tmp_path: Path) -> None:
@@ -107,6 +109,7 @@ def test_composed_layout_runs_controller_and_filter_as_the_processes_do(tmp_path
         (["--spin-margin", "-1"], "spin-margin"),
         (["--classifier-poll-period", "0.5"], "must be in [0, 0.1]"),
         (["--compose-filter", "--rt-priority", "filter=50"], "runs in the controller's process"),
+        (["--filter-poll-state", "yes"], "invalid choice: 'yes'"),
     ],
 )
 def test_bad_scheduling_options_get_one_line_and_exit_2(args: list[str], message: str) -> None:

@@ -10,6 +10,7 @@ import pytest
 from pandahrc.safety.energy_tank import (
     EnergyTank,
     cartesian_alpha,
+    cartesian_alpha_of_extremes,
     damping_energy,
     nullspace_alpha,
     stiffness_energy,
@@ -63,3 +64,15 @@ def test_alpha_is_strictly_inside_the_bounds_and_v_is_positive():
     assert nullspace_alpha(10.0, 6.3, 0.5, 1.0, p) == pytest.approx(
         0.5 * min(math.sqrt(10 / 0.5), 2 * 10 / 6.3, 6.3 / (2 * (0.5 + 1.0)))
     )
+
+
+def test_alpha_of_the_extremes_is_eq_53_of_the_gains():
+    rng = np.random.default_rng(3)
+    params = TankParameters()
+    for _ in range(50):
+        K, D = rng.uniform(1.0, 800.0, 6), rng.uniform(1.0, 80.0, 6)
+        m_max, e = float(rng.uniform(0.5, 20.0)), float(rng.uniform(0.0, 0.3))
+        extremes = (float(K.min()), float(D.min()), float(D.max()))
+        assert cartesian_alpha_of_extremes(*extremes, m_max, e, params) == cartesian_alpha(
+            K, D, m_max, e, params
+        )

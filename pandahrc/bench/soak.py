@@ -90,7 +90,7 @@ FILTER_PARAMETERS = {
 }
 
 
-def composed_launch_file(path: Path) -> Path:
+def composed_launch_file(path: Path, filter_poll_state: bool = True) -> Path:
     """A launch file (ROS 2 YAML frontend) with the soak's controller and filter, for one process
     (``pandahrc launch``, composed): the two nodes as they run as two processes."""
     import yaml
@@ -109,11 +109,15 @@ def composed_launch_file(path: Path) -> Path:
     plan = {
         "launch": [
             node("cartesian_impedance_controller", CONTROLLER_PARAMETERS, CONTROLLER_REMAP),
-            node("cbf_safety_filter", FILTER_PARAMETERS, None),
+            node("cbf_safety_filter", _filter_parameters(filter_poll_state), None),
         ]
     }
     path.write_text(yaml.safe_dump(plan, sort_keys=False))
     return path
+
+
+def _filter_parameters(poll_state: bool) -> dict[str, str]:
+    return {**FILTER_PARAMETERS, "poll_state": "true" if poll_state else "false"}
 
 
 CLASSIFIER_POLL_PERIOD = 0.01
@@ -126,11 +130,13 @@ def process_commands(
     spin_margin: float | None = None,
     composed_launch: Path | None = None,
     classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
+    filter_poll_state: bool = True,
 ) -> dict[str, list[str]]:
     """The command line of each node process of the soak (``speed_factor``: the hardware's
     simulated time per wall time; 1 is the real robot's wall-clock 1 kHz; ``spin_margin``: the
     hardware's, None for its default; ``classifier_poll_period``: the classifier's
-    ``poll_period`` [s], 0 for a step per message). With ``composed_launch`` (a
+    ``poll_period`` [s], 0 for a step per message; ``filter_poll_state``: the filter's
+    ``poll_state``). With ``composed_launch`` (a
     :func:`composed_launch_file`), the controller and the filter are one process, role
     ``controller``, and there is no ``filter`` role."""
     hardware = ["clock_mode:=realtime", f"speed_factor:={speed_factor}"]
@@ -146,7 +152,9 @@ def process_commands(
             f"{CONTROLLER_REMAP[0]}:={CONTROLLER_REMAP[1]}",
         ],
         "classifier": _ros_run("contact_classifier", f"poll_period:={float(classifier_poll_period)}"),
-        "filter": _ros_run("cbf_safety_filter", *(f"{k}:={v}" for k, v in FILTER_PARAMETERS.items())),
+        "filter": _ros_run(
+            "cbf_safety_filter", *(f"{k}:={v}" for k, v in _filter_parameters(filter_poll_state).items())
+        ),
     }
     if composed_launch is not None:
         del commands["filter"]
@@ -431,14 +439,22 @@ class Soak:
         scheduling: Scheduling | None = None,
         compose_filter: bool = False,
         classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
+        filter_poll_state: bool = True,
     ) -> None:
         self.duration_s, self.warmup_s, self.fault_period_s = duration_s, warmup_s, fault_period_s
         self.workdir, self.speed_factor = workdir, speed_factor
         self.scheduling = scheduling or Scheduling()
         self.compose_filter = compose_filter
         self.classifier_poll_period = classifier_poll_period
-        launch = composed_launch_file(workdir / "controller_filter.launch.yaml") if compose_filter else None
-        commands = process_commands(speed_factor, self.scheduling.spin_margin, launch, classifier_poll_period)
+        self.filter_poll_state = filter_poll_state
+        launch = (
+            composed_launch_file(workdir / "controller_filter.launch.yaml", filter_poll_state)
+            if compose_filter
+            else None
+        )
+        commands = process_commands(
+            speed_factor, self.scheduling.spin_margin, launch, classifier_poll_period, filter_poll_state
+        )
         self.procs = {
             role: Proc(role, command, workdir / f"{role}.log", env=self.scheduling.env(role))
             for role, command in commands.items()
@@ -769,6 +785,7 @@ class Soak:
             "scheduling": self.scheduling.describe(),
             "layout": "controller+filter composed" if self.compose_filter else "one process per node",
             "classifier_poll_period": self.classifier_poll_period,
+            "filter_poll_state": self.filter_poll_state,
             "rss_growth_mb": round(sum(growth.values()), 3),
             "rss_growth_mb_by_process": growth,
             "rss_mb_end": {r: (p.samples[-1][1] if p.samples else None) for r, p in self.procs.items()},
@@ -828,6 +845,7 @@ def soak(
     scheduling: Scheduling | None = None,
     compose_filter: bool = False,
     classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
+    filter_poll_state: bool = True,
 ) -> dict[str, Any]:
     """Run the soak for ``minutes`` (after the robot first moves); the JSON-ready results."""
     duration = minutes * 60.0
@@ -843,6 +861,7 @@ def soak(
         scheduling,
         compose_filter,
         classifier_poll_period,
+        filter_poll_state,
     )
     try:
         run.start()
@@ -874,6 +893,7 @@ def handler(args: argparse.Namespace) -> int:
         scheduling=scheduling,
         compose_filter=args.compose_filter,
         classifier_poll_period=args.classifier_poll_period,
+        filter_poll_state=args.filter_poll_state == "true",
     )
     text = json.dumps(results, indent=2, default=float)
     print(text)
@@ -950,6 +970,13 @@ def register(bench_subparsers: Any) -> None:
         metavar="S",
         help=f"the classifier's poll_period [s], 0-0.1 (default {CLASSIFIER_POLL_PERIOD}; "
         "0: a step per message, as in lockstep)",
+    )
+    p.add_argument(
+        "--filter-poll-state",
+        choices=("true", "false"),
+        default="true",
+        help="the filter's poll_state (true, its default: joint states and external torques taken "
+        "with the nominal; false: a callback per message)",
     )
     p.add_argument(
         "--compose-filter",

@@ -50,12 +50,13 @@ or LINE_STRIP with two points and ``scale.x`` the diameter = capsule; ADD/MODIFY
 DELETE removes, DELETEALL clears) and ``~/obstacle_poses/<name>`` (geometry_msgs/PoseStamped: new
 centre of a named obstacle). The newest pose is used; velocities are estimated from the stamps.
 
-Published: ``~/state`` (std_msgs/Float64MultiArray, labelled layout, every step: see
-:data:`STATE_LABELS`, then ``h`` of every barrier) and ``~/status`` (diagnostic_msgs/DiagnosticStatus,
-10 Hz and on each fallback: mode, QP status, newest h_min, fallback count and reasons, obstacles)
-and ``~/markers`` (visualization_msgs/MarkerArray, ``marker_rate`` Hz of simulated time while someone
-listens: every obstacle as its safety shell, radius + ``safety_distance``, coloured by whether the
-filter is idle, correcting or fell back; :func:`pandahrc.ros.markers.safety_markers`).
+Published: ``~/state`` (std_msgs/Float64MultiArray, labelled layout, every step while someone
+subscribes, looked up every 200 steps: see :data:`STATE_LABELS`, then ``h`` of every barrier),
+``~/status`` (diagnostic_msgs/DiagnosticStatus, 10 Hz and on each fallback: mode, QP status,
+newest h_min, fallback count and reasons, obstacles) and ``~/markers``
+(visualization_msgs/MarkerArray, ``marker_rate`` Hz of simulated time while someone listens: every
+obstacle as its safety shell, radius + ``safety_distance``, coloured by whether the filter is idle,
+correcting or fell back; :func:`pandahrc.ros.markers.safety_markers`).
 """
 
 from __future__ import annotations
@@ -272,6 +273,8 @@ class CbfSafetyFilterNode(Node):
         self.step_times = StepTimes()
         self._last_qp_status = "inactive"
         self._last_h_min = float("inf")
+        self._cycle = 0
+        self._state_listened = False
 
         fast = self._fast = self._values["transport"] == "fast"
         self.pub_cmd = Outlet(self, JointStateCodec(0, 0, 7), topics.TORQUE_COMMAND, STATE_QOS, fast)
@@ -477,7 +480,11 @@ class CbfSafetyFilterNode(Node):
         out = self.stage.step(SafetyFilterInput(stamp, tau_nom, q, dq, self._tau_ext, self._pose_error))
         self.pub_cmd.publish(stamp, effort=out.tau)
         self._last_h_min = out.h_min
-        self.pub_state.publish(out.state)
+        self._cycle += 1
+        if self._cycle % 200 == 1:  # ~/state is made only while someone listens (re-checked every 200)
+            self._state_listened = self.pub_state.get_subscription_count() > 0
+        if self._state_listened:
+            self.pub_state.publish(out.state)
         self.step_times.append(time.perf_counter() - t0)
         if q is None:
             return

@@ -66,7 +66,7 @@ from pandahrc.safety import barrier_kernel as kern
 from pandahrc.safety.barrier import BarrierRow, barrier_scalars
 from pandahrc.safety.capsules import RobotCapsules
 from pandahrc.safety.cartesian_variation import CartesianVariation, CompliancePlanner
-from pandahrc.safety.energy_tank import EnergyTank, cartesian_alpha
+from pandahrc.safety.energy_tank import EnergyTank, cartesian_alpha_of_extremes
 from pandahrc.safety.fallback import StandstillFallback
 from pandahrc.safety.obstacle_tracking import MovingObstacle
 from pandahrc.safety.parameters import CartesianFilterParameters, FallbackParameters
@@ -331,10 +331,9 @@ class CartesianSafetyFilter(ControlLaw[CartesianFilterInputs, CartesianFilterOut
             G = J @ dposv(inputs.dynamics.M[:n, :n], J.T)[1]
         eig_min = float(dsyev(G, compute_v=0)[0][0])
         m_max = 1.0 / max(eig_min, 1e-12)  # largest eigenvalue of M_xi = G^-1
-        K, D = self.planner.K, self.planner.D
-        alpha = cartesian_alpha(
-            K, D, m_max, math.sqrt(float(error.dot(error))), self.params.tank
-        )  # |e|, as np.linalg.norm
+        K = self.planner.K
+        error_norm = math.sqrt(float(error.dot(error)))  # |e|, bit for bit np.linalg.norm's
+        alpha = cartesian_alpha_of_extremes(*self.planner.extremes, m_max, error_norm, self.params.tank)
         variation = self.planner.step(du, error, twist, alpha)
         Mv = dposv(G, twist)[1]  # M_xi xi_dot
         lyap = 0.5 * float(twist @ Mv) + 0.5 * float(error @ (K * error)) - alpha * float(error @ Mv)

@@ -52,6 +52,8 @@ class CompliancePlanner:
         self.dt = dt
         self.K = np.asarray(params.stiffness, dtype=float).copy()
         self.D = params.damping_vector().copy()
+        # l_m,K, l_m,D, l_M,D of Eq. 53 (K and D are fixed for the planner's life)
+        self.extremes = (float(np.min(self.K)), float(np.min(self.D)), float(np.max(self.D)))
         self.k_min = params.min_stiffness_fraction * self.K
         self.stiffness_prev = self.K.copy()
 

@@ -84,8 +84,26 @@ def cartesian_alpha(
 ) -> float:
     """``alpha = fraction * min(sqrt(l_m,K / l_M,Mxi), 2 l_m,K / l_M,D, l_m,D / (2 (l_M,Mxi + k_C |dxi|)))``
     (Eq. 53) for diagonal ``K``, ``D``."""
-    k_min = float(np.min(stiffness))
-    d_min, d_max = float(np.min(damping)), float(np.max(damping))
+    return cartesian_alpha_of_extremes(
+        float(np.min(stiffness)),
+        float(np.min(damping)),
+        float(np.max(damping)),
+        inertia_max_eigenvalue,
+        pose_error_norm,
+        params,
+    )
+
+
+def cartesian_alpha_of_extremes(
+    k_min: float,
+    d_min: float,
+    d_max: float,
+    inertia_max_eigenvalue: float,
+    pose_error_norm: float,
+    params: TankParameters,
+) -> float:
+    """:func:`cartesian_alpha` (Eq. 53) from the extreme eigenvalues of diagonal ``K`` and ``D``
+    (``l_m,K``, ``l_m,D``, ``l_M,D``), for a caller whose gains do not change between steps."""
     m_max = float(inertia_max_eigenvalue)
     bound = min(
         math.sqrt(k_min / m_max),
