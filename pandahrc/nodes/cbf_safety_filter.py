@@ -39,9 +39,10 @@ flipped here to the force on the robot; zero until received).
 
 Input delivery (``poll_state``, read-only): with ``true`` (the default) the joint states and the
 external torques are held by DDS and taken when a nominal arrives, so one cycle wakes the process
-once for the nominal instead of three times; a nominal whose joint state is not there yet is
-retried every :data:`RETRY_PERIOD` until it is. ``false``: one executor callback per message. The
-filter sees the same inputs either way (tested: same digest).
+twice (the nominal and the controller's status) instead of four times; a nominal whose joint
+state is not there yet is retried every :data:`RETRY_PERIOD` until it is, and waiting nominals
+are answered in stamp order. ``false``: one executor callback per message. The filter sees the
+same inputs either way (tested: the same commands, bit for bit).
 
 Obstacles: parameters ``sphere_obstacles`` ``[x, y, z, r] * n`` and ``capsule_obstacles``
 ``[ax, ay, az, bx, by, bz, r] * n`` with ``obstacle_names`` (spheres first); at run time
