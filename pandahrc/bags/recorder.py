@@ -22,11 +22,18 @@ Behaviour:
   subscribed once it has a publisher, with a QoS that matches all publishers (best-effort if any
   publisher is, transient-local only if all are), and re-subscribed if a later publisher needs
   a weaker QoS. ``offered_qos_profiles`` are those of the publishers.
-* The callback only appends ``(channel, log_time, publish_time, bytes)`` to the writer's queue
+* The subscriptions belong to a companion node ``<node>_inputs`` that no executor spins: DDS
+  holds each topic's messages (its QoS depth, 1000 by default) and a timer on the recorder takes
+  all of them every ``drain_period`` seconds (wall time, default 5 ms), so the process wakes 200
+  times a second instead of once per message (a 1 kHz suite carries ~18 messages a
+  millisecond). A drain sorts what it took by DDS receive time and only appends
+  ``(channel, log_time, publish_time, bytes)`` to the writer's queue
   (:class:`~pandahrc.bags.writer.BagWriter`); a full queue drops and counts, never blocks.
-* ``log_time`` is the DDS receive time, or with ``use_sim_time=True`` ROS time (the
-  latest ``/clock``); messages before the first ``/clock`` are skipped and counted.
-  ``publish_time`` is the sender's DDS source time stamp.
+  :meth:`Recorder.close` drains once more before it stops.
+* ``log_time`` is the DDS receive time, or with ``use_sim_time=True`` ROS time: the latest
+  ``/clock`` received before the message (by DDS receive time), what a node's time source
+  would read when the message arrives; messages before the first ``/clock`` are logged at 0
+  and counted. ``publish_time`` is the sender's DDS source time stamp.
 * With ``tf_rate`` (Hz, default 100), ``/tf`` and ``/tf_static`` (``tf2_msgs/msg/TFMessage``) are
   written from the recorded ``/joint_states`` by forward kinematics
   (:class:`pandahrc.bags.tf_message.TfFromJointStates`, in the writer thread), so a viewer draws
@@ -36,6 +43,7 @@ Behaviour:
 from __future__ import annotations
 
 import contextlib
+import operator
 import re
 import signal
 import time
@@ -94,6 +102,24 @@ class RecordStats(WriteStats):
         return text
 
 
+PENDING_CLOCKS = 1000
+"""``/clock`` messages a recorder under sim time keeps for messages not yet taken (1 s at 1 kHz)."""
+
+
+def _never_called(_msg: Any) -> None:
+    """The callback of a subscription that no executor spins (rclpy requires one)."""
+
+
+def _take_all(subscription: Subscription) -> list[tuple[bytes, dict[str, int]]]:
+    """Every message ``subscription`` holds, raw, with its message info, in arrival order."""
+    out = []
+    handle, msg_type = subscription.handle, subscription.msg_type
+    with handle:
+        while (got := handle.take_message(msg_type, True)) is not None:
+            out.append(got)
+    return out
+
+
 def _is_hidden(topic: str) -> bool:
     return any(part.startswith("_") for part in topic.split("/") if part)
 
@@ -123,6 +149,7 @@ class Recorder(Node):
         depth: int = 1000,
         flush_period: float = 1.0,
         tf_rate: float | None = 100.0,
+        drain_period: float = 0.005,
         **node_kwargs: Any,
     ) -> None:
         try:
@@ -139,16 +166,27 @@ class Recorder(Node):
         except BaseException:
             super().destroy_node()
             raise
+        # the subscriptions' node: never spun, its messages are taken by drain()
+        self._reader = rclpy.create_node(
+            f"{node_name}_inputs",
+            context=self.context,
+            use_global_arguments=False,
+            start_parameter_services=False,
+        )
         self._recorded: dict[str, _Recorded] = {}
         self._unknown: dict[str, str] = {}
-        self._skipped = [0]
-        self._sim_ns = [0]  # the latest /clock [ns] (use_sim_time), 0 before the first
+        self._skipped = 0
+        self._sim_ns = 0  # the latest /clock [ns] (use_sim_time), 0 before the first
+        self._clock_codec = ClockCodec()
+        self._pending_clocks: list[tuple[int, int]] = []  # received after every taken message
+        self._clock_subscription: Subscription | None = None
         if self._use_sim_time:
             self._clock_subscription = self._create_clock_subscription()
         self._discovered_once = False
         self._stats: RecordStats | None = None
         self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(discovery_period, self.discover, clock=self._steady)
+        self._drain_timer = self.create_timer(drain_period, self.drain, clock=self._steady)
         self.discover()
 
     # -- discovery -------------------------------------------------------------------------
@@ -228,7 +266,8 @@ class Recorder(Node):
             and needed.durability == DurabilityPolicy.VOLATILE
         )
         if weaker_reliability or weaker_durability:
-            self.destroy_subscription(known.subscription)
+            self.drain()  # what the old subscription holds
+            self._reader.destroy_subscription(known.subscription)
             known.subscription = self._create_raw_subscription(
                 message_class(known.type_name), topic, known.channel_id, needed
             )
@@ -237,43 +276,55 @@ class Recorder(Node):
     def _create_raw_subscription(
         self, cls: Any, topic: str, channel_id: int, qos: QoSProfile
     ) -> Subscription:
-        put = self._writer.put
-        skipped = self._skipped
-        sim_ns = self._sim_ns if self._use_sim_time else None
-
-        def on_message(data: Any, info: Any = None) -> None:
-            if info is None:  # rclpy 7.1.6 EventsExecutor passes (data, info) as one tuple
-                data, info = data
-            if sim_ns is not None:
-                # as rosbag2: ROS time, which is 0 until the first /clock arrives (the lockstep
-                # hardware's initial state is at sim time 0, so nothing is misplaced)
-                log_time = sim_ns[0]
-                if log_time == 0:
-                    skipped[0] += 1
-            else:
-                log_time = info["received_timestamp"]
-            put(channel_id, log_time, info["source_timestamp"], data)
-
-        sub = self.create_subscription(cls, topic, on_message, qos, raw=True)
-        # the callback takes an optional 2nd argument, so rclpy would call it with the message
-        # only; ask for the message info explicitly (both executors honour this flag)
-        sub._callback_type = Subscription.CallbackType.WithMessageInfo  # noqa: SLF001
-        return sub
+        return self._reader.create_subscription(cls, topic, _never_called, qos, raw=True)
 
     def _create_clock_subscription(self) -> Subscription:
-        """The recorder's ROS time: the latest ``/clock``, read from its raw bytes in the order the
-        executor delivers it among the recorded messages, as the node's time source would set
-        it (without a ``Time`` object per recorded message)."""
-        codec = ClockCodec()
-        sim_ns = self._sim_ns
+        """The recorder's ROS time: ``/clock`` as the node's time source subscribes it, read from
+        its raw bytes (without a ``Time`` object per recorded message)."""
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
+        return self._reader.create_subscription(Clock, "/clock", _never_called, qos, raw=True)
 
-        def on_clock(data: Any) -> None:
-            stamp = codec.decode(data)
+    # -- recording -------------------------------------------------------------------------
+    def drain(self) -> int:
+        """Take every message the subscriptions hold and queue it for the writer, in DDS receive
+        order; the number taken."""
+        batch: list[tuple[int, int, int, bytes]] = []
+        for rec in self._recorded.values():
+            channel_id = rec.channel_id
+            for data, info in _take_all(rec.subscription):
+                batch.append((info["received_timestamp"], channel_id, info["source_timestamp"], data))
+        batch.sort(key=operator.itemgetter(0))
+        put = self._writer.put
+        if self._clock_subscription is None:
+            for received, channel_id, source, data in batch:
+                put(channel_id, received, source, data)
+            return len(batch)
+        # every /clock received before a message taken above is taken now (it came earlier); a
+        # later one waits for the messages received after it
+        clocks = self._pending_clocks + self._clock_times(_take_all(self._clock_subscription))
+        sim_ns, i, n = self._sim_ns, 0, len(clocks)
+        for received, channel_id, source, data in batch:
+            while i < n and clocks[i][0] <= received:
+                sim_ns = clocks[i][1]
+                i += 1
+            if sim_ns == 0:
+                self._skipped += 1
+            put(channel_id, sim_ns, source, data)
+        i = max(i, n - PENDING_CLOCKS)  # no message waits longer than that many clocks
+        if i:
+            sim_ns = clocks[i - 1][1]
+        self._sim_ns, self._pending_clocks = sim_ns, clocks[i:]
+        return len(batch)
+
+    def _clock_times(self, taken: list[tuple[bytes, dict[str, int]]]) -> list[tuple[int, int]]:
+        """``(receive time, simulated time)`` [ns] of each decodable ``/clock``, in receive order."""
+        decode = self._clock_codec.decode
+        out = []
+        for data, info in taken:
+            stamp = decode(data)
             if stamp is not None:
-                sim_ns[0] = stamp
-
-        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)  # rclpy's TimeSource
-        return self.create_subscription(Clock, "/clock", on_clock, qos, raw=True)
+                out.append((info["received_timestamp"], stamp))
+        return out
 
     def ready(self) -> bool:
         """True once every matching topic that has publishers is subscribed and matched.
@@ -298,11 +349,13 @@ class Recorder(Node):
         """Stop recording and finish the bag (summary, metadata); idempotent."""
         if self._stats is not None:
             return self._stats
-        for rec in self._recorded.values():
-            with contextlib.suppress(Exception):  # context already shut down: nothing to stop
-                self.destroy_subscription(rec.subscription)
+        with contextlib.suppress(Exception):  # context already shut down: nothing left to take
+            self.drain()
         with contextlib.suppress(Exception):
-            self.destroy_timer(self._timer)
+            self._reader.destroy_node()  # and its subscriptions
+        for timer in (self._timer, self._drain_timer):
+            with contextlib.suppress(Exception):
+                self.destroy_timer(timer)
         written: WriteStats = self._writer.close()
         stats = RecordStats(
             path=written.path,
@@ -311,7 +364,7 @@ class Recorder(Node):
             drops=dict(written.drops),
             start_ns=written.start_ns,
             end_ns=written.end_ns,
-            skipped_before_clock=self._skipped[0],
+            skipped_before_clock=self._skipped,
             unknown_types=dict(self._unknown),
             missing_topics=[
                 t for t in (self._wanted or []) if t not in self._recorded and t not in self._unknown

@@ -12,6 +12,9 @@ The file: profile ``ros2``, one ``ros2msg`` schema per type (full text from
 ``topic_type_hash`` metadata, zstd-compressed chunks, a summary and the ``rosbag2`` Metadata
 record on close.
 
+Messages are written by :class:`~pandahrc.bags.mcap_messages.MessageAppender` (the bytes of
+``mcap``'s ``add_message``, for a fraction of its cost).
+
 Threading: :meth:`BagWriter.put` only appends ``(channel, log_time, publish_time, bytes)`` to a
 bounded deque (no lock on the normal path); a writer thread drains it into the MCAP writer and
 flushes a chunk at least every ``flush_period`` seconds, so a killed process loses at most that
@@ -36,6 +39,7 @@ from mcap.writer import Writer as McapWriter
 
 from pandahrc import __version__
 from pandahrc.bags.errors import BagError
+from pandahrc.bags.mcap_messages import MessageAppender
 from pandahrc.bags.metadata import (
     MCAP_METADATA_KEY,
     MCAP_METADATA_NAME,
@@ -124,6 +128,7 @@ class BagWriter:
             self._mcap = McapWriter(self._stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
             self._mcap.start(profile=Profile.ROS2, library=LIBRARY)
             self._mcap.flush()
+            self._append = MessageAppender(self._mcap).add
         except BaseException:
             self._stream.close()
             raise
@@ -225,7 +230,7 @@ class BagWriter:
         return n
 
     def _add(self, channel_id: int, log_ns: int, pub_ns: int, data: bytes) -> None:
-        self._mcap.add_message(channel_id=channel_id, log_time=log_ns, data=data, publish_time=pub_ns)
+        self._append(channel_id, log_ns, pub_ns, data)
         topic = self._by_channel[channel_id]
         if topic.count == 0 or log_ns < topic.start_ns:
             topic.start_ns = log_ns
