@@ -282,21 +282,21 @@ def test_use_sim_time_log_time_is_latest_clock(ros: Any, tmp_path: Path) -> None
         assert _spin_until(executor, lambda: data_pub.get_subscription_count() >= 1, 5.0)
         data_pub.publish(Int64(data=-1))  # before any /clock: logged at t=0 (rosbag2), counted
         _spin_until(executor, lambda: False, 0.1)
-        for i in range(50):
+        for i in range(50):  # several per drain: each still logged at the /clock before it
             msg = Clock()
             msg.clock.sec, msg.clock.nanosec = 100, i * 1_000_000
             clock_pub.publish(msg)
-            _spin_until(executor, lambda: False, 0.005)
             data_pub.publish(Int64(data=i))
-            _spin_until(executor, lambda: False, 0.005)
+            if i % 10 == 9:
+                _spin_until(executor, lambda: False, 0.02)
         _spin_until(executor, lambda: False, 0.2)
         stats = recorder.close()
     finally:
         executor.shutdown()
         recorder.destroy_node()
         sim.destroy_node()
-    assert stats.skipped_before_clock >= 1
+    assert stats.skipped_before_clock == 1
     log_times = [m.log_time for m in BagReader(tmp_path / "sim").messages(["/rt/sim_data"])]
     assert len(log_times) == 51
     assert log_times[0] == 0
-    assert all(100_000_000_000 <= t < 100_050_000_000 for t in log_times[1:])  # sim time, not wall time
+    assert log_times[1:] == [100_000_000_000 + i * 1_000_000 for i in range(50)]  # sim time, not wall time
