@@ -4,8 +4,9 @@
 fields through six method calls, ~12 us a message in CPython; a recorder of a 1 kHz suite
 (~18 messages a millisecond) spends a fifth of a core on it, in a thread that holds the GIL
 the control loop needs. :class:`MessageAppender` writes the same record with one
-``struct.pack`` and keeps the same bookkeeping (the chunk's message index and time range, the
-file's statistics), so the file is byte for byte the one ``add_message`` writes.
+``struct.pack`` and keeps the same bookkeeping (the chunk's message index, packed in one call
+too, its time range, the file's statistics), so the file is byte for byte the one
+``add_message`` writes.
 
 The bookkeeping lives in the writer's private attributes (``mcap`` 1.6, the version
 ``requirements.txt`` pins). When they are not there (another ``mcap``, or a writer without
@@ -17,17 +18,31 @@ from __future__ import annotations
 import struct
 from typing import Any
 
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
 from mcap.records import MessageIndex
 from mcap.writer import Writer
 
-OPCODE_MESSAGE = 0x05
-"""The MCAP ``Message`` record's opcode."""
+OPCODE_MESSAGE = int(Opcode.MESSAGE)
 
 _MESSAGE_HEADER = struct.Struct("<BQHIQQ")
 """opcode, record length, channel id, sequence, log time, publish time (MCAP ``Message``)."""
 
 _FIELDS_LENGTH = 2 + 4 + 8 + 8
 """Bytes of a ``Message`` record's fields before its data."""
+
+
+class PackedMessageIndex(MessageIndex):
+    """A chunk's ``MessageIndex`` record of one channel, its ``(log time, offset)`` pairs packed
+    with one ``struct.pack`` instead of two calls each (the same bytes)."""
+
+    def write(self, stream: RecordBuilder) -> None:
+        records = self.records
+        stream.start_record(Opcode.MESSAGE_INDEX)
+        stream.write2(self.channel_id)
+        stream.write4(len(records) * 16)
+        stream.write(struct.pack(f"<{2 * len(records)}Q", *(v for pair in records for v in pair)))
+        stream.finish_record()
 
 
 class MessageAppender:
@@ -68,7 +83,7 @@ class MessageAppender:
         buffer = builder.record_writer._buffer  # replaced by each finished chunk
         index = builder.message_indices.get(channel_id)
         if index is None:
-            index = builder.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+            index = builder.message_indices[channel_id] = PackedMessageIndex(channel_id, [])
         index.records.append((log_time, buffer.tell()))
         builder.num_messages += 1
         buffer.write(
