@@ -55,7 +55,7 @@ def test_active_correction_produces_no_ee_acceleration():
     z = nullspace_vector(MODEL.jacobian(q))
     dq = 0.8 * z  # pure self-motion toward a head that sits in the elbow's way
     dyn = MODEL.compute(q, dq)
-    flt = NullspaceSafetyFilter()
+    flt = NullspaceSafetyFilter(details=True)
     flt.capsules.update(q, dq)
     link4 = next(s for s in flt.capsules.segments() if s[0] == "panda_link4")
     centre = 0.5 * (link4[1] + link4[2])
@@ -72,8 +72,17 @@ def test_active_correction_produces_no_ee_acceleration():
     assert out.stiffness > 0 and out.damping > 0  # Eq. 44
     assert out.tank.energy >= flt.params.tank.floor
     # the corrected input satisfies every row it was given
+    assert out.rows
     for row in out.rows:
         assert row.A @ out.variation <= row.b + 1e-6
+    # without details: the same step, its points and rows left out
+    plain = NullspaceSafetyFilter()
+    lean = plain.compute(NullspaceFilterInputs(q, dq, dyn, tau_nom, np.zeros(7), q.copy(), (head,)))
+    assert lean.points == () and lean.rows == ()
+    assert lean.h_links == out.h_links == tuple((p.link, p.obstacle) for p in out.points)
+    np.testing.assert_array_equal(lean.tau, out.tau)
+    np.testing.assert_array_equal(lean.h, out.h)
+    assert (lean.variation.tolist(), lean.h_min) == (out.variation.tolist(), out.h_min)
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +120,7 @@ def test_filter_matches_the_reference_on_the_head_trace(head_runs):
         beta=float(p["beta"]),
         activation_distance=float(p["activation_distance"]),
     )
-    new = NullspaceSafetyFilter(params, RobotCapsules(MODEL))
+    new = NullspaceSafetyFilter(params, RobotCapsules(MODEL), details=True)
     ref = ReferenceNullspaceFilter(params, RobotCapsules(MODEL))
     probe = WarmStartedQP(new.H, params.max_rows + 2, update_preconditioner=True)
     active = skipped = 0

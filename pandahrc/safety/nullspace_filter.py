@@ -88,8 +88,8 @@ class NullspaceFilterOutputs(NamedTuple):
     solve_cpu_time: float  # the same as thread CPU time (excludes preemption by other processes) [s]
     fallback: bool
     nullspace: NullspaceTerms  # Z, M_N, N, v_N
-    points: tuple[LinkPoint, ...]  # the evaluated closest points
-    rows: tuple[BarrierRow, ...]  # their barrier rows (in z)
+    points: tuple[LinkPoint, ...]  # the evaluated closest points (``details=True``; else empty)
+    rows: tuple[BarrierRow, ...]  # their barrier rows (in z) (``details=True``; else empty)
 
 
 class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOutputs]):
@@ -102,8 +102,10 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         fallback: FallbackParameters | None = None,
         dt: float = 1e-3,
         record: list[RecordedProblem] | None = None,
+        details: bool = False,
     ) -> None:
         self.params = params or NullspaceFilterParameters()
+        self.details = details  # fill the outputs' points and rows (reporting, ~50 us a step)
         self.params.check()
         self.capsules = capsules or RobotCapsules()
         self.dt = dt
@@ -215,29 +217,37 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         booking = self.tank.book(E_D, E_K)
         self.dk_prev = z0
         h = rows_k[:, kern.H].copy()
-        A_all = np.outer(coef, [zq, -v_N])  # A'_i (Eq. 34)
-        G_all = -A_all / rows_k[:, kern.DIST, None]
-        rows = tuple(
-            BarrierRow(
-                r[kern.H],
-                r[kern.DIST],
-                r[kern.CLEAR],
-                r[kern.V_REL],
-                r[kern.HDOT],
-                G_all[i],
-                A_all[i],
-                r[kern.B],
+        rows: tuple[BarrierRow, ...] = ()
+        points: tuple[LinkPoint, ...] = ()
+        if self.details:
+            A_all = np.outer(coef, [zq, -v_N])  # A'_i (Eq. 34)
+            G_all = -A_all / rows_k[:, kern.DIST, None]
+            rows = tuple(
+                BarrierRow(
+                    r[kern.H],
+                    r[kern.DIST],
+                    r[kern.CLEAR],
+                    r[kern.V_REL],
+                    r[kern.HDOT],
+                    G_all[i],
+                    A_all[i],
+                    r[kern.B],
+                )
+                for i, r in enumerate(rows_k.tolist())
             )
-            for i, r in enumerate(rows_k.tolist())
+            points = self._link_points(inputs, rows_k)
+        links = self.capsules.links
+        names = [o.shape.name for o in inputs.obstacles]
+        h_links = tuple(
+            (links[int(li)], names[int(oi)]) for li, oi in rows_k[:, [kern.LINK, kern.OBSTACLE]].tolist()
         )
-        points = self._link_points(inputs, rows_k)
         return NullspaceFilterOutputs(
             tau=tau,
             variation=z,
             stiffness=k_n + z0,
             damping=d_n + z1,
             h=h,
-            h_links=tuple((lp.link, lp.obstacle) for lp in points),
+            h_links=h_links,
             h_min=float(h.min()) if h.size else float("inf"),
             surface_distance_min=float(rows_k[:, kern.SURFACE].min()) if len(rows_k) else float("inf"),
             active=active,
