@@ -114,3 +114,17 @@ def test_invalid_settings_refused():
     ns.reset(0.0, 1.0)
     with pytest.raises(ValueError, match="Jacobian"):
         ns.compute(0.0, None)
+
+
+def test_the_solve_branch_is_the_closed_form_and_a_singular_jacobian_takes_the_svd(model):
+    rng = np.random.default_rng(11)
+    for _ in range(20):  # well conditioned: bit for bit dq_a - J^T (J J^T)^-1 J dq_a, normalised
+        J = model.jacobian(Q_EXP1 + rng.uniform(-0.4, 0.4, 7))
+        a = rng.normal(size=7)
+        v = a - J.T @ np.linalg.solve(J @ J.T, J @ a)
+        np.testing.assert_array_equal(unit_nullspace_vector(J, a), v / float(np.linalg.norm(v)))
+    J = model.jacobian(Q_EXP1)
+    J[5] = J[4]  # rank 5: J J^T singular, the 6x6 solve would be meaningless
+    a = rng.normal(size=7)
+    v = nullspace_projector(J) @ a
+    np.testing.assert_array_equal(unit_nullspace_vector(J, a), v / float(np.linalg.norm(v)))

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+from scipy.linalg.lapack import dsyev
 
 
 def nullspace_projector(J: np.ndarray) -> np.ndarray:
@@ -36,11 +37,14 @@ def unit_nullspace_vector(J: np.ndarray, dq_a: np.ndarray) -> np.ndarray:
     """Eq. 17. Raises ``ValueError`` when ``dq_a`` has no null-space component.
 
     For a full-row-rank ``J``, ``J^+ = J^T (J J^T)^-1`` so ``N dq_a = dq_a - J^T (J J^T)^-1 J dq_a``
-    (one 6x6 solve, ~5x cheaper than the SVD); near a singularity the SVD pseudo-inverse is used.
+    (one 6x6 solve, ~5x cheaper than the SVD); near a singularity (condition number of ``J J^T``
+    1e8 or more, from its eigenvalues: LAPACK's symmetric solver, a third of ``np.linalg.cond``'s
+    SVD) the SVD pseudo-inverse is used.
     """
     a = np.asarray(dq_a, dtype=float)
     JJt = J @ J.T
-    if np.linalg.cond(JJt) < 1e8:
+    eig = dsyev(JJt, compute_v=0)[0]  # ascending
+    if eig[0] > 0.0 and eig[-1] < 1e8 * eig[0]:
         v = a - J.T @ np.linalg.solve(JJt, J @ a)
     else:
         v = nullspace_projector(J) @ a
