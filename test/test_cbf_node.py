@@ -297,3 +297,45 @@ def test_a_nominal_before_its_state_waits_and_order_is_kept(ros, poll_state):
         for n in (flt, tester):
             ex.remove_node(n)
             n.destroy_node()
+
+
+def test_a_lockstep_resend_is_answered_without_stepping_the_filter(ros):
+    """The hardware republishes an unanswered state after ``resend_timeout``; the filter answers a
+    nominal it has already stepped with the same torque and does not step again (its tank and
+    warm starts would move on). With resends after 1 ms of wall time the robot's joint states are
+    those of a run without resends, bit for bit, the constraint acting (obstacle 3 cm below the
+    hand)."""
+
+    def run(resend_timeout: float) -> tuple[str, int, int]:
+        hw = HardwareNode(
+            use_global_arguments=False,
+            parameter_overrides=[Parameter("resend_timeout", value=resend_timeout)],
+        )
+        ee = hw.plant.state.ee_position
+        ctrl = CartesianImpedanceControllerNode(
+            use_global_arguments=False,
+            cli_args=["--ros-args", "-r", f"{topics.TORQUE_COMMAND}:={NOMINAL}"],
+            parameter_overrides=[Parameter("translational_stiffness", value=250.0)],
+        )
+        obstacle = [float(ee[0]), float(ee[1]), float(ee[2] - 0.03), 0.0]
+        flt = CbfSafetyFilterNode(
+            use_global_arguments=False, parameter_overrides=[Parameter("sphere_obstacles", value=obstacle)]
+        )
+        nodes = (hw, ctrl, flt)
+        ex = make_executor()
+        for n in nodes:
+            ex.add_node(n)
+        try:
+            assert spin_until(ex, lambda: hw.plant.time_ns >= 300_000_000, 60.0)
+            stepped = flt.filtered + flt.pass_through
+            return hw.digest(), hw.states_published - hw.plant.time_ns // 1_000_000, stepped
+        finally:
+            for n in nodes:
+                ex.remove_node(n)
+                n.destroy_node()
+
+    digest, _, _ = run(0.05)
+    digest_resent, resends, stepped = run(0.001)
+    assert resends >= 1  # the stress worked: states were published again
+    assert digest_resent == digest
+    assert stepped <= 302  # one step per state (the last ones may still be in flight)

@@ -274,6 +274,8 @@ class CbfSafetyFilterNode(Node):
         self.step_times = StepTimes()
         self._last_qp_status = "inactive"
         self._last_h_min = float("inf")
+        self._last_stamp: int | None = None  # the last nominal stepped, and its answer
+        self._last_tau = np.zeros(7)
         self._cycle = 0
         self._state_listened = False
 
@@ -469,6 +471,9 @@ class CbfSafetyFilterNode(Node):
             self.get_logger().warning(f"nominal torque refused: {exc}", throttle_duration_sec=1.0)
             return
         stamp = msg.stamp_ns
+        if stamp == self._last_stamp:  # a lockstep resend: the same answer, the filter does not advance
+            self.pub_cmd.publish(stamp, effort=self._last_tau)
+            return
         q = dq = None
         if self.stage.needs_state:
             state = self._state_for(stamp)
@@ -480,6 +485,7 @@ class CbfSafetyFilterNode(Node):
             q, dq = state
         out = self.stage.step(SafetyFilterInput(stamp, tau_nom, q, dq, self._tau_ext, self._pose_error))
         self.pub_cmd.publish(stamp, effort=out.tau)
+        self._last_stamp, self._last_tau = stamp, out.tau
         self._last_h_min = out.h_min
         self._cycle += 1
         if self._cycle % 200 == 1:  # ~/state is made only while someone listens (re-checked every 200)

@@ -363,6 +363,7 @@ class HardwareNode(Node):
         self.recovery_count = 0
         self.reflex_events: deque[dict[str, Any]] = deque(maxlen=REFLEX_EVENTS_KEPT)
         self._cycle = 0
+        self._listeners_tick = -1  # the cycle of the last _refresh_listeners (none yet)
         self._last_publish_wall = time.monotonic()
         self.step_times = StepTimes()  # per-step compute time [s] (bench)
         self._refresh_listeners()
@@ -673,7 +674,8 @@ class HardwareNode(Node):
 
     # -- outputs -------------------------------------------------------------------
     def _refresh_listeners(self) -> None:
-        """Which optional topics have subscribers (re-checked every 200 cycles, ~2 us each).
+        """Which optional topics have subscribers (re-checked every 200 cycles, ~2 us each; in
+        lockstep every 200 ms of simulated time).
 
         A topic nobody subscribes to is not serialized; a new subscriber is served within 0.2 s
         of simulated time (discovery itself takes longer than that).
@@ -699,7 +701,10 @@ class HardwareNode(Node):
         if t != self._digested_ns:
             self._digested_ns = t
             self._digest.update(s.q.tobytes() + s.dq.tobytes() + s.tau_J.tobytes())
-        if self._cycle % 200 == 0:
+        # in lockstep by simulated time, so a resend (the same state again) does not move it
+        tick = t // DT_NS if self.clock_mode == "lockstep" else self._cycle
+        if tick % 200 == 0 and tick != self._listeners_tick:
+            self._listeners_tick = tick
             self._refresh_listeners()
         on = self._listened
         if on[self.pub_clock]:
