@@ -186,3 +186,33 @@ def test_held_joint_stays_at_its_angle():
 
     _, states = _impedance_run(plant, 300, push)
     assert abs(states[-1].q[6] - 1.5708) < 2e-3
+
+
+@pytest.mark.parametrize(
+    ("body", "force", "torque", "reason"),
+    [
+        ("no_such_body", [0.0, 0.0, 1.0], [0.0, 0.0, 0.0], "unknown robot body"),
+        ("world", [0.0, 0.0, 1.0], [0.0, 0.0, 0.0], "unknown robot body"),  # a body, not the robot's
+        ("panda_hand", [np.nan, 0.0, 0.0], [0.0, 0.0, 0.0], "finite 3-vectors"),
+        ("panda_hand", [0.0, 0.0, 1.0], [0.0, 0.0, np.inf], "finite 3-vectors"),
+        ("panda_hand", [0.0, 1.0], [0.0, 0.0, 0.0], "finite 3-vectors"),
+        ("panda_hand", [0.0, 300.0, 400.1], [0.0, 0.0, 0.0], "above 500 N"),
+        ("panda_hand", [0.0, 0.0, 0.0], [0.0, 60.0, 80.1], "100 Nm"),
+    ],
+)
+def test_a_bad_applied_wrench_is_refused_and_nothing_is_applied(body, force, torque, reason):
+    p = SimulatedPanda()
+    with pytest.raises(CommandRejected, match=reason):
+        p.apply_wrench(body, force, torque)
+    assert p._wrenches == {}
+
+
+def test_an_applied_wrench_at_the_bounds_is_kept_and_zero_removes_it():
+    p = SimulatedPanda()
+    p.apply_wrench("panda_hand", [0.0, 300.0, 400.0], [0.0, 60.0, 80.0])  # |f| = 500 N, |t| = 100 Nm
+    bid = p.mj_model.body("panda_hand").id
+    np.testing.assert_array_equal(p._wrenches[bid][0], [0.0, 300.0, 400.0])
+    p.apply_wrench("panda_hand", [1e-200, 0.0, 0.0])  # tiny, not zero: kept
+    assert bid in p._wrenches
+    p.apply_wrench("panda_hand", [0.0, 0.0, 0.0])
+    assert p._wrenches == {}

@@ -28,6 +28,7 @@ numpy formulas, so the cycles are those formulas' to the bit (``test/test_plant_
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, NamedTuple
@@ -199,6 +200,7 @@ class SimulatedPanda:
         self._body_names = [self.mj_model.body(i).name for i in range(self.mj_model.nbody)]
         self._geom_body = self.mj_model.geom_bodyid.copy()
         self._robot_bodies = self.scene.robot_body_ids
+        self._robot_body_ids = {self._body_names[i]: i for i in self._robot_bodies}  # name -> id
         self._is_robot_body = np.zeros(self.mj_model.nbody, dtype=bool)
         self._is_robot_body[list(self._robot_bodies)] = True
         self._geom_names = [self.mj_model.geom(i).name for i in range(self.mj_model.ngeom)]
@@ -329,18 +331,23 @@ class SimulatedPanda:
 
         Force on the robot in the base frame; torque about the body frame origin, base frame.
         """
-        if body not in self._body_names or self.mj_model.body(body).id not in self._robot_bodies:
+        bid = self._robot_body_ids.get(body)
+        if bid is None:
             raise CommandRejected(f"unknown robot body {body!r}")
         f = np.asarray(force, dtype=float).reshape(-1)
         t = np.asarray(torque, dtype=float).reshape(-1)
-        if f.shape != (3,) or t.shape != (3,) or not (np.all(np.isfinite(f)) and np.all(np.isfinite(t))):
+        if f.shape != (3,) or t.shape != (3,):
             raise CommandRejected("applied wrench needs finite 3-vectors for force and torque")
-        if np.linalg.norm(f) > 500.0 or np.linalg.norm(t) > 100.0:
+        fv, tv = f.tolist(), t.tolist()
+        if not all(map(math.isfinite, fv + tv)):
+            raise CommandRejected("applied wrench needs finite 3-vectors for force and torque")
+        # |f| and |t| as np.linalg.norm computes them (sqrt of the dot product)
+        if math.sqrt(float(f @ f)) > 500.0 or math.sqrt(float(t @ t)) > 100.0:
             raise CommandRejected("applied wrench above 500 N / 100 Nm refused")
-        if not f.any() and not t.any():
-            self._wrenches.pop(self.mj_model.body(body).id, None)
+        if not any(fv) and not any(tv):
+            self._wrenches.pop(bid, None)
         else:
-            self._wrenches[self.mj_model.body(body).id] = (f, t)
+            self._wrenches[bid] = (f, t)
 
     def clear_wrenches(self) -> None:
         self._wrenches.clear()
