@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import gc
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -239,6 +240,11 @@ def run_chain(
         for _ in range(20):
             executor.spin_once(timeout_sec=0.005)
 
+        # what the set-up made (rclpy, MuJoCo, pinocchio, the nodes) is left out of every
+        # collection during the run, as in a node process (process_settings): a full collection
+        # walking it takes 50-120 ms here, a lockstep stall that ends in a resend (its garbage,
+        # frozen too, is collected after unfreeze)
+        gc.freeze()
         wall0 = time.perf_counter()
         hw.start()
         limit = wall0 + max(60.0, 30 * duration)
@@ -297,6 +303,7 @@ def run_chain(
             extra=extra,
         )
     finally:
+        gc.unfreeze()  # this run's objects are collectable again once the nodes are gone
         for n in nodes:
             with contextlib.suppress(Exception):  # already removed on failure paths
                 executor.remove_node(n)
