@@ -49,6 +49,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -65,6 +66,11 @@ NOMINAL_K = "[250.0, 250.0, 250.0, 10.0, 10.0, 10.0]"  # the filter's nominal ga
 FAULT_KINDS = ("controller_kill", "bad_commands", "parameter_storm", "recorder_kill")
 WINDOW_BEFORE_S, WINDOW_AFTER_S = 0.2, 1.0  # a fault's window around injection .. recovery
 RECOVER_TIMEOUT_S = 120.0
+JOIN_WINDOW_S = 2.0
+"""A reflex this soon after a node joined the domain is reported as after a join: a joining
+participant can hold a running node's DDS write for about a third of a second (measured:
+326-338 ms, inside Fast DDS), 20 cycles and more (``doc/realtime.md``)."""
+GRAPH_PERIOD_S = 0.1  # between two looks at the nodes in the domain
 STORM_ROUNDS = 15
 BURST_GAP_S = 0.025  # between bad commands: the command topic keeps the last 10 (STATE_QOS)
 
@@ -311,6 +317,12 @@ class Proc:
             self.popen.wait(timeout=10)
 
 
+def joined_nodes(before: Counter[str], now: Counter[str]) -> list[str]:
+    """The nodes listed more often ``now`` than ``before``: a node that restarted joins again
+    while the one it replaces is still listed (until its lease runs out)."""
+    return sorted(name for name, count in now.items() if count > before[name])
+
+
 class Monitor:
     """This process's ROS side: status, the counter, recovery and parameter clients, bad commands."""
 
@@ -336,6 +348,8 @@ class Monitor:
         self.samples: list[tuple[float, int, int]] = []  # (time, cycles, fresh cycles), ~10 Hz
         self.reflexes: list[dict[str, Any]] = []
         self.published = 0
+        self.joins: list[tuple[float, str]] = []  # (time, node) of every node that joined
+        self._nodes: Counter[str] = Counter()
         self.node.create_subscription(DiagnosticStatus, topics.HARDWARE_STATUS, self._on_status, 100)
         counter_qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.counter_pub = self.node.create_publisher(Int64, COUNTER_TOPIC, counter_qos)
@@ -358,8 +372,27 @@ class Monitor:
         self._counter_thread.start()
 
     def _spin(self) -> None:
+        next_look = time.monotonic()
         while not self._stop.is_set():
             self.executor.spin_once(timeout_sec=0.02)
+            if time.monotonic() >= next_look:
+                next_look = time.monotonic() + GRAPH_PERIOD_S
+                self._look_at_graph()
+
+    def _look_at_graph(self) -> None:
+        """Note every node that joined since the last look (a restarted node has the name of the
+        one it replaces, which may still be listed: nodes are counted per name)."""
+        nodes = Counter(f"{ns.rstrip('/')}/{name}" for name, ns in self.node.get_node_names_and_namespaces())
+        now = time.monotonic()
+        with self.lock:
+            self.joins += [(now, name) for name in joined_nodes(self._nodes, nodes)]
+            self._nodes = nodes
+
+    def join_before(self, t: float) -> tuple[float, str] | None:
+        """The newest join at or before ``t`` within :data:`JOIN_WINDOW_S` (seconds before, node)."""
+        with self.lock:
+            before = [(t - tj, name) for tj, name in self.joins if 0.0 <= t - tj <= JOIN_WINDOW_S]
+        return min(before) if before else None
 
     def _count(self) -> None:
         period = 1.0 / COUNTER_HZ
@@ -762,8 +795,15 @@ class Soak:
         reflexes = []
         for r in m.reflexes:
             t = r["t"] - self.t0
+            join = m.join_before(r["t"])
             reflexes.append(
-                {"t": t, "errors": r["errors"], "injected": any(a <= t <= b for a, b in expected_windows)}
+                {
+                    "t": t,
+                    "errors": r["errors"],
+                    "injected": any(a <= t <= b for a, b in expected_windows),
+                    "after_join_s": None if join is None else round(join[0], 3),
+                    "joined": None if join is None else join[1],
+                }
             )
         cycles = fresh = 0
         samples = [s for s in m.samples if s[0] - self.t0 >= self.warmup_s]
@@ -794,6 +834,10 @@ class Soak:
             "faults_recovered": sum(bool(f["recovered"]) for f in self.faults),
             "faults_by_kind": {k: sum(f["kind"] == k for f in self.faults) for k in FAULT_KINDS},
             "unexpected_reflexes": sum(not r["injected"] for r in reflexes),
+            "unexpected_reflexes_after_a_join": sum(
+                not r["injected"] and r["after_join_s"] is not None for r in reflexes
+            ),
+            "nodes_joined": len(m.joins),
             "reflexes": reflexes,
             "success_rate_outside_faults": fresh / cycles if cycles else None,
             "cycles_outside_faults": cycles,
