@@ -19,7 +19,12 @@ import pytest
 from conftest import side_domain, spin_until
 
 from pandahrc.nodes.composition import make_executor
-from pandahrc.ros.environment import LOOPBACK_PROFILE, configure_dds_environment, uses_loopback_profile
+from pandahrc.ros.environment import (
+    LOOPBACK_PROFILE,
+    configure_dds_environment,
+    udp_only_profile,
+    uses_loopback_profile,
+)
 
 NS = {"d": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 DOMAIN = side_domain(7)
@@ -101,6 +106,33 @@ def test_the_profile_is_loaded_unless_the_user_chose_otherwise(monkeypatch, give
     assert first.get("FASTRTPS_DEFAULT_PROFILES_FILE") == profile
     assert first["ROS_AUTOMATIC_DISCOVERY_RANGE"] == discovery
     assert uses_loopback_profile() == (profile == str(LOOPBACK_PROFILE))
+
+
+def test_the_udp_only_profile_is_the_shipped_one_without_shared_memory():
+    root = ET.parse(udp_only_profile()).getroot()
+    rtps = root.find(".//d:participant[@is_default_profile='true']/d:rtps", NS)
+    assert [t.text for t in rtps.findall("d:userTransports/d:transport_id", NS)] == ["pandahrc_udp_loopback"]
+    assert {a.text for a in root.findall(".//d:address", NS)} == {"127.0.0.1"}
+    assert udp_only_profile() == udp_only_profile()  # written once, the same file
+
+
+def test_tools_join_without_shared_memory_unless_the_user_chose_a_profile(monkeypatch):
+    from pandahrc.cli.ros_context import cli_node
+
+    monkeypatch.delenv("FASTDDS_DEFAULT_PROFILES_FILE", raising=False)
+    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", str(LOOPBACK_PROFILE))
+    assert configure_dds_environment(shared_memory=False)["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(
+        udp_only_profile()
+    )
+    assert uses_loopback_profile()
+    assert configure_dds_environment()["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(LOOPBACK_PROFILE)
+    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", "/etc/mine.xml")
+    assert configure_dds_environment(shared_memory=False)["FASTRTPS_DEFAULT_PROFILES_FILE"] == "/etc/mine.xml"
+    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", str(LOOPBACK_PROFILE))
+    monkeypatch.setenv("ROS_DOMAIN_ID", DOMAIN)
+    with cli_node() as node:  # a tool's node: its process chose the UDP-only profile
+        assert os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(udp_only_profile())
+        assert node.get_name().startswith("pandahrc_cli_")
 
 
 @pytest.mark.slow  # a whole scenario or several processes

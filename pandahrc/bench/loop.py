@@ -33,6 +33,7 @@ import numpy as np
 
 from pandahrc.bench.machine import machine_info
 from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float
+from pandahrc.ros.environment import udp_only_profile
 
 
 @dataclass(frozen=True)
@@ -58,19 +59,6 @@ class TailVariant:
             env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(udp_only_profile())
             env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"  # the profile decides
         return env
-
-
-def udp_only_profile() -> Path:
-    """The shipped loopback profile without its shared-memory transport (UDPv4 on 127.0.0.1)."""
-    from pandahrc.ros.environment import LOOPBACK_PROFILE
-
-    text = LOOPBACK_PROFILE.read_text()
-    shm = "          <transport_id>pandahrc_shm</transport_id>\n"
-    if shm not in text:
-        raise RuntimeError(f"{LOOPBACK_PROFILE}: no shared-memory transport line to leave out")
-    path = Path(tempfile.gettempdir()) / "pandahrc_fastdds_udp_only.xml"
-    path.write_text(text.replace(shm, ""))
-    return path
 
 
 TAIL_VARIANTS = (

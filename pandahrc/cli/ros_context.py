@@ -17,7 +17,10 @@ from pandahrc.ros.environment import configure_dds_environment
 
 @contextlib.contextmanager
 def cli_node(name: str = "pandahrc_cli") -> Iterator[Node]:
-    configure_dds_environment()
+    """A node of this short-lived tool, joined over UDP only: a shared-memory participant joining
+    can hold a running realtime chain's writes for a third of a second
+    (:mod:`pandahrc.ros.environment`)."""
+    configure_dds_environment(shared_memory=False)
     rclpy.init(args=[])
     node = rclpy.create_node(f"{name}_{os.getpid()}")
     try:

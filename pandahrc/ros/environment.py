@@ -13,11 +13,19 @@ for something else); then ``ROS_AUTOMATIC_DISCOVERY_RANGE`` defaults to ``LOCALH
 before. With the profile the range is ``SYSTEM_DEFAULT``: the profile already discovers only on
 127.0.0.1, and rmw_fastrtps's own ``LOCALHOST`` setting would add a discovery locator that
 listens on every interface.
+
+Short-lived tools (``pandahrc topic``, ``service``, ``param``, ``sim``:
+:func:`pandahrc.cli.ros_context.cli_node`) join with ``shared_memory=False``: the same profile
+without its shared-memory transport (:func:`udp_only_profile`). A participant that joins while
+the realtime chain runs can hold the running nodes' shared-memory writes for about a third of a
+second, 333 cycles (``doc/realtime.md``, "A node joining the domain"). The nodes keep shared
+memory among themselves.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 LOOPBACK_PROFILE = Path(__file__).with_name("fastdds_loopback.xml")
@@ -26,20 +34,44 @@ PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES
 REPORTED = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION", "ROS_DOMAIN_ID", *PROFILE_VARIABLES)
 
 
+def udp_only_profile() -> Path:
+    """:data:`LOOPBACK_PROFILE` without its shared-memory transport (UDPv4 on 127.0.0.1 only),
+    written once to the temporary directory."""
+    text = LOOPBACK_PROFILE.read_text()
+    shm = "          <transport_id>pandahrc_shm</transport_id>\n"
+    if shm not in text:
+        raise RuntimeError(f"{LOOPBACK_PROFILE}: no shared-memory transport line to leave out")
+    path = Path(tempfile.gettempdir()) / f"pandahrc_fastdds_udp_only_{os.getuid()}.xml"
+    wanted = text.replace(shm, "")
+    if not path.is_file() or path.read_text() != wanted:
+        temporary = path.with_suffix(f".{os.getpid()}.tmp")
+        temporary.write_text(wanted)
+        temporary.replace(path)  # atomic: a process reading it never sees half a file
+    return path
+
+
 def uses_loopback_profile(environ: os._Environ[str] | dict[str, str] | None = None) -> bool:
-    """Whether the environment (``os.environ`` by default) is bound to loopback by our profile."""
+    """Whether the environment (``os.environ`` by default) is bound to loopback by one of our
+    profiles (with or without shared memory)."""
     env = os.environ if environ is None else environ
-    return env.get("FASTRTPS_DEFAULT_PROFILES_FILE") == str(LOOPBACK_PROFILE)
+    chosen = env.get("FASTRTPS_DEFAULT_PROFILES_FILE")
+    return chosen == str(LOOPBACK_PROFILE) or (
+        chosen is not None and Path(chosen).name.startswith("pandahrc_fastdds_udp_only")
+    )
 
 
-def configure_dds_environment(domain_id: int | None = None) -> dict[str, str]:
-    """Set the loopback-only defaults (never overriding the user's choice); returns what is in force."""
+def configure_dds_environment(domain_id: int | None = None, shared_memory: bool = True) -> dict[str, str]:
+    """Set the loopback-only defaults (never overriding the user's choice); returns what is in force.
+
+    ``shared_memory=False`` chooses :func:`udp_only_profile` where the shipped profile applies."""
     env = os.environ
     env.setdefault("RMW_IMPLEMENTATION", FASTDDS_RMW)
-    own_profile = any(env.get(v) for v in PROFILE_VARIABLES) and not uses_loopback_profile()
+    ours = uses_loopback_profile()  # chosen here before (the range is then ours too)
+    own_profile = any(env.get(v) for v in PROFILE_VARIABLES) and not ours
     discovery = env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST").upper()
-    if env["RMW_IMPLEMENTATION"] == FASTDDS_RMW and not own_profile and discovery in ("LOCALHOST", ""):
-        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(LOOPBACK_PROFILE)
+    applies = ours or discovery in ("LOCALHOST", "")
+    if env["RMW_IMPLEMENTATION"] == FASTDDS_RMW and not own_profile and applies:
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(LOOPBACK_PROFILE if shared_memory else udp_only_profile())
         env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"
     elif not uses_loopback_profile():
         env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
