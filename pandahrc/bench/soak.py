@@ -5,7 +5,8 @@ CBF safety filter (between the controller and the hardware, with the launch file
 a bag recorder as separate ``pandahrc run`` / ``pandahrc bag record`` processes. This process
 watches ``/hardware/status`` (robot mode, stepped and fresh-command cycles, refused commands),
 publishes a counter the recorder records, samples every process's resident memory (RSS) once
-a second, and injects one fault after another, cycling through:
+a second, and injects one fault after another (each once the robot moves and
+:data:`JOIN_WINDOW_S` after the newest node joined), cycling through:
 
 - ``controller_kill``: SIGKILL of the controller; the watchdog must latch a reflex, the controller
   is started again and ``/hardware/error_recovery`` called until the robot moves again;
@@ -388,6 +389,11 @@ class Monitor:
             self.joins += [(now, name) for name in joined_nodes(self._nodes, nodes)]
             self._nodes = nodes
 
+    def last_join(self) -> float | None:
+        """When the newest node joined (monotonic time), None before any."""
+        with self.lock:
+            return self.joins[-1][0] if self.joins else None
+
     def join_before(self, t: float) -> tuple[float, str] | None:
         """The newest join at or before ``t`` within :data:`JOIN_WINDOW_S` (seconds before, node)."""
         with self.lock:
@@ -527,9 +533,11 @@ class Soak:
         for role in ("controller", "classifier", "filter"):
             if role in self.procs:
                 self.procs[role].start(self.warmup_s)
+        # the recorder before the hardware too: a node joining once the robot moves can hold the
+        # chain's writes for a third of a second (JOIN_WINDOW_S)
+        self._start_recorder()
         time.sleep(2.0)  # the controller first, so the hardware's first state is answered
         self.procs["hardware"].start(self.warmup_s)
-        self._start_recorder()
         self.t0 = time.monotonic()
 
     def stop(self) -> None:
@@ -751,7 +759,10 @@ class Soak:
             if time.monotonic() < next_fault:
                 self.idle(min(1.0, next_fault - time.monotonic()), tick)
                 continue
-            self._recover_unexpected()  # each fault starts from a moving robot
+            # each fault starts from a moving robot, the join window of the last restart passed (a
+            # reflex a join causes is not the next fault's)
+            self._after_joins()
+            self._recover_unexpected()
             name = FAULT_KINDS[kind % len(FAULT_KINDS)]
             kind += 1
             t_inject = time.monotonic()
@@ -764,6 +775,12 @@ class Soak:
         if bar is not None:
             bar.close()
         return self.summary()
+
+    def _after_joins(self) -> None:
+        """Until :data:`JOIN_WINDOW_S` has passed since the newest node joined."""
+        assert self.monitor is not None
+        while (last := self.monitor.last_join()) is not None and time.monotonic() - last < JOIN_WINDOW_S:
+            time.sleep(0.05)
 
     def _recover_unexpected(self) -> None:
         """A reflex between faults is unexpected: counted (in the summary), and recovered so the
