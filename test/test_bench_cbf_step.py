@@ -39,6 +39,20 @@ def test_bench_reports_before_after_and_agreement():
         for key in ("all", "active", "whole_compute"):
             assert sr[key]["ratio"]["median"] == sr[key]["daqp"]["median"] / sr[key]["proxsuite"]["median"]
         assert max(sr["max_abs_difference"].values()) < 1e-5
+    # the null-space QP solved in closed form: the same run, the same minimiser
+    cf = out["nullspace"]["closed_form"]
+    assert cf["in_loop"]["proxsuite"] is out["nullspace"]["in_loop"]["after"]
+    closed, prox = cf["in_loop"]["closed_form"], cf["in_loop"]["proxsuite"]
+    assert closed["fallback_count"] == 0 and abs(closed["min_h"] - prox["min_h"]) < 1e-9
+    cr = cf["replay"]
+    assert cr["active_steps"] == out["nullspace"]["replay"]["active_steps"]
+    assert cr["steps_with_different_active_or_fallback"] == 0
+    assert max(cr["max_abs_difference"].values()) < 1e-5
+    assert (
+        cr["active"]["ratio"]["median"]
+        == cr["active"]["closed_form"]["median"] / cr["active"]["proxsuite"]["median"]
+    )
+    assert "closed_form" not in out["cartesian"]
     hand = out["cartesian"]["in_loop"]["hand"]
     assert hand["min_h"] >= 0.0 and hand["fallback_count"] == 0 and hand["all"]["median"] > 0
     ratio = out["cartesian"]["in_loop"]["hand_ratio"]["all"]["median"]

@@ -27,7 +27,7 @@ from pandahrc.ros import topics  # noqa: E402
 from pandahrc.ros.conventions import stamp_to_ns  # noqa: E402
 from pandahrc.ros.transport import STATE_QOS  # noqa: E402
 from pandahrc.safety.barrier import barrier_value  # noqa: E402
-from pandahrc.safety.qp_solver import DaqpQP  # noqa: E402
+from pandahrc.safety.qp_solver import DaqpQP, TwoVariableQP, WarmStartedQP  # noqa: E402
 
 NOMINAL = "/cbf_safety_filter/nominal_torque"
 
@@ -165,7 +165,11 @@ def test_moving_obstacle_topic_is_honoured_and_bad_parameters_refused(chain):
         (Parameter("mode", value="sideways"), "one of"),
         (Parameter("protected_geometry", value="elbow"), "one of"),
         (Parameter("protection_clearance", value=-0.01), "must be in [0.0, 1.0]"),
-        (Parameter("solver", value="osqp"), "must be one of ['proxsuite', 'daqp'], got 'osqp'"),
+        (
+            Parameter("solver", value="osqp"),
+            "must be one of ['proxsuite', 'daqp', 'closed_form'], got 'osqp'",
+        ),
+        (Parameter("solver", value="closed_form"), "two variables only (the null-space filter's)"),
     ):
         result = _set(tester, ex, [bad])
         assert not result.successful, bad.name
@@ -185,6 +189,13 @@ def test_moving_obstacle_topic_is_honoured_and_bad_parameters_refused(chain):
     solves = flt.cartesian.qp.solves
     assert spin_until(ex, lambda: flt.cartesian.qp.solves > solves + 20, 20.0)
     assert flt.fallback_count == 0
+
+    # 6) the null-space filter alone takes its QP in closed form; the Cartesian one is not run
+    assert _set(tester, ex, [Parameter("mode", value="nullspace")]).successful
+    assert _set(tester, ex, [Parameter("solver", value="closed_form")]).successful
+    assert isinstance(flt.nullspace.qp, TwoVariableQP) and isinstance(flt.cartesian.qp, WarmStartedQP)
+    result = _set(tester, ex, [Parameter("mode", value="both")])
+    assert not result.successful and "two variables only" in result.reason
 
 
 def test_polled_state_gives_the_per_message_commands(ros):

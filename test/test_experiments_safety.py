@@ -81,3 +81,16 @@ def test_filters_on_daqp_run_both_ways_and_follow_the_proxsuite_run(name, durati
     assert (m["qp_solves"], ref["qp_solves"]) == (qp_solves, qp_solves) and m["fallback_count"] == 0
     assert m["min_h"] == pytest.approx(ref["min_h"], abs=1e-9) and m["h_nonnegative"]
     assert m["min_tank_energy"] >= m["tank_floor"]
+
+
+def test_nullspace_filter_in_closed_form_runs_both_ways_and_follows_the_proxsuite_run() -> None:
+    """``params.solver: closed_form`` (the two-variable QP's exact minimiser) reaches the node and
+    the direct stage: both ways the same digest, the proxsuite run's QP count and its h within
+    1e-9 (the minimisers differ by ~1e-9, as daqp's do)."""
+    short = ["duration=1.4", "params.compare_baseline=false"]
+    closed, _ = _both_ways([*short, "params.solver=closed_form"], "cbf_head_nullspace")
+    prox = run_scenario("cbf_head_nullspace", overrides=short, progress=False, via="direct")
+    m, ref = closed["metrics"], prox["metrics"]
+    assert m["qp_solves"] == ref["qp_solves"] == 96 and m["fallback_count"] == 0
+    assert m["min_h"] == pytest.approx(ref["min_h"], abs=1e-9) and m["h_nonnegative"]
+    assert m["min_tank_energy"] >= m["tank_floor"]

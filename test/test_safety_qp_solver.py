@@ -25,7 +25,9 @@ from pandahrc.safety.parameters import CartesianFilterParameters, NullspaceFilte
 from pandahrc.safety.qp_solver import (
     DAQP_STATUS,
     QP_SOLVERS,
+    TWO_VARIABLE_QP_SOLVERS,
     DaqpQP,
+    TwoVariableQP,
     WarmStartedQP,
     daqp_status,
     dense_qp,
@@ -190,15 +192,72 @@ def test_g_defaults_to_zero_and_a_recorded_problem_holds_the_solution():
     np.testing.assert_allclose(unconstrained.x, [-1.0, 1.0], rtol=0.0, atol=1e-15)
 
 
+def test_closed_form_agrees_with_daqp_on_the_nullspace_filters_reduced_qp():
+    """The same merged problems as above: the two-variable closed form solves exactly where daqp
+    solves (1e-12 relative) and refuses exactly where daqp finds the rows infeasible."""
+    rng = np.random.default_rng(4)
+    filters = {
+        s: NullspaceSafetyFilter(NullspaceFilterParameters(beta=1.5, solver=s))
+        for s in ("daqp", "closed_form")
+    }
+    assert isinstance(filters["closed_form"].qp, TwoVariableQP)
+    solved = refused = 0
+    for _ in range(600):
+        w = rng.normal(size=2) * rng.choice([1e-3, 1.0, 30.0])
+        k = int(rng.integers(1, 8))
+        coef = (rng.normal(size=k) * rng.choice([1e-3, 1.0, 10.0])).tolist()
+        b = rng.normal(0.0, 1.0, k).tolist()
+        tank_a, b_T = rng.normal(size=2) * np.array([1.0, 1e-3]), float(rng.normal(1.0, 1.0))
+        k_n, d_n = float(rng.uniform(1.0, 20.0)), float(rng.uniform(1.0, 10.0))
+        args = (coef, b, float(w[0]), float(w[1]), float(tank_a[0]), float(tank_a[1]), b_T, k_n, d_n)
+        d, c = (filters[s]._solve_reduced(*args) for s in ("daqp", "closed_form"))
+        assert c.ok == d.ok, (c.status, d.status)
+        if c.ok:
+            scale = max(1.0, float(np.abs(d.x).max()))
+            np.testing.assert_allclose(c.x, d.x, rtol=0.0, atol=1e-12 * scale)
+            solved += 1
+        else:
+            assert c.status == d.status == "primal_infeasible"
+            refused += 1
+    assert solved > 200 and refused > 300, (solved, refused)
+
+
+def test_closed_form_interface():
+    qp = TwoVariableQP(np.diag([1.0, 4.0]), 3, record=[])
+    res = qp.solve(np.array([[-1.0, 0.0]]), np.array([-2.0]), g=np.array([0.0, -8.0]))
+    assert res.ok and res.status == "solved" and res.iterations == 1 and np.allclose(res.x, [2.0, 2.0])
+    assert qp.record is not None and qp.record[-1].g.tolist() == [0.0, -8.0]
+    res = qp.solve(np.array([[-1.0, 0.0]]), np.array([-2.0]))  # g back to zero
+    assert np.allclose(res.x, [2.0, 0.0])
+    assert qp.solve(np.array([[np.nan, 0.0]]), np.array([1.0])).status == "non_finite_input"
+    bad = qp.solve(np.array([[1.0, 0.0], [-1.0, 0.0]]), np.array([-1.0, -1.0]))
+    assert not bad.ok and bad.status == "primal_infeasible" and qp.solves == 4
+    with pytest.raises(ValueError, match="4 constraint rows but the QP was created with 3"):
+        qp.solve(np.zeros((4, 2)), np.ones(4))
+    with pytest.raises(ValueError, match=r"two variables; this one has H of shape \(3, 3\)"):
+        dense_qp("closed_form", np.eye(3), 1)
+    with pytest.raises(ValueError, match="symmetric positive definite"):
+        TwoVariableQP(np.diag([1.0, -1.0]), 1)
+
+
 def test_solver_names():
     assert QP_SOLVERS == ("proxsuite", "daqp")
+    assert TWO_VARIABLE_QP_SOLVERS == ("proxsuite", "daqp", "closed_form")
     assert isinstance(dense_qp("proxsuite", np.eye(2), 1), WarmStartedQP)
-    with pytest.raises(ValueError, match=r"solver must be one of \['proxsuite', 'daqp'\], got 'osqp'"):
+    assert isinstance(dense_qp("closed_form", np.eye(2), 1), TwoVariableQP)
+    with pytest.raises(
+        ValueError, match=r"solver must be one of \['proxsuite', 'daqp', 'closed_form'\], got 'osqp'"
+    ):
         dense_qp("osqp", np.eye(2), 1)
     assert [daqp_status(f) for f in (1, -1, -4)] == ["solved", "primal_infeasible", "max_iter_reached"]
     assert daqp_status(-42) == "daqp_exit_-42" and set(DAQP_STATUS) == {2, 1, -1, -2, -3, -4, -5, -6, -7, -8}
     reasons = CartesianFilterParameters(solver="osqp").validate()
     assert reasons == ["solver must be one of ['proxsuite', 'daqp'], got 'osqp'"]
     assert NullspaceFilterParameters(solver="").validate() == [
-        "solver must be one of ['proxsuite', 'daqp'], got ''"
+        "solver must be one of ['proxsuite', 'daqp', 'closed_form'], got ''"
+    ]
+    assert NullspaceFilterParameters(solver="closed_form").validate() == []
+    assert CartesianFilterParameters(solver="closed_form").validate() == [
+        "solver closed_form solves QPs in two variables only (the null-space filter's); "
+        "use one of ['proxsuite', 'daqp']"
     ]

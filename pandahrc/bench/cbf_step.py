@@ -15,7 +15,8 @@
    Both see the same inputs, so the ratios are robust to the machine's load; the replay also
    reports the largest output differences (the optimised filter must agree within the QP tolerance)
    and whether both were active on the same steps;
-3. **solvers** (``<filter>.solvers``): the same two measures for the filter on each QP solver of
+3. **solvers** (``<filter>.solvers``; ``nullspace.closed_form`` the same for the null-space QP's
+   exact two-variable solution against proxsuite): the same two measures for each QP solver of
    :data:`pandahrc.safety.qp_solver.QP_SOLVERS`, side by side: ``in_loop.proxsuite`` is the
    "after" run above, ``in_loop.daqp`` the scenario once more with ``params.solver: daqp``; the
    replay feeds the "after" run's inputs to a proxsuite and a daqp filter, alternating which goes
@@ -208,6 +209,9 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
     daqp_spec = {**spec, "params": {**p, "solver": "daqp"}}
     daqp_ctx = ScenarioContext("cbf_head_nullspace", daqp_spec, seed=seed, progress=progress)
     on_daqp = _in_loop(head.head_trial(daqp_ctx, True, via="direct", tap=head.bench_tap(trace=[])))
+    closed_spec = {**spec, "params": {**p, "solver": "closed_form"}}
+    closed_ctx = ScenarioContext("cbf_head_nullspace", closed_spec, seed=seed, progress=progress)
+    on_closed = _in_loop(head.head_trial(closed_ctx, True, via="direct", tap=head.bench_tap(trace=[])))
     model = RobotModel()
     out["nullspace"] = {
         "scenario": "cbf_head_nullspace",
@@ -235,6 +239,22 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
                 ("daqp", "proxsuite"),
             ),
         ),
+        "closed_form": {
+            "in_loop": {
+                "closed_form": on_closed,
+                "proxsuite": after,
+                "ratio": {k: _ratio(on_closed[k], after[k]) for k in ("all", "active")},
+            },
+            "replay": _replay(
+                trace,
+                lambda: NullspaceSafetyFilter(
+                    dataclasses.replace(nparams, solver="closed_form"), RobotCapsules(model)
+                ),
+                lambda: NullspaceSafetyFilter(nparams, RobotCapsules(model)),
+                ("tau", "variation", "h", "stiffness", "damping"),
+                ("closed_form", "proxsuite"),
+            ),
+        },
     }
     return out
 
@@ -301,6 +321,28 @@ def handler(args: argparse.Namespace) -> int:
                 f"{name:10s} {label:28s} {_us(b['median'])}  {_us(b['p99'])} {_us(a['median'])}  "
                 f"{_us(a['p99'])} {_r(ratio['median'])} {_r(ratio['p99'])}   [before: proxsuite, after: daqp]"
             )
+        if "closed_form" in r:
+            cf = r["closed_form"]
+            cf_lines = [
+                (
+                    f"closed form, in loop, {key}",
+                    cf["in_loop"]["proxsuite"][key],
+                    cf["in_loop"]["closed_form"][key],
+                    cf["in_loop"]["ratio"][key],
+                )
+                for key in ("all", "active")
+            ]
+            for key, label in (("all", "all"), ("active", "active"), ("whole_compute", "compute()")):
+                rk = cf["replay"][key]
+                cf_lines.append(
+                    (f"closed form, replay, {label}", rk["proxsuite"], rk["closed_form"], rk["ratio"])
+                )
+            for label, b, a, ratio in cf_lines:
+                print(
+                    f"{name:10s} {label:28s} {_us(b['median'])}  {_us(b['p99'])} {_us(a['median'])}  "
+                    f"{_us(a['p99'])} {_r(ratio['median'])} {_r(ratio['p99'])}"
+                    "   [before: proxsuite, after: closed_form]"
+                )
         print(
             f"{name:10s} min h before/after {il['before']['min_h']:.4f}/{il['after']['min_h']:.4f}, "
             f"replay: {rp['steps_with_different_active_or_fallback']} steps with a different active flag, "
@@ -319,7 +361,8 @@ def handler(args: argparse.Namespace) -> int:
 def register(bench_subparsers: Any) -> None:
     p = bench_subparsers.add_parser(
         "cbf-step",
-        help="SCBF filters (Papers IV, V): per-step solve + assembly time, before / after, proxsuite / daqp",
+        help="SCBF filters (Papers IV, V): per-step solve + assembly time, before / after, proxsuite / daqp "
+        "(/ closed_form for Paper V)",
     )
     p.add_argument("--egg-duration", type=positive_float, default=6.0, help="simulated s of cbf_egg_guidance")
     p.add_argument(

@@ -111,7 +111,7 @@ from pandahrc.ros.transport import (
     subscribe,
 )
 from pandahrc.safety.protected import CHOICES
-from pandahrc.safety.qp_solver import QP_SOLVERS
+from pandahrc.safety.qp_solver import TWO_VARIABLE_QP_SOLVERS
 from pandahrc.stages.cbf_safety_filter import (
     QP_STATUS_CODES,
     STATE_LABELS,
@@ -228,9 +228,10 @@ PARAMETERS = (
     ParameterSpec(
         "solver",
         "proxsuite",
-        "QP solver of both filters: proxsuite (the default) | daqp (dual active set); a change rebuilds "
-        "the filters, as every parameter change does",
-        one_of(*QP_SOLVERS),
+        "QP solver of both filters: proxsuite (the default) | daqp (dual active set) | closed_form "
+        "(mode nullspace only: Eq. 45's two-variable QP solved exactly); a change rebuilds the filters, "
+        "as every parameter change does",
+        one_of(*TWO_VARIABLE_QP_SOLVERS),
     ),
     ParameterSpec(
         "marker_rate",

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pandahrc.safety.qp_solver import QP_SOLVERS
+from pandahrc.safety.qp_solver import QP_SOLVERS, TWO_VARIABLE_QP_SOLVERS
 
 if TYPE_CHECKING:
     from pandahrc.safety.protected import ProtectedGeometry
@@ -34,11 +34,16 @@ class _Checked:
             raise ValueError(f"invalid {type(self).__name__}: " + "; ".join(reasons))
 
 
-def solver_reasons(solver: object) -> list[str]:
-    """Why ``solver`` is refused as a QP solver name (empty: one of ``QP_SOLVERS``)."""
-    if solver in QP_SOLVERS:
+def solver_reasons(solver: object, solvers: tuple[str, ...] = QP_SOLVERS) -> list[str]:
+    """Why ``solver`` is refused as a QP solver name (empty: one of ``solvers``)."""
+    if solver in solvers:
         return []
-    return [f"solver must be one of {list(QP_SOLVERS)}, got {solver!r}"]
+    if solver in TWO_VARIABLE_QP_SOLVERS:
+        return [
+            f"solver {solver} solves QPs in two variables only (the null-space filter's); "
+            f"use one of {list(solvers)}"
+        ]
+    return [f"solver must be one of {list(solvers)}, got {solver!r}"]
 
 
 @dataclass(frozen=True)
@@ -184,7 +189,7 @@ class NullspaceFilterParameters(_Checked):
     tank_margin: float = 1e-6  # J kept above the floor by the tank row (solver tolerance)
     constraint_tolerance: float = 1e-6
     max_rows: int = 24  # barrier rows allocated once (links x obstacles)
-    solver: str = "proxsuite"  # QP solver of Eq. 45 (pandahrc.safety.qp_solver.QP_SOLVERS)
+    solver: str = "proxsuite"  # QP solver of Eq. 45 (pandahrc.safety.qp_solver.TWO_VARIABLE_QP_SOLVERS)
 
     def damping_value(self) -> float:
         return (
@@ -211,7 +216,7 @@ class NullspaceFilterParameters(_Checked):
             reasons.append(f"constraint_tolerance must be >= 0, got {self.constraint_tolerance}")
         if not isinstance(self.max_rows, int) or self.max_rows < 1:
             reasons.append(f"max_rows must be an integer >= 1, got {self.max_rows}")
-        reasons += solver_reasons(self.solver)
+        reasons += solver_reasons(self.solver, TWO_VARIABLE_QP_SOLVERS)
         return reasons
 
 

@@ -29,6 +29,10 @@ and Axehill, IEEE TAC 2022), selected by the filters' ``solver`` parameter (:fun
 proxsuite stays the default). An active-set solve ends on the exact minimiser of its final
 working set (no complementarity tolerance, so no duality-gap test or preconditioner), within
 1e-8 of proxsuite on the filters' problems (``test/test_safety_qp_solver.py``).
+
+:class:`TwoVariableQP` (``solver`` ``closed_form``) is the same interface for the null-space
+filter's QP in two variables: its exact minimiser by enumerating the active sets, with no
+iteration and no solver library.
 """
 
 from __future__ import annotations
@@ -39,6 +43,8 @@ from typing import NamedTuple
 import daqp
 import numpy as np
 import proxsuite
+
+from pandahrc.compiled.two_variable_qp import NOT_FINITE, solve_two_variable_qp
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 MAX_INNER_ITERATIONS = 200  # per outer iteration (proxsuite default 1500)
@@ -197,7 +203,11 @@ class WarmStartedQP(_DenseQP):
 
 
 QP_SOLVERS = ("proxsuite", "daqp")
-"""The solvers behind :func:`dense_qp` (the filters' and MPVI's ``solver`` parameter)."""
+"""The solvers behind :func:`dense_qp` for a QP of any size (the filters' and MPVI's ``solver``)."""
+
+TWO_VARIABLE_QP_SOLVERS = (*QP_SOLVERS, "closed_form")
+"""The solvers of a QP in two variables (the null-space filter's Eq. 45): also ``closed_form``,
+:class:`TwoVariableQP`."""
 
 DAQP_STATUS = {
     1: "solved",
@@ -320,17 +330,79 @@ class DaqpQP(_DenseQP):
         return x, status, iterations, violation, flag == 1 and violation <= tolerance
 
 
+class TwoVariableQP(_DenseQP):
+    """:class:`WarmStartedQP`'s interface for a QP in two variables, solved exactly in closed form
+    (:func:`pandahrc.compiled.two_variable_qp.solve_two_variable_qp`: the KKT point among the
+    unconstrained minimiser, one per row and one per pair of rows). Paper V's QP (Eq. 45) has two
+    variables, ``z = [dk_n, dd_n]``, and at most five rows.
+
+    ``iterations`` is the number of rows active at the minimiser (0-2). ``eps_abs`` is the row
+    tolerance of a candidate (as daqp's ``primal_tol``) and the multipliers' sign tolerance; the
+    caller's ``tolerance`` then checks the result like the other solvers'.
+    """
+
+    def __init__(
+        self,
+        H: np.ndarray,
+        n_in: int,
+        eps_abs: float = 1e-9,
+        record: list[RecordedProblem] | None = None,
+    ) -> None:
+        self.H = np.ascontiguousarray(H, dtype=float)
+        if self.H.shape != (2, 2):
+            raise ValueError(
+                f"closed_form solves QPs in two variables; this one has H of shape {self.H.shape}"
+            )
+        if not np.allclose(self.H, self.H.T, rtol=0.0, atol=0.0) or np.any(np.linalg.eigvalsh(self.H) <= 0.0):
+            raise ValueError("closed_form needs a symmetric positive definite H")
+        self.n = 2
+        self.n_in = n_in
+        self.g = np.zeros(2)
+        self._zero_g = np.zeros(2)
+        self.record = record
+        self._g_set = [False] * (n_in + 1)
+        self._eps = float(eps_abs)
+        self._kernel = solve_two_variable_qp
+        self.solves = 0
+        self.cold_retries = 0  # never: the closed form has no start to retry from
+
+    def solve(
+        self, rows: np.ndarray, bounds: np.ndarray, g: np.ndarray | None = None, tolerance: float = 1e-6
+    ) -> QPResult:
+        """Solve with ``rows`` (k, 2) ``x <= bounds`` (k,), k <= n_in; ``g`` defaults to zero. The
+        kernel checks the inputs are finite and measures the rows' violation itself."""
+        if rows.shape[0] > self.n_in:
+            raise ValueError(f"{rows.shape[0]} constraint rows but the QP was created with {self.n_in}")
+        if g is not None:
+            self.g[:] = g
+        x = np.empty(2)
+        self.solves += 1
+        flag, active, violation = self._kernel(
+            self.H, self._zero_g if g is None else self.g, rows, bounds, self._eps, self._eps, x
+        )
+        if flag:
+            status = "non_finite_input" if flag == NOT_FINITE else "primal_infeasible"
+            return QPResult(x, status, 0, violation, False)
+        ok = violation <= tolerance
+        if ok:
+            self._keep(g, rows, bounds, x)
+        return QPResult(x, "solved", active, violation, ok)
+
+
 def dense_qp(
     solver: str,
     H: np.ndarray,
     n_in: int,
     record: list[RecordedProblem] | None = None,
     duality_gap_rel: float = 0.0,
-) -> WarmStartedQP | DaqpQP:
-    """The filters' QP on ``solver`` (:data:`QP_SOLVERS`): :class:`WarmStartedQP` (proxsuite, with
-    ``duality_gap_rel``) or :class:`DaqpQP` (the active-set solve has no duality-gap test)."""
+) -> WarmStartedQP | DaqpQP | TwoVariableQP:
+    """The filters' QP on ``solver`` (:data:`TWO_VARIABLE_QP_SOLVERS`): :class:`WarmStartedQP`
+    (proxsuite, with ``duality_gap_rel``), :class:`DaqpQP` (the active-set solve has no duality-gap
+    test) or, for two variables only, :class:`TwoVariableQP`."""
     if solver == "proxsuite":
         return WarmStartedQP(H, n_in, record=record, duality_gap_rel=duality_gap_rel)
     if solver == "daqp":
         return DaqpQP(H, n_in, record=record)
-    raise ValueError(f"solver must be one of {list(QP_SOLVERS)}, got {solver!r}")
+    if solver == "closed_form":
+        return TwoVariableQP(H, n_in, record=record)
+    raise ValueError(f"solver must be one of {list(TWO_VARIABLE_QP_SOLVERS)}, got {solver!r}")

@@ -15,7 +15,8 @@ torque on the robot and the nominal impedance's pose error ``dxi = xi_d - xi``:
    nominal bit for bit; with it the ``~/state`` row (:data:`STATE_LABELS`, then every ``h``).
 
 Both filters solve their QPs with ``solver`` (proxsuite, the default, or daqp:
-:func:`~pandahrc.safety.qp_solver.dense_qp`); like every other parameter change, a new value builds
+:func:`~pandahrc.safety.qp_solver.dense_qp`; in ``mode`` ``nullspace`` also ``closed_form``, the
+exact minimiser of Eq. 45's two-variable QP); like every other parameter change, a new value builds
 both filters anew (new QPs, cold).
 
 Obstacles live in the stage's :class:`~pandahrc.safety.obstacle_tracking.ObstacleTracker`
@@ -140,7 +141,9 @@ def filter_parameters(
         stiffness=np.asarray(v["stiffness"], dtype=float),
         damping=None if damping.size == 0 else damping,
         protected=protected,
-        solver=str(v["solver"]),
+        # closed_form solves the null-space QP only: in mode nullspace the Cartesian filter is
+        # not run (its planner's gains are still reported), so it keeps the default solver
+        solver="proxsuite" if v["solver"] == "closed_form" and v["mode"] == "nullspace" else str(v["solver"]),
     )
     d_n = float(v["nullspace_damping"])
     ns = NullspaceFilterParameters(
