@@ -162,3 +162,36 @@ def test_further_input_columns_give_each_points_coefficients():
             np.testing.assert_allclose(extra[i], want, atol=1e-11)
             compared += 1
     assert compared > 60
+
+
+def test_joint_placements_are_read_where_pinocchio_keeps_them():
+    """The kernel reads pinocchio's own ``oMi`` storage (checked layout, no copy per step): after
+    each update it holds every placement bit for bit, and the copying path (a layout that does
+    not check out) gives the same rows."""
+    from pandahrc.safety.capsules import _copy_placements
+
+    caps = RobotCapsules(MODEL)
+    assert not caps._oMi_copied  # this pinocchio's layout is the checked one
+    copied = RobotCapsules(MODEL)
+    copied._oMi_all, copied._oMi_copied = np.zeros_like(copied._oMi_all), True
+    rng = np.random.default_rng(5)
+    obstacle = MovingObstacle(Sphere("ball", np.array([0.45, 0.1, 0.45]), 0.05))
+    X = RobotCapsules.stacked(np.column_stack([rng.normal(size=7) for _ in range(3)]))
+    for _ in range(5):
+        q, dq = Q_READY + rng.normal(0.0, 0.3, 7), rng.normal(0.0, 0.5, 7)
+        caps.update(q, dq)
+        copied.update(q, dq)
+        for j, oMi in enumerate(caps.data.oMi):
+            assert caps._oMi_all[j, :9].tolist() == oMi.rotation.ravel(order="F").tolist()
+            assert caps._oMi_all[j, 9:].tolist() == oMi.translation.tolist()
+        expected = np.zeros_like(caps._oMi_all)
+        _copy_placements(copied.data, expected)
+        assert np.array_equal(copied._oMi_all, expected)
+        bp = BarrierParameters()
+        a = caps.barrier_rows((obstacle,), X, bp).copy()
+        b = copied.barrier_rows((obstacle,), X, bp).copy()
+        assert np.array_equal(a, b) and len(a) > 0
+        # the numpy paths form their per-capsule placements from the same storage
+        for i, cap_joint in enumerate(caps._cap_joint):
+            assert np.array_equal(caps.segments()[i][1], copied.segments()[i][1])
+            assert np.array_equal(caps._placements[i], caps.data.oMi[int(cap_joint)].homogeneous)

@@ -1,7 +1,10 @@
 """The compiled null-space terms against the signed-minors definition (Eqs. 5-6) and a LAPACK
-Cholesky solve; sign continuity; the singular-Jacobian and non-positive-inertia refusals."""
+Cholesky solve; sign continuity; the singular-Jacobian and non-positive-inertia refusals; the
+compiled merging of Eq. 45's rows and its violation check against the same formulas in Python."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
@@ -12,7 +15,9 @@ from pandahrc.safety.nullspace_coordinates import nullspace_terms
 from pandahrc.safety.nullspace_kernel import (
     INERTIA_NOT_POSITIVE_DEFINITE,
     SINGULAR_JACOBIAN,
+    merged_rows,
     nullspace_drive,
+    original_violation,
 )
 
 MODEL = RobotModel()
@@ -65,3 +70,60 @@ def test_singular_jacobian_and_indefinite_inertia_are_reported():
     M = dyn.M.copy()
     M[6, 6] = -1.0
     assert _run(dyn.J, M, z, z, z)[0] == INERTIA_NOT_POSITIVE_DEFINITE
+
+
+def _merged_in_python(coef, b, w0, w1, wn, tank_a0, tank_a1, tank_n, b_T, k_gap, d_gap, zero_row):
+    """The row merging of Eq. 45's QP written out in Python floats (the kernel's specification)."""
+    upper = lower = math.inf
+    stuck = -math.inf
+    for ci, bi in zip(coef, b, strict=True):
+        scale = abs(ci) * wn
+        if scale <= zero_row:
+            stuck = max(stuck, -bi)
+        elif ci > 0.0:
+            upper = min(upper, bi / scale)
+        else:
+            lower = min(lower, bi / scale)
+    if tank_n <= zero_row:
+        stuck = max(stuck, -b_T)
+    C, u = [], []
+    if upper < math.inf:
+        C.append((w0 / wn, w1 / wn))
+        u.append(upper)
+    if lower < math.inf:
+        C.append((-w0 / wn, -w1 / wn))
+        u.append(lower)
+    if tank_n > zero_row:
+        C.append((tank_a0 / tank_n, tank_a1 / tank_n))
+        u.append(b_T / tank_n)
+    C += [(-1.0, 0.0), (0.0, -1.0)]
+    u += [k_gap, d_gap]
+    return C, u, stuck
+
+
+def test_row_merging_and_the_violation_check_are_the_python_formulas_bit_for_bit():
+    rng = np.random.default_rng(11)
+    for trial in range(400):
+        k = int(rng.integers(0, 8))
+        coef = rng.normal(size=k) * rng.choice([1e-14, 1e-3, 1.0, 10.0], size=k)
+        b = rng.normal(size=k)
+        w0, w1 = (rng.normal(size=2) * rng.choice([1e-14, 1.0])).tolist()
+        tank_a0, tank_a1 = (rng.normal(size=2) * rng.choice([0.0, 1.0])).tolist()
+        b_T, k_gap, d_gap = rng.normal(size=3).tolist()
+        wn, tank_n = math.hypot(w0, w1), math.hypot(tank_a0, tank_a1)
+        args = (w0, w1, wn, tank_a0, tank_a1, tank_n, b_T, k_gap, d_gap, 1e-12)
+        C, u = np.full((5, 2), np.nan), np.full(5, np.nan)
+        m, stuck = merged_rows(coef, b, *args, C, u)
+        C_py, u_py, stuck_py = _merged_in_python(coef.tolist(), b.tolist(), *args)
+        assert m == len(u_py) and stuck == stuck_py, trial
+        assert C[:m].tolist() == [list(r) for r in C_py] and u[:m].tolist() == u_py, trial
+        z0, z1 = rng.normal(size=2).tolist()
+        wz = w0 * z0 + w1 * z1
+        expected = max(
+            max((ci * wz - bi for ci, bi in zip(coef.tolist(), b.tolist(), strict=True)), default=-math.inf),
+            tank_a0 * z0 + tank_a1 * z1 - b_T,
+            -z0 - k_gap,
+            -z1 - d_gap,
+        )
+        got = original_violation(coef, b, w0, w1, z0, z1, tank_a0, tank_a1, b_T, k_gap, d_gap)
+        assert got == expected, trial

@@ -85,19 +85,21 @@ def _segment_segment(p1: np.ndarray, d1: np.ndarray, p2: np.ndarray, d2: np.ndar
 
 @numba.njit(
     I8(
-        IN3, IN3, IN1, INT_IN1, I8, IN2, IN2, IN2, INT_IN1, IN2, IN2, IN1, IN2, IN2,
+        IN2, INT_IN1, IN3, IN1, INT_IN1, I8, IN2, IN2, IN2, IN2, INT_IN1, IN2, IN2, IN1, IN2, IN2,
         F8, F8, F8, I8, F8, I8, OUT2, OUT2,
     ),
     cache=True,
 )  # fmt: skip
 def barrier_rows(
-    T: np.ndarray,
+    placements: np.ndarray,
+    cap_joint: np.ndarray,
     ends: np.ndarray,
     cap_radius: np.ndarray,
     cap_link: np.ndarray,
     n_links: int,
     support: np.ndarray,
-    JJ: np.ndarray,
+    J_w: np.ndarray,
+    dJ_w: np.ndarray,
     X: np.ndarray,
     obs_kind: np.ndarray,
     obs_a: np.ndarray,
@@ -116,9 +118,10 @@ def barrier_rows(
 ) -> int:
     """Fill ``out[:k]`` (columns above) for the ``k`` kept points; return ``k`` or :data:`DEGENERATE`.
 
-    ``T`` (n_caps, 4, 4) placement of each capsule's joint, ``ends`` (n_caps, 4, 2) homogeneous
-    ``[a, b - a]`` in the joint frame, ``support`` (n_links, 2 nv) the mask of ``[J_w, dJ_w]``,
-    ``JJ`` (6, 2 nv) ``[J_w, dJ_w]`` (WORLD), ``X`` (2 nv, 4) ``[[dq, ddq_free, M^-1 N^T, 0],
+    ``placements`` (n_joints, 12) every joint's placement ``[R (column-major), p]``, ``cap_joint``
+    the joint of each capsule, ``ends`` (n_caps, 4, 2) homogeneous ``[a, b - a]`` in the joint
+    frame, ``support`` (n_links, 2 nv) the mask of ``[J_w, dJ_w]``, ``J_w`` and ``dJ_w`` (6, nv)
+    the WORLD joint Jacobian and its time derivative, ``X`` (2 nv, 4) ``[[dq, ddq_free, M^-1 N^T, 0],
     [0, 0, 0, dq]]``; obstacle arrays per obstacle (``obs_b`` is unused for spheres).
     ``out`` needs ``n_obstacles * n_links`` rows.
 
@@ -127,22 +130,18 @@ def barrier_rows(
     directions ``M^-1 J^T e_x, e_y, e_z``, Paper IV Eq. 43 through the point's own Jacobian);
     ``extra`` needs ``X.shape[1] - 4`` columns and as many rows as ``out``.
     """
-    n_caps = T.shape[0]
+    n_caps = cap_joint.shape[0]
     n_obs = obs_kind.shape[0]
-    nv2 = JJ.shape[1]
-    nv = nv2 // 2
+    nv = J_w.shape[1]
+    nv2 = 2 * nv
     n_extra = X.shape[1] - 4
     a_w = np.empty((n_caps, 3))
     ab_w = np.empty((n_caps, 3))
     for c in range(n_caps):
+        P = placements[cap_joint[c]]  # R[r, k] = P[3 k + r], p[r] = P[9 + r]
         for r in range(3):
-            a_w[c, r] = (
-                T[c, r, 0] * ends[c, 0, 0]
-                + T[c, r, 1] * ends[c, 1, 0]
-                + T[c, r, 2] * ends[c, 2, 0]
-                + T[c, r, 3]
-            )
-            ab_w[c, r] = T[c, r, 0] * ends[c, 0, 1] + T[c, r, 1] * ends[c, 1, 1] + T[c, r, 2] * ends[c, 2, 1]
+            a_w[c, r] = P[r] * ends[c, 0, 0] + P[3 + r] * ends[c, 1, 0] + P[6 + r] * ends[c, 2, 0] + P[9 + r]
+            ab_w[c, r] = P[r] * ends[c, 0, 1] + P[3 + r] * ends[c, 1, 1] + P[6 + r] * ends[c, 2, 1]
     # closest capsule point per (obstacle, link)
     k = 0
     p_link = np.empty(3)
@@ -204,9 +203,12 @@ def barrier_rows(
         for r in range(6):
             for col in range(4):
                 acc = 0.0
-                for q in range(nv2):
+                for q in range(nv):  # [J_w, dJ_w] [X_upper; X_lower], in this order
                     if support[li, q] != 0.0:
-                        acc += JJ[r, q] * X[q, col]
+                        acc += J_w[r, q] * X[q, col]
+                for q in range(nv, nv2):
+                    if support[li, q] != 0.0:
+                        acc += dJ_w[r, q - nv] * X[q, col]
                 R[r, col] = acc
         px, py, pz = out[i, 5], out[i, 6], out[i, 7]
         for col in range(4):  # v_o + w x p per column (last: a_o + alpha x p)
@@ -253,12 +255,12 @@ def barrier_rows(
             for q in range(nv):
                 if support[li, q] != 0.0:
                     x = X[q, col]
-                    lx += JJ[0, q] * x
-                    ly += JJ[1, q] * x
-                    lz += JJ[2, q] * x
-                    wx += JJ[3, q] * x
-                    wy += JJ[4, q] * x
-                    wz += JJ[5, q] * x
+                    lx += J_w[0, q] * x
+                    ly += J_w[1, q] * x
+                    lz += J_w[2, q] * x
+                    wx += J_w[3, q] * x
+                    wy += J_w[4, q] * x
+                    wz += J_w[5, q] * x
             extra[i, e] = -(
                 dx * (lx + wy * pz - wz * py) + dy * (ly + wz * px - wx * pz) + dz * (lz + wx * py - wy * px)
             )

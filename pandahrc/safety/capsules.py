@@ -9,8 +9,9 @@ of the link at ``rho_i`` (Eq. 31) and its drift ``dJ_i dq`` (classical accelerat
 ``ddq = 0``), which Eq. 33 needs for ``d(J_i dq)/dt``.
 
 Kinematics per step is one pinocchio call, ``computeJointJacobiansTimeVariation`` (placements
-``oMi``, the WORLD joint Jacobian ``J_w`` and its time derivative ``dJ_w``, ~1 us), and then, for all
-points at once: a material point ``p`` of a link carried by the joints ``S`` (its support) has
+``oMi``, the WORLD joint Jacobian ``J_w`` and its time derivative ``dJ_w``, ~1 us), read where
+pinocchio keeps them (views of its storage, no copy), and then, for all points at once: a
+material point ``p`` of a link carried by the joints ``S`` (its support) has
 
     J_p = [J_w]_lin,S - [p]x [J_w]_ang,S                         (velocity of the body point at p)
     dJ_p dq = [dJ_w dq]_lin,S + [dJ_w dq]_ang,S x p + w x (J_p dq),   w = [J_w]_ang,S dq
@@ -22,6 +23,7 @@ pinocchio frame queries per point; the tests check both agree to 1e-12.
 
 from __future__ import annotations
 
+import ctypes
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -128,6 +130,45 @@ class PointSet(NamedTuple):
         return self.candidates[self.row] - self.candidate_delta[self.row]
 
 
+def _placement_array(model: pin.Model, data: pin.Data) -> tuple[np.ndarray, bool]:
+    """``data.oMi`` as one ``(njoints, 12)`` array ``[R (column-major), p]`` and whether it is a
+    copy.
+
+    pinocchio keeps the placements in one contiguous vector of SE3 records (rotation, column-major,
+    then translation: 12 doubles); when the record addresses show exactly that layout and a view of
+    it reads every placement back bit for bit at two configurations, the view is returned (it
+    follows every kinematics call, no copy). Otherwise a copy that :func:`_copy_placements` refreshes.
+    """
+    n = model.njoints
+    copy = np.zeros((n, 12))
+    rotation = data.oMi[0].rotation
+    base = int(rotation.__array_interface__["data"][0])
+    itemsize = rotation.itemsize
+    laid_out = rotation.flags["F_CONTIGUOUS"] and all(
+        int(data.oMi[j].rotation.__array_interface__["data"][0]) == base + 12 * itemsize * j
+        and int(data.oMi[j].translation.__array_interface__["data"][0]) == base + (12 * j + 9) * itemsize
+        for j in range(n)
+    )
+    if not laid_out:
+        return copy, True
+    view = np.ctypeslib.as_array((ctypes.c_double * (12 * n)).from_address(base)).reshape(n, 12)
+    rng = np.random.default_rng(0)
+    for _ in range(2):
+        q = pin.randomConfiguration(model)
+        pin.forwardKinematics(model, data, q, rng.normal(size=model.nv))
+        _copy_placements(data, copy)
+        if not np.array_equal(view, copy):
+            return copy, True
+    return view, False
+
+
+def _copy_placements(data: pin.Data, out: np.ndarray) -> None:
+    """``out[j] = [R_j (column-major), p_j]`` of every joint placement ``data.oMi[j]``."""
+    for j, oMi in enumerate(data.oMi):
+        out[j, :9] = oMi.rotation.ravel(order="F")
+        out[j, 9:] = oMi.translation
+
+
 class RobotCapsules:
     """World capsules at ``q`` and closest points; owns its pinocchio data (not the dynamics')."""
 
@@ -188,11 +229,17 @@ class RobotCapsules:
             for s in self.model.supports[j]:
                 if s > 0:
                     self._support[i, self.model.joints[s].idx_v] = 1.0
-        # placement of each capsule's joint: references into data.oMi, refreshed by every kinematics call
-        self._oMi = [self.data.oMi[joints[i]] for i in self._cap_link]
-        self._placements = np.zeros((len(self.capsules), 4, 4))
+        # the joint placements data.oMi as one (njoints, 12) array [R column-major, p]: a view of
+        # pinocchio's own storage when its layout is checked to be that (no copy per step), else a
+        # copy refreshed by every update
+        self._cap_joint = np.array([joints[i] for i in self._cap_link], dtype=np.int64)
+        self._oMi_all, self._oMi_copied = _placement_array(self.model, self.data)
+        # WORLD joint Jacobian and its time derivative: pinocchio's own arrays (live views)
+        self._J_w, self._dJ_w = self.data.J, self.data.dJ
+        self._placements = np.zeros((len(self.capsules), 4, 4))  # per capsule, formed when asked for
         self._placements34 = self._placements[:, :3, :]
-        self._JJ = np.zeros((6, 2 * nv))  # [J_w, dJ_w], WORLD joint Jacobian and its time derivative
+        self._JJ = np.zeros((6, 2 * nv))  # [J_w, dJ_w], formed when asked for
+        self._formed = True
         self._support2 = np.hstack((self._support, self._support))  # support mask for [J_w, dJ_w]
         self._support_rows: dict[int, np.ndarray] = {}  # support of every candidate row, per row count
         self._obstacle_arrays: dict[int, tuple[np.ndarray, ...]] = {}  # kernel inputs, per obstacle count
@@ -202,17 +249,31 @@ class RobotCapsules:
     def update(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Kinematics at ``(q, dq)``: joint placements, WORLD Jacobians and their derivatives."""
         pin.computeJointJacobiansTimeVariation(self.model, self.data, q, dq)
+        if self._oMi_copied:
+            _copy_placements(self.data, self._oMi_all)
+        # per-capsule placements, [J_w, dJ_w] and the world axes are formed when asked for (the
+        # barrier kernel reads the joint placements and Jacobians as they are)
+        self._axes_stale = True
+        self._formed = False
+
+    def _form(self) -> None:
+        """:attr:`_placements` and :attr:`_JJ` at the last :meth:`update` (the numpy paths' inputs)."""
+        if self._formed:
+            return
         T = self._placements
-        for i, oMi in enumerate(self._oMi):
-            T[i] = oMi.homogeneous
-        self._axes_stale = True  # world axes are formed when asked for (the kernel forms its own)
+        P = self._oMi_all[self._cap_joint]
+        T[:, :3, :3] = P[:, :9].reshape(-1, 3, 3).transpose(0, 2, 1)  # column-major rotation
+        T[:, :3, 3] = P[:, 9:]
+        T[:, 3, 3] = 1.0
         nv = self.model.nv
-        self._JJ[:, :nv] = self.data.J
-        self._JJ[:, nv:] = self.data.dJ
+        self._JJ[:, :nv] = self._J_w
+        self._JJ[:, nv:] = self._dJ_w
+        self._formed = True
 
     def _axes(self) -> tuple[np.ndarray, np.ndarray]:
         """World capsule axes ``(a_w, b_w - a_w)`` (n, 3) at the last :meth:`update`."""
         if self._axes_stale:
+            self._form()
             ends = self._placements34 @ self._ends  # (n, 3, 2): [a, b - a] in the world
             self._a_w = ends[:, :, 0]
             self._ab_w = ends[:, :, 1]
@@ -355,13 +416,15 @@ class RobotCapsules:
             obs_acc[j] = obstacle.acceleration
             obs_r[j] = shape.radius
         k = barrier_kernel.barrier_rows(
-            self._placements,
+            self._oMi_all,
+            self._cap_joint,
             self._ends,
             self._radius,
             self._slot,
             len(self.links),
             self._support2,
-            self._JJ,
+            self._J_w,
+            self._dJ_w,
             X,
             kind,
             obs_a,
@@ -401,6 +464,7 @@ class RobotCapsules:
 
     def point_jacobians(self, links: Sequence[int], points: np.ndarray) -> np.ndarray:
         """``J_p`` (k, 3, nv) of the material points ``points`` (k, 3) of ``links`` (module docstring)."""
+        self._form()
         S = self._support[links][:, None, :]  # (k, 1, nv)
         Px = (points @ _SKEW).reshape(len(links), 3, 3)  # [p]x
         J = self._JJ[:, : self.model.nv]
@@ -420,6 +484,7 @@ class RobotCapsules:
         return out[:, :, :-1], out[:, :, -1]
 
     def _motion(self, S: np.ndarray, points: np.ndarray, Xs: np.ndarray) -> np.ndarray:
+        self._form()
         k = points.shape[0]
         R = (self._JJ * S) @ Xs  # (k, 6, m + 1): WORLD twists of X's columns; last: dJ_w dq
         Px = (points @ _SKEW).reshape(k, 3, 3)  # [p]x

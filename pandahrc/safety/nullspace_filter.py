@@ -49,12 +49,19 @@ from pandahrc.safety.capsules import LinkPoint, RobotCapsules
 from pandahrc.safety.energy_tank import EnergyTank, TankUpdate, nullspace_alpha
 from pandahrc.safety.fallback import NullspaceShutdownFallback
 from pandahrc.safety.nullspace_coordinates import NullspaceTerms
-from pandahrc.safety.nullspace_kernel import INERTIA_NOT_POSITIVE_DEFINITE, SINGULAR_JACOBIAN, nullspace_drive
+from pandahrc.safety.nullspace_kernel import (
+    INERTIA_NOT_POSITIVE_DEFINITE,
+    SINGULAR_JACOBIAN,
+    merged_rows,
+    nullspace_drive,
+    original_violation,
+)
 from pandahrc.safety.obstacle_tracking import MovingObstacle
 from pandahrc.safety.parameters import FallbackParameters, NullspaceFilterParameters
 from pandahrc.safety.qp_solver import QPResult, RecordedProblem, dense_qp
 
 _ZERO_ROW = 1e-12  # a QP row of smaller norm is treated as independent of z
+_H_LINKS_KEPT = 256  # (link, obstacle) name lists kept for the outputs' h_links (a few per run)
 
 
 class NullspaceFilterInputs(NamedTuple):
@@ -123,6 +130,7 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         self._Z: np.ndarray | None = None
         self._rhs = np.zeros(7)  # u_nom - C dq
         self._X = np.zeros((14, 4))
+        self._h_links: dict[tuple[tuple[str, ...], bytes], tuple[tuple[str, str], ...]] = {}
 
     def reset(self, inputs: NullspaceFilterInputs | None = None) -> None:
         self.dk_prev = 0.0
@@ -164,18 +172,15 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
 
         self.capsules.update(q, dq)
         bp = p.barrier
-        coef: list[float] = []  # c_i with A'_i = c_i w
-        b_list: list[float] = []
         b_min = math.inf
         try:
             rows_k = self.capsules.barrier_rows(inputs.obstacles, X, bp, p.activation_distance, p.max_rows)
         except ValueError as exc:
             rows_k = np.zeros((0, kern.N_COLUMNS))
             status, fell_back = f"degenerate: {exc}", True
+        coef, b_rows = rows_k[:, kern.COEF], rows_k[:, kern.B]  # A'_i = c_i w, b'_i
         if len(rows_k):
-            coef = rows_k[:, kern.COEF].tolist()
-            b_list = rows_k[:, kern.B].tolist()
-            b_min = min(b_list)
+            b_min = min(b_rows.tolist())
 
         # tank row (Eqs. 41-43) and positivity (Eq. 44)
         alpha = nullspace_alpha(k_n, d_n, terms.inertia, abs(zq), p.tank) if k_n > 0.0 else 0.0
@@ -194,7 +199,7 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         z0 = z1 = 0.0
         active = False
         if not fell_back and (b_T < 0.0 or b_min < 0.0):
-            res = self._solve_reduced(coef, b_list, zq, -v_N, tank_a0, tank_a1, b_T, k_n, d_n)
+            res = self._solve_reduced(coef, b_rows, zq, -v_N, tank_a0, tank_a1, b_T, k_n, d_n)
             iterations = res.iterations
             if res.ok:
                 z0, z1 = res.x.tolist()
@@ -236,11 +241,17 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
                 for i, r in enumerate(rows_k.tolist())
             )
             points = self._link_points(inputs, rows_k)
-        links = self.capsules.links
-        names = [o.shape.name for o in inputs.obstacles]
-        h_links = tuple(
-            (links[int(li)], names[int(oi)]) for li, oi in rows_k[:, [kern.LINK, kern.OBSTACLE]].tolist()
-        )
+        names = tuple(o.shape.name for o in inputs.obstacles)
+        pairs = rows_k[:, kern.LINK : kern.OBSTACLE + 1].tobytes()  # (link, obstacle) of each row
+        h_links = self._h_links.get((names, pairs))
+        if h_links is None:
+            if len(self._h_links) >= _H_LINKS_KEPT:
+                self._h_links.clear()
+            links = self.capsules.links
+            h_links = self._h_links[(names, pairs)] = tuple(
+                (links[int(li)], names[int(oi)])
+                for li, oi in rows_k[:, kern.LINK : kern.OBSTACLE + 1].tolist()
+            )
         return NullspaceFilterOutputs(
             tau=tau,
             variation=z,
@@ -264,8 +275,8 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
 
     def _solve_reduced(
         self,
-        coef: list[float],
-        b: list[float],
+        coef: np.ndarray | list[float],
+        b: np.ndarray | list[float],
         w0: float,
         w1: float,
         tank_a0: float,
@@ -283,51 +294,28 @@ class NullspaceSafetyFilter(ControlLaw[NullspaceFilterInputs, NullspaceFilterOut
         number does not change the feasible set, so this is the same QP; unit rows keep proxsuite's
         fixed preconditioner adequate. A row no ``z`` can change (``|row| <= 1e-12``) is dropped
         when satisfied and makes the QP infeasible when violated beyond the tolerance. The solution
-        is checked against every original row.
+        is checked against every original row. The merging and the check are compiled
+        (:func:`~pandahrc.safety.nullspace_kernel.merged_rows`,
+        :func:`~pandahrc.safety.nullspace_kernel.original_violation`).
         """
         p = self.params
         tol = p.constraint_tolerance
+        coef_a = np.asarray(coef, dtype=float)
+        b_a = np.asarray(b, dtype=float)
         wn = math.hypot(w0, w1)
-        upper = lower = math.inf
-        stuck = -math.inf  # largest violation of a row z cannot change
-        for ci, bi in zip(coef, b, strict=True):
-            scale = abs(ci) * wn
-            if scale <= _ZERO_ROW:
-                stuck = max(stuck, -bi)
-            elif ci > 0.0:
-                upper = min(upper, bi / scale)
-            else:
-                lower = min(lower, bi / scale)
         tank_n = math.hypot(tank_a0, tank_a1)
-        if tank_n <= _ZERO_ROW:
-            stuck = max(stuck, -b_T)
+        k_gap, d_gap = k_n - p.min_gain, d_n - p.min_gain
+        C, u = self._C, self._u
+        m, stuck = merged_rows(
+            coef_a, b_a, w0, w1, wn, tank_a0, tank_a1, tank_n, b_T, k_gap, d_gap, _ZERO_ROW, C, u
+        )
         if stuck > tol:
             return QPResult(np.zeros(2), "primal_infeasible", 0, stuck, False)
-        C, u = self._C, self._u
-        m = 0
-        if upper < math.inf:
-            C[m, 0], C[m, 1], u[m] = w0 / wn, w1 / wn, upper
-            m += 1
-        if lower < math.inf:
-            C[m, 0], C[m, 1], u[m] = -w0 / wn, -w1 / wn, lower
-            m += 1
-        if tank_n > _ZERO_ROW:
-            C[m, 0], C[m, 1], u[m] = tank_a0 / tank_n, tank_a1 / tank_n, b_T / tank_n
-            m += 1
-        C[m, 0], C[m, 1], u[m] = -1.0, 0.0, k_n - p.min_gain
-        C[m + 1, 0], C[m + 1, 1], u[m + 1] = 0.0, -1.0, d_n - p.min_gain
-        m += 2
         res = self.qp.solve(C[:m], u[:m], tolerance=tol)
         if not res.ok:
             return res
         z0, z1 = res.x.tolist()
-        wz = w0 * z0 + w1 * z1
-        violation = max(
-            max((ci * wz - bi for ci, bi in zip(coef, b, strict=True)), default=-math.inf),
-            tank_a0 * z0 + tank_a1 * z1 - b_T,
-            -z0 - (k_n - p.min_gain),
-            -z1 - (d_n - p.min_gain),
-        )
+        violation = original_violation(coef_a, b_a, w0, w1, z0, z1, tank_a0, tank_a1, b_T, k_gap, d_gap)
         if violation > tol:
             return QPResult(res.x, "violation", res.iterations, violation, False)
         return QPResult(res.x, res.status, res.iterations, violation, True)

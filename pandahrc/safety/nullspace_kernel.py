@@ -25,7 +25,7 @@ import numpy as np
 from numba import types
 
 from pandahrc.compiled.cholesky import cholesky_solve
-from pandahrc.compiled.types import BOOL, F8, IN1, IN2, OUT1, OUT2
+from pandahrc.compiled.types import BOOL, F8, I8, IN1, IN2, OUT1, OUT2
 
 #: status codes returned in place of M_N (negative)
 SINGULAR_JACOBIAN = -1.0
@@ -126,3 +126,77 @@ def nullspace_drive(
         X[i, 2] = Z[i] / inertia
         X[n + i, 3] = dq[i]
     return inertia, v_n, z_err
+
+
+@numba.njit(types.Tuple((I8, F8))(IN1, IN1, F8, F8, F8, F8, F8, F8, F8, F8, F8, F8, OUT2, OUT1), cache=True)
+def merged_rows(
+    coef: np.ndarray,
+    b: np.ndarray,
+    w0: float,
+    w1: float,
+    wn: float,
+    tank_a0: float,
+    tank_a1: float,
+    tank_n: float,
+    b_T: float,
+    k_gap: float,
+    d_gap: float,
+    zero_row: float,
+    C: np.ndarray,
+    u: np.ndarray,
+) -> tuple[int, float]:
+    """The merged rows of :meth:`NullspaceSafetyFilter._solve_reduced` into ``C`` (5, 2) and
+    ``u`` (5,): ``(m, stuck)``, the row count and the largest violation of a row no ``z`` can
+    change (``-inf`` when none). ``coef`` and ``b`` are the barrier rows' ``c_i`` and ``b_i``;
+    ``wn = |w|`` and ``tank_n = |[a_0, a_1]|`` come from the caller (Python's ``math.hypot``);
+    ``k_gap = k_n - min_gain``, ``d_gap = d_n - min_gain``."""
+    upper = math.inf
+    lower = math.inf
+    stuck = -math.inf
+    for i in range(coef.shape[0]):
+        ci, bi = coef[i], b[i]
+        scale = abs(ci) * wn
+        if scale <= zero_row:
+            stuck = max(stuck, -bi)
+        elif ci > 0.0:
+            upper = min(upper, bi / scale)
+        else:
+            lower = min(lower, bi / scale)
+    if tank_n <= zero_row:
+        stuck = max(stuck, -b_T)
+    m = 0
+    if upper < math.inf:
+        C[m, 0], C[m, 1], u[m] = w0 / wn, w1 / wn, upper
+        m += 1
+    if lower < math.inf:
+        C[m, 0], C[m, 1], u[m] = -w0 / wn, -w1 / wn, lower
+        m += 1
+    if tank_n > zero_row:
+        C[m, 0], C[m, 1], u[m] = tank_a0 / tank_n, tank_a1 / tank_n, b_T / tank_n
+        m += 1
+    C[m, 0], C[m, 1], u[m] = -1.0, 0.0, k_gap
+    C[m + 1, 0], C[m + 1, 1], u[m + 1] = 0.0, -1.0, d_gap
+    return m + 2, stuck
+
+
+@numba.njit(F8(IN1, IN1, F8, F8, F8, F8, F8, F8, F8, F8, F8), cache=True)
+def original_violation(
+    coef: np.ndarray,
+    b: np.ndarray,
+    w0: float,
+    w1: float,
+    z0: float,
+    z1: float,
+    tank_a0: float,
+    tank_a1: float,
+    b_T: float,
+    k_gap: float,
+    d_gap: float,
+) -> float:
+    """The largest violation of ``z`` on the unmerged rows: every barrier row ``c_i w^T z <= b_i``,
+    the tank row and both positivity rows."""
+    wz = w0 * z0 + w1 * z1
+    worst = -math.inf
+    for i in range(coef.shape[0]):
+        worst = max(worst, coef[i] * wz - b[i])
+    return max(worst, tank_a0 * z0 + tank_a1 * z1 - b_T, -z0 - k_gap, -z1 - d_gap)
