@@ -30,7 +30,7 @@
     sphere_obstacles: []                      # [x, y, z, r] per sphere [m]
     capsule_obstacles: []                     # [ax, ay, az, bx, by, bz, r] per capsule [m]
     obstacle_names: ['']                      # names of the parameter obstacles (spheres first); [''] = auto
-    solver: proxsuite                         # QP solver of both filters: proxsuite (the default) or daqp (dual active set); a change rebuilds the filters, as every parameter change does
+    solver: proxsuite                         # QP solver of both filters: proxsuite (the default) | daqp (dual active set) | closed_form (mode nullspace only: Eq. 45's two-variable QP solved exactly); a change rebuilds the filters, as every parameter change does
     marker_rate: 10.0                         # ~/markers rate (obstacle shells of radius r + safety_distance) [Hz of simulated time] (0: off) (ro)
     impedance_status_topic: /cartesian_impedance_controller/status  # status [e (6), F (6)] of the nominal impedance controller (pose error for Eqs. 48-51) (ro)
     poll_state: true                          # true: joint states and external torques taken when a nominal arrives (one wake per cycle); false: a callback per message (ro)
