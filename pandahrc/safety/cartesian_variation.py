@@ -65,6 +65,8 @@ class CompliancePlanner:
         self, du: np.ndarray, error: np.ndarray, velocity: np.ndarray, alpha: float
     ) -> CartesianVariation:
         """Interpret ``du`` (6,), with ``error = dxi = xi_d - xi`` (6,) and ``velocity = dxi_dot`` (6,)."""
+        if not du.any():  # the filter's pass-through (du = 0 exactly): no mask to form
+            return self._unvaried(error, velocity, alpha)
         active = np.abs(du) > 1e-12
         if not active.any():
             return self._unvaried(error, velocity, alpha)
