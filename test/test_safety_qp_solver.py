@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 import quadprog
+from reduced_qp import reduced_problem
 
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
@@ -85,16 +86,8 @@ def test_daqp_agrees_with_proxsuite_on_the_nullspace_filters_reduced_qp():
     H, min_gain = filters["daqp"].H, filters["daqp"].params.min_gain
     relative, daqp_only, infeasible = [], 0, 0
     for _ in range(600):
-        w = rng.normal(size=2) * rng.choice([1e-3, 1.0, 30.0])
-        k = int(rng.integers(1, 8))
-        coef = (rng.normal(size=k) * rng.choice([1e-3, 1.0, 10.0])).tolist()
-        b = rng.normal(0.0, 1.0, k).tolist()
-        tank_a, b_T = rng.normal(size=2) * np.array([1.0, 1e-3]), float(rng.normal(1.0, 1.0))
-        k_n, d_n = float(rng.uniform(1.0, 20.0)), float(rng.uniform(1.0, 10.0))
-        args = (coef, b, float(w[0]), float(w[1]), float(tank_a[0]), float(tank_a[1]), b_T, k_n, d_n)
+        args, C, u = reduced_problem(rng, min_gain)
         a, d = (filters[s]._solve_reduced(*args) for s in ("proxsuite", "daqp"))
-        C = np.vstack([np.outer(coef, w), tank_a, [-1.0, 0.0], [0.0, -1.0]])
-        u = np.array(b + [b_T, k_n - min_gain, d_n - min_gain])
         try:
             exact = quadprog.solve_qp(H, np.zeros(2), -C.T, -u)[0]
         except ValueError:  # quadprog: infeasible (or, at 1e7, it thinks so)
@@ -203,13 +196,7 @@ def test_closed_form_agrees_with_daqp_on_the_nullspace_filters_reduced_qp():
     assert isinstance(filters["closed_form"].qp, TwoVariableQP)
     solved = refused = 0
     for _ in range(600):
-        w = rng.normal(size=2) * rng.choice([1e-3, 1.0, 30.0])
-        k = int(rng.integers(1, 8))
-        coef = (rng.normal(size=k) * rng.choice([1e-3, 1.0, 10.0])).tolist()
-        b = rng.normal(0.0, 1.0, k).tolist()
-        tank_a, b_T = rng.normal(size=2) * np.array([1.0, 1e-3]), float(rng.normal(1.0, 1.0))
-        k_n, d_n = float(rng.uniform(1.0, 20.0)), float(rng.uniform(1.0, 10.0))
-        args = (coef, b, float(w[0]), float(w[1]), float(tank_a[0]), float(tank_a[1]), b_T, k_n, d_n)
+        args, _, _ = reduced_problem(rng, filters["daqp"].params.min_gain)
         d, c = (filters[s]._solve_reduced(*args) for s in ("daqp", "closed_form"))
         assert c.ok == d.ok, (c.status, d.status)
         if c.ok:

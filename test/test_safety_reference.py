@@ -8,6 +8,7 @@ from __future__ import annotations
 import daqp
 import numpy as np
 import pytest
+from reduced_qp import reduced_problem
 
 from pandahrc.control.cartesian_impedance import CartesianImpedance, ImpedanceGains, ImpedanceInputs
 from pandahrc.control.orientation import quat_from_matrix
@@ -127,19 +128,6 @@ def test_qp_per_row_count_is_exact_and_defaults_g_to_zero():
     assert new.solve(rows, bounds).ok  # a refused input does not poison the warm start
 
 
-def _reduced_problem(rng: np.random.Generator, flt: NullspaceSafetyFilter):
-    """Parallel barrier rows c_i w (Paper V Eq. 34), a tank row and positivity, as in the filter."""
-    w = rng.normal(size=2) * rng.choice([1e-3, 1.0, 30.0])
-    k = int(rng.integers(1, 8))
-    coef = (rng.normal(size=k) * rng.choice([1e-3, 1.0, 10.0])).tolist()
-    b = rng.normal(0.0, 1.0, k).tolist()
-    tank_a, b_T = rng.normal(size=2) * np.array([1.0, 1e-3]), float(rng.normal(1.0, 1.0))
-    k_n, d_n = float(rng.uniform(1.0, 20.0)), float(rng.uniform(1.0, 10.0))
-    C = np.vstack([np.outer(coef, w), tank_a, [-1.0, 0.0], [0.0, -1.0]])
-    u = np.array(b + [b_T, k_n - flt.params.min_gain, d_n - flt.params.min_gain])
-    return (coef, b, float(w[0]), float(w[1]), float(tank_a[0]), float(tank_a[1]), b_T, k_n, d_n), C, u
-
-
 def test_merged_nullspace_qp_equals_the_full_qp():
     """Merging parallel barrier rows and scaling rows to unit norm leaves the QP's solution."""
     rng = np.random.default_rng(4)
@@ -147,7 +135,7 @@ def test_merged_nullspace_qp_equals_the_full_qp():
     H = flt.H
     solved = infeasible = 0
     for _ in range(400):
-        args, C, u = _reduced_problem(rng, flt)
+        args, C, u = reduced_problem(rng, flt.params.min_gain)
         res = flt._solve_reduced(*args)
         x, _, flag, _ = daqp.solve(H, np.zeros(2), C, u, np.full(u.shape, -1e30))
         if res.ok:  # whatever is accepted satisfies every original row

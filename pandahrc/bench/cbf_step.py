@@ -111,11 +111,13 @@ def _replay(
     return res
 
 
-def _solvers(in_loop: dict[str, dict[str, Any]], replay: dict[str, Any]) -> dict[str, Any]:
-    """The per-solver block: in-loop figures per solver and the replay, ratios daqp / proxsuite."""
-    prox, daqp = in_loop["proxsuite"], in_loop["daqp"]
+def _solvers(
+    in_loop: dict[str, dict[str, Any]], replay: dict[str, Any], other: str = "daqp"
+) -> dict[str, Any]:
+    """The per-solver block: in-loop figures per solver and the replay, ratios ``other`` / proxsuite."""
+    prox, alt = in_loop["proxsuite"], in_loop[other]
     return {
-        "in_loop": {**in_loop, "ratio": {k: _ratio(daqp[k], prox[k]) for k in ("all", "active")}},
+        "in_loop": {**in_loop, "ratio": {k: _ratio(alt[k], prox[k]) for k in ("all", "active")}},
         "replay": replay,
     }
 
@@ -206,13 +208,25 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
     trace = []
     before = _in_loop(head.head_trial(ctx, True, via="direct", tap=head.bench_tap(trace=[], reference=True)))
     after = _in_loop(head.head_trial(ctx, True, via="direct", tap=head.bench_tap(trace=trace)))
-    daqp_spec = {**spec, "params": {**p, "solver": "daqp"}}
-    daqp_ctx = ScenarioContext("cbf_head_nullspace", daqp_spec, seed=seed, progress=progress)
-    on_daqp = _in_loop(head.head_trial(daqp_ctx, True, via="direct", tap=head.bench_tap(trace=[])))
-    closed_spec = {**spec, "params": {**p, "solver": "closed_form"}}
-    closed_ctx = ScenarioContext("cbf_head_nullspace", closed_spec, seed=seed, progress=progress)
-    on_closed = _in_loop(head.head_trial(closed_ctx, True, via="direct", tap=head.bench_tap(trace=[])))
+
+    def in_loop_on(solver: str) -> dict[str, Any]:
+        solver_spec = {**spec, "params": {**p, "solver": solver}}
+        solver_ctx = ScenarioContext("cbf_head_nullspace", solver_spec, seed=seed, progress=progress)
+        return _in_loop(head.head_trial(solver_ctx, True, via="direct", tap=head.bench_tap(trace=[])))
+
+    on_daqp, on_closed = in_loop_on("daqp"), in_loop_on("closed_form")
     model = RobotModel()
+    fields = ("tau", "variation", "h", "stiffness", "damping")
+
+    def against_proxsuite(solver: str) -> dict[str, Any]:
+        return _replay(
+            trace,
+            lambda: NullspaceSafetyFilter(dataclasses.replace(nparams, solver=solver), RobotCapsules(model)),
+            lambda: NullspaceSafetyFilter(nparams, RobotCapsules(model)),
+            fields,
+            (solver, "proxsuite"),
+        )
+
     out["nullspace"] = {
         "scenario": "cbf_head_nullspace",
         "duration": head_duration,
@@ -225,36 +239,12 @@ def run(egg_duration: float, head_duration: float, seed: int, progress: bool) ->
             trace,
             lambda: NullspaceSafetyFilter(nparams, RobotCapsules(model)),
             lambda: ReferenceNullspaceFilter(nparams, RobotCapsules(model)),
-            ("tau", "variation", "h", "stiffness", "damping"),
+            fields,
         ),
-        "solvers": _solvers(
-            {"proxsuite": after, "daqp": on_daqp},
-            _replay(
-                trace,
-                lambda: NullspaceSafetyFilter(
-                    dataclasses.replace(nparams, solver="daqp"), RobotCapsules(model)
-                ),
-                lambda: NullspaceSafetyFilter(nparams, RobotCapsules(model)),
-                ("tau", "variation", "h", "stiffness", "damping"),
-                ("daqp", "proxsuite"),
-            ),
+        "solvers": _solvers({"proxsuite": after, "daqp": on_daqp}, against_proxsuite("daqp")),
+        "closed_form": _solvers(
+            {"proxsuite": after, "closed_form": on_closed}, against_proxsuite("closed_form"), "closed_form"
         ),
-        "closed_form": {
-            "in_loop": {
-                "closed_form": on_closed,
-                "proxsuite": after,
-                "ratio": {k: _ratio(on_closed[k], after[k]) for k in ("all", "active")},
-            },
-            "replay": _replay(
-                trace,
-                lambda: NullspaceSafetyFilter(
-                    dataclasses.replace(nparams, solver="closed_form"), RobotCapsules(model)
-                ),
-                lambda: NullspaceSafetyFilter(nparams, RobotCapsules(model)),
-                ("tau", "variation", "h", "stiffness", "damping"),
-                ("closed_form", "proxsuite"),
-            ),
-        },
     }
     return out
 
@@ -265,6 +255,23 @@ def _us(x: float | None) -> str:
 
 def _r(x: float | None) -> str:
     return "-" if x is None else f"{x:5.2f}"
+
+
+def _print_against_proxsuite(name: str, block: dict[str, Any], other: str, title: str) -> None:
+    """The in-loop and replayed lines of one solver against proxsuite (``block`` as :func:`run`'s)."""
+    il = block["in_loop"]
+    lines = [
+        (f"{title}, in loop, {key}", il["proxsuite"][key], il[other][key], il["ratio"][key])
+        for key in ("all", "active")
+    ]
+    for key, label in (("all", "all"), ("active", "active"), ("whole_compute", "compute()")):
+        rk = block["replay"][key]
+        lines.append((f"{title}, replay, {label}", rk["proxsuite"], rk[other], rk["ratio"]))
+    for label, b, a, ratio in lines:
+        print(
+            f"{name:10s} {label:28s} {_us(b['median'])}  {_us(b['p99'])} {_us(a['median'])}  "
+            f"{_us(a['p99'])} {_r(ratio['median'])} {_r(ratio['p99'])}   [before: proxsuite, after: {other}]"
+        )
 
 
 def handler(args: argparse.Namespace) -> int:
@@ -303,46 +310,9 @@ def handler(args: argparse.Namespace) -> int:
                     f"{_us(il['after'][key]['p99'])} {_us(h[key]['median'])}  {_us(h[key]['p99'])} "
                     f"{_r(ratio[key]['median'])} {_r(ratio[key]['p99'])}   [TCP row -> hand rows]"
                 )
-        sv = r["solvers"]
-        solver_lines = [
-            (
-                f"solvers, in loop, {key}",
-                sv["in_loop"]["proxsuite"][key],
-                sv["in_loop"]["daqp"][key],
-                sv["in_loop"]["ratio"][key],
-            )
-            for key in ("all", "active")
-        ]
-        for key, label in (("all", "all"), ("active", "active"), ("whole_compute", "compute()")):
-            rk = sv["replay"][key]
-            solver_lines.append((f"solvers, replay, {label}", rk["proxsuite"], rk["daqp"], rk["ratio"]))
-        for label, b, a, ratio in solver_lines:
-            print(
-                f"{name:10s} {label:28s} {_us(b['median'])}  {_us(b['p99'])} {_us(a['median'])}  "
-                f"{_us(a['p99'])} {_r(ratio['median'])} {_r(ratio['p99'])}   [before: proxsuite, after: daqp]"
-            )
+        _print_against_proxsuite(name, r["solvers"], "daqp", "solvers")
         if "closed_form" in r:
-            cf = r["closed_form"]
-            cf_lines = [
-                (
-                    f"closed form, in loop, {key}",
-                    cf["in_loop"]["proxsuite"][key],
-                    cf["in_loop"]["closed_form"][key],
-                    cf["in_loop"]["ratio"][key],
-                )
-                for key in ("all", "active")
-            ]
-            for key, label in (("all", "all"), ("active", "active"), ("whole_compute", "compute()")):
-                rk = cf["replay"][key]
-                cf_lines.append(
-                    (f"closed form, replay, {label}", rk["proxsuite"], rk["closed_form"], rk["ratio"])
-                )
-            for label, b, a, ratio in cf_lines:
-                print(
-                    f"{name:10s} {label:28s} {_us(b['median'])}  {_us(b['p99'])} {_us(a['median'])}  "
-                    f"{_us(a['p99'])} {_r(ratio['median'])} {_r(ratio['p99'])}"
-                    "   [before: proxsuite, after: closed_form]"
-                )
+            _print_against_proxsuite(name, r["closed_form"], "closed_form", "closed form")
         print(
             f"{name:10s} min h before/after {il['before']['min_h']:.4f}/{il['after']['min_h']:.4f}, "
             f"replay: {rp['steps_with_different_active_or_fallback']} steps with a different active flag, "

@@ -43,6 +43,15 @@ def _violation(C: np.ndarray, u: np.ndarray, x0: float, x1: float) -> float:
     return worst
 
 
+@numba.njit(cache=True)
+def _holds(C: np.ndarray, u: np.ndarray, x0: float, x1: float, i: int, j: int, tol: float) -> bool:
+    """Every row but ``i`` and ``j`` (the active ones; -1 for none) holds at ``x`` within ``tol``."""
+    for r in range(C.shape[0]):
+        if r != i and r != j and C[r, 0] * x0 + C[r, 1] * x1 - u[r] > tol:
+            return False
+    return True
+
+
 @numba.njit(types.Tuple((I8, I8, F8))(IN2, IN1, IN2, IN1, F8, F8, OUT1), cache=True)
 def solve_two_variable_qp(
     H: np.ndarray,
@@ -69,12 +78,7 @@ def solve_two_variable_qp(
     best0 = best1 = 0.0
     best_active = -1
     # the unconstrained minimiser
-    ok = True
-    for r in range(k):
-        if C[r, 0] * x0 + C[r, 1] * x1 - u[r] > primal_tol:
-            ok = False
-            break
-    if ok:
+    if _holds(C, u, x0, x1, -1, -1, primal_tol):
         x[0], x[1] = x0, x1
         return SOLVED, 0, _violation(C, u, x0, x1)
     # one active row
@@ -88,12 +92,7 @@ def solve_two_variable_qp(
         if lam < -dual_tol:
             continue
         y0, y1 = x0 - lam * w0, x1 - lam * w1
-        ok = True
-        for r in range(k):
-            if r != i and C[r, 0] * y0 + C[r, 1] * y1 - u[r] > primal_tol:
-                ok = False
-                break
-        if ok:
+        if _holds(C, u, y0, y1, i, -1, primal_tol):
             cost = 0.5 * (h00 * y0 * y0 + 2.0 * h01 * y0 * y1 + h11 * y1 * y1) + g[0] * y0 + g[1] * y1
             if cost < best:
                 best, best0, best1, best_active = cost, y0, y1, 1
@@ -114,12 +113,7 @@ def solve_two_variable_qp(
             lam_j = (a0 * r1 - r0 * a1) / det
             if lam_i < -dual_tol or lam_j < -dual_tol:
                 continue
-            ok = True
-            for r in range(k):
-                if r != i and r != j and C[r, 0] * y0 + C[r, 1] * y1 - u[r] > primal_tol:
-                    ok = False
-                    break
-            if ok:
+            if _holds(C, u, y0, y1, i, j, primal_tol):
                 cost = 0.5 * (h00 * y0 * y0 + 2.0 * h01 * y0 * y1 + h11 * y1 * y1) + g[0] * y0 + g[1] * y1
                 if cost < best:
                     best, best0, best1, best_active = cost, y0, y1, 2
