@@ -29,8 +29,10 @@ If ``U_tilde = 0`` is feasible it is optimal (zero gradient, positive definite H
 solver is skipped (status ``UNCONSTRAINED``, the reference impedance behaviour). Rows are scaled
 to unit norm (same feasible set, better conditioned). The proxsuite QP is created once per
 dimension set, ``update``-d with the new rows and bounds (the Hessian only after a model change)
-and warm-started from its previous result; a failed warm-started solve is retried once from no
-initial guess (a distant warm start can end in a false infeasibility certificate).
+and warm-started from the last solution and its inequality duals, both rounded to the grid below
+and passed to ``solve`` explicitly (cold after a set-up or a failure); a failed warm-started
+solve is retried once from no initial guess (a distant warm start can end in a false
+infeasibility certificate).
 
 Cost per call (structure used): ``X^r`` for all h steps, positions and impedance variable, is one
 (2 h m) x ((2 + h) m) matrix-vector product of the cached map with ``[e_p, e_v, U^r]`` (the
@@ -54,17 +56,20 @@ added to the reference impedance force is ``-V u_tilde_0`` ("first input applied
 
 The solution is rounded to a grid :data:`QUANTUM_OVER_TOLERANCE` times the solver's absolute
 tolerance (1e-4 N with the default ``solver_eps`` 1e-9, far below any force the robot resolves):
-proxsuite's dense solve returns results that differ in the last bits for the same problem
-depending on where its workspace lands in memory (SIMD alignment), and now and then by up to its
-solution error when such a difference moves the iteration at which it stops; its warm start
-carries either to the next solve. That error is not the tolerance: on 1918 recorded MPVI problems
-proxsuite's warm-started solutions lie up to ~200-450 ``eps_abs`` from the exact ones (daqp's),
-cold ones up to ~1e4-3e4 ``eps_abs`` (``pandahrc bench mpvi-qp``). Rounding on a grid coarser than
-that error makes the command stream independent of both unless a value lies that close to a
-rounding boundary, so runs repeat bit for bit in any process (the scenario digests, ``--via
-nodes`` against ``--via direct``). A grid below the warm error does not: at ``solver_eps`` 1e-6
-with a 1e-4 N grid (100 ``eps_abs``) the full ``mpvi_guidance`` with the hand protected gives two
-digests in two processes.
+proxsuite's dense solve returns results that differ in the last bits for the same problem depending
+on where its workspace lands in memory (SIMD alignment), and now and then by up to its solution
+error when such a difference moves the iteration at which it stops. Its own warm start from its
+previous result (``WARM_START_WITH_PREVIOUS_RESULT``) would carry those bits into the next solve,
+and a run's digest would depend on the process (with it, ``mpvi_free_motion``'s γ = 1 run ends in
+one of two digests, by one rounding flip thousands of steps in); warm-started from the rounded
+solution and duals, every solve in every process starts from the same numbers. That error is not the
+tolerance: on 1918 recorded MPVI problems proxsuite's warm-started solutions lie up to ~200-450
+``eps_abs`` from the exact ones (daqp's), cold ones up to ~1e4-3e4 ``eps_abs`` (``pandahrc bench
+mpvi-qp``). Rounding on a grid coarser than that error makes the command stream independent of both
+unless a value lies that close to a rounding boundary, so runs repeat bit for bit in any process
+(the scenario digests, ``--via nodes`` against ``--via direct``). A grid below the warm error does
+not: at ``solver_eps`` 1e-6 with a 1e-4 N grid (100 ``eps_abs``) the full ``mpvi_guidance`` with the
+hand protected gives two digests in two processes.
 """
 
 from __future__ import annotations
@@ -88,6 +93,8 @@ QUANTUM_OVER_TOLERANCE = 1e5
 """The QP solution's rounding grid in units of the solver's tolerance (see the module docstring)."""
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _PRIMAL_INFEASIBLE = proxsuite.proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
+_NO_GUESS = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+_WARM_START = proxsuite.proxqp.InitialGuess.WARM_START
 
 
 class QpStatus(IntEnum):
@@ -180,9 +187,10 @@ class MpviProblem:
             self._decimals = max(0, round(-math.log10(QUANTUM_OVER_TOLERANCE * float(eps))))
             s.eps_rel = 0.0
             s.max_iter = int(max_iter)
-            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            s.initial_guess = _NO_GUESS  # a warm start is passed to each solve (_solve_qp)
             s.verbose = False
         self._initialized = False
+        self._warm: tuple[np.ndarray, np.ndarray] | None = None  # proxsuite: last (x, z), rounded
         # model-dependent (filled by _build)
         self._H4 = np.zeros((m, h, m, h))
         self._H = self._H4.reshape(n, n)
@@ -502,27 +510,39 @@ class MpviProblem:
         if not self._initialized:
             qp.init(self._H, self._g, None, None, self._C, self._lower, upper, self._box_l, self._box_u)
             self._initialized = True
+            self._warm = None
         elif new_H:
             qp.update(H=self._H, C=self._C, u=upper, update_preconditioner=False)
         else:
             qp.update(C=self._C, u=upper, update_preconditioner=False)
-        qp.solve()
+        warm = self._warm
+        if warm is None:
+            qp.settings.initial_guess = _NO_GUESS
+            qp.solve()
+        else:
+            # the last solution and its duals, rounded and passed explicitly: proxsuite's own
+            # previous result differs in its last bits between processes on the same problem,
+            # and a warm start from it would make the run's digest depend on the process
+            qp.settings.initial_guess = _WARM_START
+            qp.solve(warm[0], None, warm[1])
         info = qp.results.info
         iters = int(info.iter)
-        if info.status != _SOLVED:
+        if info.status != _SOLVED and warm is not None:
             # a warm start from a distant previous result can end in a false infeasibility
             # certificate: retry once from no initial guess before declaring a failure
-            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+            qp.settings.initial_guess = _NO_GUESS
             qp.solve()
-            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             info = qp.results.info
             iters += int(info.iter)
             self.retries += 1
         solve_time = time.perf_counter() - t0
         if info.status != _SOLVED:
+            self._warm = None
             status = QpStatus.INFEASIBLE if info.status == _PRIMAL_INFEASIBLE else QpStatus.NOT_CONVERGED
             return MpviSolution(np.zeros(self.dim), status, iters, solve_time, rho_r.copy(), self._zero_dev)
-        Ut = np.round(np.array(qp.results.x), self._decimals).reshape(self.dim, h)
+        x = np.round(qp.results.x, self._decimals)
+        self._warm = (x, np.round(qp.results.z, self._decimals))
+        Ut = x.reshape(self.dim, h)
         return MpviSolution(-(V @ Ut[:, 0]), QpStatus.SOLVED, iters, solve_time, rho_r.copy(), Ut)
 
     def _solve_daqp(self, rho_r: np.ndarray, new_H: bool) -> MpviSolution:
