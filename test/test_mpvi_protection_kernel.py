@@ -5,14 +5,14 @@ import numpy as np
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.model.limits import Q_READY
-from pandahrc.mpvi.protection import ProtectedPoints
+from pandahrc.mpvi.protection import ProtectedPoints, mpvi_hand_geometry
 from pandahrc.safety.protected import hand_geometry, tcp_sphere
 
 
 def test_equals_numpy_on_random_poses_and_obstacles():
     model = RobotModel()
     rng = np.random.default_rng(5)
-    for geometry in (hand_geometry(model.description.urdf, 0.01), tcp_sphere(0.02)):
+    for geometry in (mpvi_hand_geometry(model, 0.01), hand_geometry(model.description.urdf), tcp_sphere()):
         compiled, oracle = ProtectedPoints(geometry, model), ProtectedPoints(geometry, model, compiled=False)
         n = compiled.count
         for k in range(20):

@@ -5,7 +5,7 @@ description: >
   external-force prediction MAE over the horizon (Eq. 78) for the zero, constant and linear models.
   The paper's final reference z = -0.55 m is below the robot base (table); 0.155 m is used.
   The camera is a real ball of 5 cm radius with Paper VI's 0.2 m safety sphere (r_o + r_rb + clearance);
-  protect keeps the hand and finger capsules 12.5 cm off its surface (beyond Paper VI; pass =
+  protect keeps the hand, finger and link 7 capsules 12.5 cm off its surface (beyond Paper VI; pass =
   h >= 0 and no contact). Paper VI's form: --set protect.robot=tcp.
 kind: mpvi_assembly_camera
 sensing: panda_measured   # the thesis experiments run the imperfect robot (config/sensing/profiles.yaml)
@@ -20,7 +20,7 @@ params:
   predictor: linear
 plant: {}
 protect:                   # what the barrier keeps apart: drives the scene object, the law and the metric
-  robot: hand              # hand: hand + finger capsules, R_i = r_i + r_o + clearance (beyond Paper VI); tcp: Paper VI's EE point
+  robot: hand              # hand: link 7 + hand + finger capsules, R_i = r_i + r_o + clearance (beyond Paper VI); tcp: Paper VI's EE point
   tcp_radius: 0.025        # r_rb [m] of the EE sphere (robot: tcp: R = r_o + r_rb + clearance = 0.2 m, Paper VI's D_s)
   clearance: 0.125         # surface distance kept to the object [m]
   objects: [camera]

@@ -14,7 +14,7 @@ description: >
   acceleration x the effective mass), means over the horizon, linear_beats_constant, rise time,
   min h. Paper (Fig. 9, no numbers printed): linear slightly better than constant; both clearly
   better than zero except at the last leads.
-  The obstacle is a real ball of 2.5 cm radius (protect: the hand and finger capsules keep off it, beyond
+  The obstacle is a real ball of 2.5 cm radius (protect: the hand, finger and link 7 capsules keep off it, beyond
   Paper VI; pass = h >= 0 and no contact). Paper VI's form, the EE point and a virtual
   obstacle: --set protect.robot=tcp --set scene.objects.0.collide=false.
 kind: mpvi_force_prediction
@@ -35,7 +35,7 @@ params:
   predictor: linear
 plant: {}
 protect:                   # what the barrier keeps apart: drives the scene object, the law and the metric
-  robot: hand              # hand: hand + finger capsules, R_i = r_i + r_o + clearance (beyond Paper VI); tcp: Paper VI's EE point
+  robot: hand              # hand: link 7 + hand + finger capsules, R_i = r_i + r_o + clearance (beyond Paper VI); tcp: Paper VI's EE point
   tcp_radius: 0.025        # r_rb [m] of the EE sphere (robot: tcp: R = r_o + r_rb + clearance = 0.05 m, Paper VI's D_s)
   clearance: 0.0           # surface distance kept to the object [m]
   objects: [obstacle]

@@ -3,7 +3,7 @@ description: >
   baseline (Paper IV, Eq. 47; its force realized as the compliance variation of Paper IV Eqs.
   48-51, and, reported as *_force, applied as computed), gamma in {1, 5, 10}; position MAE to the unperturbed impedance
   path (Eq. 75), its reduction at gamma = 5, min h (Eq. 25), time at risk, step times.
-  The obstacle is a real ball of 2.5 cm radius (protect: the hand and finger capsules keep off it, beyond
+  The obstacle is a real ball of 2.5 cm radius (protect: the hand, finger and link 7 capsules keep off it, beyond
   Paper VI; pass = h >= 0 and no contact). Paper VI's form, the EE point and a virtual
   obstacle: --set protect.robot=tcp --set scene.objects.0.collide=false.
 kind: mpvi_free_motion
@@ -26,7 +26,7 @@ params:                    # MpviParameters (defaults = Paper VI Sec. 6.1)
   predictor: linear
 plant: {}
 protect:                   # what the barrier keeps apart: drives the scene object, the law and the metric
-  robot: hand              # hand: hand + finger capsules, R_i = r_i + r_o + clearance (beyond Paper VI); tcp: Paper VI's EE point
+  robot: hand              # hand: link 7 + hand + finger capsules, R_i = r_i + r_o + clearance (beyond Paper VI); tcp: Paper VI's EE point
   tcp_radius: 0.025        # r_rb [m] of the EE sphere (robot: tcp: R = r_o + r_rb + clearance = 0.05 m, Paper VI's D_s)
   clearance: 0.0           # surface distance kept to the object [m]
   objects: [obstacle]

@@ -15,10 +15,10 @@ Per cycle (:meth:`MpviController.compute`):
    ``tau = J^T F + null-space posture + C dq`` (the Cartesian impedance law, rate-limited).
 
 Protected geometry (``protected_geometry``, :mod:`pandahrc.mpvi.protection`): ``tcp`` is Paper VI's
-EE point (one sphere ``R = r_o + D_s`` per obstacle); ``hand`` protects the hand and both finger
-capsules, beyond the paper: per obstacle and capsule a sphere of Eq. 25 moved by the capsule's
-closest point's offset from ``rho`` (the orientation held over the horizon), recomputed every
-cycle before the condensing, so the QP, its rows and the 1-step law stay the paper's with more
+EE point (one sphere ``R = r_o + D_s`` per obstacle); ``hand`` protects the capsules of link 7, the
+hand and both fingers, beyond the paper: per obstacle and capsule a sphere of Eq. 25 moved by the
+capsule's closest point's offset from ``rho`` (the orientation held over the horizon), recomputed
+every cycle before the condensing, so the QP, its rows and the 1-step law stay the paper's with more
 spheres. ``h`` is then the minimum over those spheres (surface distance minus the clearance).
 
 Fallback (documented, counted in ``fallbacks``): when the solver reports the QP infeasible (only
@@ -317,7 +317,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         tW = time.perf_counter()
         W = translational_mobility(dyn.M, J)
         t1 = time.perf_counter()
-        if self._protection is not None:  # the moved spheres of the hand and fingers (part of condensing)
+        if self._protection is not None:  # the moved spheres of link 7, the hand, fingers (condensing)
             self._protection.centers(rho, dyn.rotation, self._centers)
             if self._center_velocities is not None:
                 self._protection.center_velocities(rho, J[3:] @ inputs.dq, self._center_velocities)

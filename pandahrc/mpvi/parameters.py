@@ -37,8 +37,8 @@ class MpviParameters:
     gamma: float = 5.0  # gamma of the forward-invariance condition, Eq. 28 [1/s]
     safety_distance: float = 0.05  # D_s [m], from the obstacle sphere's surface (radius 0 = point, Eq. 25)
     obstacles: tuple[Sphere, ...] = field(default_factory=tuple)
-    # tcp: the paper's EE point rho (R = r_o + D_s); hand: the hand and finger capsules of
-    # pandahrc.safety.protected, R_i = r_i + r_o + protection_clearance (pandahrc.mpvi.protection)
+    # tcp: the paper's EE point rho (R = r_o + D_s); hand: the link 7, hand and finger capsules
+    # (pandahrc.mpvi.protection.MPVI_HAND_LINKS), R_i = r_i + r_o + protection_clearance
     protected_geometry: str = "tcp"
     protection_clearance: float = 0.0  # protected_geometry hand: surface distance kept [m], >= 0
     predictor: str = "linear"  # human-force model over the horizon: zero | constant | linear (Eqs. 45, 76)

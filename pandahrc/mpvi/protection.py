@@ -1,12 +1,17 @@
-"""The robot geometry MPVI's barrier protects: the EE point of Paper VI, or the hand and fingers.
+"""The robot geometry MPVI's barrier protects: the EE point of Paper VI, or the hand and its wrist.
 
 Paper VI's barrier (Eq. 25, ``h = |rho - rho_obs| - R``) protects one point, the EE ``rho``. The
-Panda hand is about 20 cm across, so an obstacle beside the palm or a finger is not seen by it.
-With ``protected_geometry: hand`` every primitive ``i`` of
-:func:`pandahrc.safety.protected.hand_geometry` (the URDF collision capsules of the hand and both
-fingers, the geometry MuJoCo collides with) and every obstacle ``o`` give a barrier of their own.
-This goes beyond Paper VI (the same geometry the Cartesian filter of Paper IV protects,
-:mod:`pandahrc.safety.cartesian_filter`, there through each point's own Jacobian).
+Panda hand is about 20 cm across, so an obstacle beside the palm or a finger is not seen by it. With
+``protected_geometry: hand`` every primitive ``i`` of :data:`MPVI_HAND_LINKS`' URDF collision
+capsules (:func:`pandahrc.safety.protected.hand_geometry`, the geometry MuJoCo collides with) and
+every obstacle ``o`` give a barrier of their own: the hand, both fingers and ``panda_link7``, the
+last arm link, which carries the hand. Link 7 is rigid with the EE like the hand (both hang on joint
+7), so the construction below holds for it exactly as for the hand; its capsules reach 7 cm around
+the flange axis (its flange lug ~10 cm) where the palm reaches 5 cm across its own axis, so an
+obstacle that passes the face of the palm as the hand moves past it can meet link 7 above it. This
+goes beyond Paper VI (the Cartesian filter of Paper IV protects the hand and fingers,
+:mod:`pandahrc.safety.cartesian_filter`, there through each point's own Jacobian; link 7 is one of
+the null-space filter's links, Paper V).
 
 Construction. MPVI's model (Eqs. 8-11, 41-42) predicts the EE translation only; the orientation
 is held by the rotational impedance and is not part of the horizon. Over one horizon the
@@ -54,7 +59,11 @@ import numpy as np
 from pandahrc.geometry import Sphere
 from pandahrc.model.dynamics import RobotModel
 from pandahrc.mpvi.protection_kernel import moved_centers
-from pandahrc.safety.protected import ProtectedGeometry, hand_geometry
+from pandahrc.safety.protected import HAND_LINKS, ProtectedGeometry, hand_geometry
+
+#: The links whose collision capsules ``protected_geometry: hand`` protects: the last arm link,
+#: rigid with the hand it carries (module docstring), the hand and both fingers.
+MPVI_HAND_LINKS: tuple[str, ...] = ("panda_link7", *HAND_LINKS)
 
 
 class ProtectedPoints:
@@ -62,8 +71,8 @@ class ProtectedPoints:
 
     Sphere ``o n + i`` (``n`` primitives) belongs to obstacle ``o`` and primitive ``i``: its centre
     ``rho_o - d_oi`` (:meth:`centers`, per cycle) and radius ``R_oi = r_i + r_o + clearance``
-    (:meth:`radii`, per obstacle set). The primitives must be rigid with the EE frame (the hand
-    and the fingers of the Panda model hang on joint 7): their axis ends are fixed in the EE frame,
+    (:meth:`radii`, per obstacle set). The primitives must be rigid with the EE frame (link 7, the
+    hand and the fingers of the Panda model hang on joint 7): their axis ends are fixed in the EE frame,
     so the current EE pose ``(rho, R)`` places them, ``a_w = rho + R a_ee``, without a kinematics call.
     """
 
@@ -142,10 +151,16 @@ class ProtectedPoints:
 def protected_points(
     protected_geometry: str, clearance: float, model: RobotModel | None = None
 ) -> ProtectedPoints | None:
-    """``None`` for ``tcp`` (Paper VI's EE point), else the hand and finger capsules."""
+    """``None`` for ``tcp`` (Paper VI's EE point), else the capsules of :data:`MPVI_HAND_LINKS`."""
     if protected_geometry == "tcp":
         return None
     if protected_geometry != "hand":
         raise ValueError(f"protected_geometry must be tcp or hand, got {protected_geometry!r}")
+    return ProtectedPoints(mpvi_hand_geometry(model, clearance), model)
+
+
+def mpvi_hand_geometry(model: RobotModel | None = None, clearance: float = 0.0) -> ProtectedGeometry:
+    """The collision capsules of :data:`MPVI_HAND_LINKS` (link 7, the hand, both fingers) of
+    ``model``'s URDF (default: the package's Panda), keeping ``clearance`` [m]."""
     urdf = model.description.urdf if model is not None else None
-    return ProtectedPoints(hand_geometry(urdf, clearance), model)
+    return hand_geometry(urdf, clearance, MPVI_HAND_LINKS)

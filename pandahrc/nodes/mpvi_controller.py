@@ -22,9 +22,9 @@ Outputs (per state): the torque command on ``/hardware/torque_command``; ``~/sta
 (Float64MultiArray, ``h_p x 3``: ``F_hat(t + j T_s | t)``, j = 0..h_p-1 [N]).
 
 Protected geometry (``protected_geometry``, :mod:`pandahrc.mpvi.protection`): ``tcp`` is Paper VI's
-EE point; ``hand`` the hand and both finger capsules (beyond the paper: an obstacle beside the
-palm or a finger is not seen by the EE barrier), ``R_i = r_i + r_o + protection_clearance``, and
-``h`` on ``~/status`` is the minimum over those.
+EE point; ``hand`` the capsules of link 7, the hand and both fingers (beyond the paper: an obstacle
+beside the palm, a finger or the wrist is not seen by the EE barrier), ``R_i = r_i + r_o +
+protection_clearance``, and ``h`` on ``~/status`` is the minimum over those.
 
 Parameters: :data:`PARAMETERS`, all reconfigurable at run time; a set is refused with the
 reasons of :meth:`pandahrc.mpvi.MpviParameters.validate` (horizon < 1, negative weights,
@@ -120,8 +120,9 @@ PARAMETERS = (
     ParameterSpec(
         "protected_geometry",
         "tcp",
-        "tcp (Paper VI's EE point, R = radius + safety_distance) | hand (hand and finger capsules, one "
-        "sphere row block per obstacle each, R_i = r_i + radius + protection_clearance; rebuilds the QP)",
+        "tcp (Paper VI's EE point, R = radius + safety_distance) | hand (link 7, hand and finger "
+        "capsules, one sphere row block per obstacle each, R_i = r_i + radius + protection_clearance; "
+        "rebuilds the QP)",
         one_of(*PROTECTED_GEOMETRIES),
     ),
     ParameterSpec(

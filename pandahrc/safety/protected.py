@@ -91,13 +91,16 @@ def tcp_sphere(radius: float = TCP_RADIUS, clearance: float = 0.0) -> ProtectedG
     return ProtectedGeometry((CapsuleGeometry(EE_FRAME, zero, zero.copy(), float(radius)),), clearance, "tcp")
 
 
-def hand_geometry(urdf: str | None = None, clearance: float = 0.0) -> ProtectedGeometry:
-    """The collision capsules of the hand and both fingers (the URDF's, so MuJoCo's)."""
+def hand_geometry(
+    urdf: str | None = None, clearance: float = 0.0, links: Sequence[str] = HAND_LINKS
+) -> ProtectedGeometry:
+    """The collision capsules of ``links`` (the URDF's, so MuJoCo's): by default the hand and both
+    fingers; MPVI's ``hand`` adds ``panda_link7`` (:data:`pandahrc.mpvi.protection.MPVI_HAND_LINKS`)."""
     if urdf is None:
         from pandahrc.model.description import load_description
 
         urdf = load_description().urdf
-    return ProtectedGeometry(tuple(link_capsules(urdf, HAND_LINKS)), clearance, "hand")
+    return ProtectedGeometry(tuple(link_capsules(urdf, links)), clearance, "hand")
 
 
 def protected_geometry(spec: Mapping[str, Any] | str | None) -> ProtectedGeometry:

@@ -10,12 +10,12 @@ input (an operator's hand, a guidance force) is a stage answering every state wi
 wrench, in the direct loop as it is and in the chain inside
 :class:`~pandahrc.experiments.input_node.WrenchInputNode` (the hardware waits for it).
 
-Metrics (SI): ``h`` is Eq. 25 (``|rho - rho_obs| - R`` [m]; with ``protected_geometry: hand``
-the minimum over the spheres of the hand and finger capsules, :mod:`pandahrc.mpvi.protection`);
+Metrics (SI): ``h`` is Eq. 25 (``|rho - rho_obs| - R`` [m]; with ``protected_geometry: hand`` the
+minimum over the spheres of the link 7, hand and finger capsules, :mod:`pandahrc.mpvi.protection`);
 "time at risk" is the time with ``h < risk_margin``; step times are the wall time of the law's
 ``compute`` (model update, condensing, QP and torque; the rigid-body terms are reported separately
 as ``dynamics_time``). Per obstacle (:class:`ObstacleDistances`, after every plant step): the
-smallest true distance of the EE point and of the hand and finger capsules to the obstacle's
+smallest true distance of the EE point and of the link 7, hand and finger capsules to the obstacle's
 body, that of the protected geometry, and the contact time when the obstacle is a scene object.
 """
 
@@ -38,11 +38,12 @@ from pandahrc.mpvi.controller import orientation_of
 from pandahrc.mpvi.impedance_model import translational_mobility
 from pandahrc.mpvi.parameters import MpviParameters, parameters_from_mapping
 from pandahrc.mpvi.problem import QpStatus
+from pandahrc.mpvi.protection import mpvi_hand_geometry
 from pandahrc.mpvi.reference import PathReference
 from pandahrc.ros import topics
 from pandahrc.safety.capsules import RobotCapsules
 from pandahrc.safety.obstacle_tracking import MovingObstacle
-from pandahrc.safety.protected import TCP_RADIUS, hand_geometry, protected_geometry, protected_objects
+from pandahrc.safety.protected import TCP_RADIUS, protected_geometry, protected_objects
 from pandahrc.scenarios.context import ScenarioContext
 from pandahrc.scenarios.loader import ScenarioError
 
@@ -83,12 +84,13 @@ class ObstacleDistances:
 
     After every plant step (the state's joint positions, within the encoder quantum of the true
     ones): ``tcp_distance`` ``|rho - rho_o| - r_o`` of the EE point (Paper VI's protected point),
-    ``hand_distance`` the smallest surface distance ``|c_i - rho_o| - r_i - r_o`` of the hand and
-    finger capsules (:func:`pandahrc.safety.protected.hand_geometry`, the geometry MuJoCo
-    collides with), ``protected_distance`` that of the protected geometry (``tcp``: the EE point,
-    ``hand``: the capsules), and ``contact_time`` the time any robot geom touched the scene
-    object of the obstacle's name (the simulator's contacts; ``None`` when it is no colliding scene
-    object: the virtual obstacles of Paper VI). Minima over the states at ``0 < t <= t_end``.
+    ``hand_distance`` the smallest surface distance ``|c_i - rho_o| - r_i - r_o`` of the capsules
+    MPVI's ``hand`` protects, link 7, the hand and both fingers
+    (:func:`pandahrc.mpvi.protection.mpvi_hand_geometry`, the geometry MuJoCo collides with),
+    ``protected_distance`` that of the protected geometry (``tcp``: the EE point, ``hand``: the
+    capsules), and ``contact_time`` the time any robot geom touched the scene object of the
+    obstacle's name (the simulator's contacts; ``None`` when it is no colliding scene object: the
+    virtual obstacles of Paper VI). Minima over the states at ``0 < t <= t_end``.
     """
 
     def __init__(
@@ -105,7 +107,7 @@ class ObstacleDistances:
         self._obstacles = tuple(MovingObstacle(o) for o in obstacles)
         self._centers = np.array([o.center for o in obstacles], dtype=float).reshape(-1, 3)
         self._r_o = np.array([float(o.radius) for o in obstacles], dtype=float)
-        self._hand = RobotCapsules(self.model, geometry=hand_geometry(self.model.description.urdf).primitives)
+        self._hand = RobotCapsules(self.model, geometry=mpvi_hand_geometry(self.model).primitives)
         self._in_scene = [name in set(scene_objects) for name in self.names]
         self._max_ns = int(round(t_end * 1e9))
         n = len(obstacles)
@@ -240,7 +242,7 @@ def protection_changes(ctx: ScenarioContext) -> dict[str, Any]:
 
     ``robot: tcp``: the papers' EE point with ``D_s = tcp_radius + clearance``, so Eq. 25's
     ``R = r_o + D_s`` is the object's radius, the TCP sphere's and the kept clearance;
-    ``robot: hand``: the hand and finger capsules with ``R_oi = r_i + r_o + clearance``
+    ``robot: hand``: the link 7, hand and finger capsules with ``R_oi = r_i + r_o + clearance``
     (:mod:`pandahrc.mpvi.protection`), ``D_s`` the same TCP sphere (the current-state margin's
     bound and the "past the obstacle" radius of the guidance scenario).
     """
@@ -566,7 +568,7 @@ PROTECTION_KEYS = (
 
 def protection_summary(run: MpviRun) -> dict[str, Any]:
     """The protected geometry and, over the obstacles, the smallest true distances [m] of the
-    protected geometry, the EE point and the hand and finger capsules, the contact time [s] with
+    protected geometry, the EE point and the link 7, hand and finger capsules, the contact time [s] with
     the scene objects among them (None: none is), and the per-obstacle records.
 
     ``safety_passed``: the run's pass criterion, ``h >= 0`` at every step (the law's own barrier,
