@@ -21,10 +21,12 @@ capsule's closest point's offset from ``rho`` (the orientation held over the hor
 every cycle before the condensing, so the QP, its rows and the 1-step law stay the paper's with more
 spheres. ``h`` is then the minimum over those spheres (surface distance minus the clearance).
 
-Fallback (documented, counted in ``fallbacks``): when the solver reports the QP infeasible (only
-possible with a finite ``max_correction``) or not converged, the command is the 1-step SCBF
-filter of Paper IV (:mod:`pandahrc.safety.one_step`), which is always feasible; an unsolved QP
-never passes its (meaningless) iterate.
+Fallback (documented, counted in ``fallbacks``): when the solver reports the QP infeasible (with a
+finite ``max_correction``, or with ``hand``, whose several spheres per obstacle can leave a QP
+feasible only with corrections of kN or not at all; proxsuite's certificate is now and then false
+on such a nearly infeasible QP, and a cold retry is made first) or not converged, the command is
+the 1-step SCBF filter of Paper IV (:mod:`pandahrc.safety.one_step`), which is always feasible; an
+unsolved QP never passes its (meaningless) iterate.
 
 Reconfiguration (:meth:`reconfigure`): a new :class:`MpviProblem` (new QP) is built
 first when the QP's dimensions or its solver change (horizon, step, obstacle count, box on/off,
