@@ -15,16 +15,18 @@ Per cycle (:meth:`MpviController.compute`):
    ``tau = J^T F + null-space posture + C dq`` (the Cartesian impedance law, rate-limited).
 
 Protected geometry (``protected_geometry``, :mod:`pandahrc.mpvi.protection`): ``tcp`` is Paper VI's
-EE point (one sphere ``R = r_o + D_s`` per obstacle); ``hand`` protects the hand and both finger
-capsules, beyond the paper: per obstacle and capsule a sphere of Eq. 25 moved by the capsule's
-closest point's offset from ``rho`` (the orientation held over the horizon), recomputed every
-cycle before the condensing, so the QP, its rows and the 1-step law stay the paper's with more
+EE point (one sphere ``R = r_o + D_s`` per obstacle); ``hand`` protects the capsules of link 7, the
+hand and both fingers, beyond the paper: per obstacle and capsule a sphere of Eq. 25 moved by the
+capsule's closest point's offset from ``rho`` (the orientation held over the horizon), recomputed
+every cycle before the condensing, so the QP, its rows and the 1-step law stay the paper's with more
 spheres. ``h`` is then the minimum over those spheres (surface distance minus the clearance).
 
-Fallback (documented, counted in ``fallbacks``): when the solver reports the QP infeasible (only
-possible with a finite ``max_correction``) or not converged, the command is the 1-step SCBF
-filter of Paper IV (:mod:`pandahrc.safety.one_step`), which is always feasible; an unsolved QP
-never passes its (meaningless) iterate.
+Fallback (documented, counted in ``fallbacks``): when the solver reports the QP infeasible (with a
+finite ``max_correction``, or with ``hand``, whose several spheres per obstacle can leave a QP
+feasible only with corrections of kN or not at all; proxsuite's certificate is now and then false
+on such a nearly infeasible QP, and a cold retry is made first) or not converged, the command is
+the 1-step SCBF filter of Paper IV (:mod:`pandahrc.safety.one_step`), which is always feasible; an
+unsolved QP never passes its (meaningless) iterate.
 
 Reconfiguration (:meth:`reconfigure`): a new :class:`MpviProblem` (new QP) is built
 first when the QP's dimensions or its solver change (horizon, step, obstacle count, box on/off,
@@ -317,7 +319,7 @@ class MpviController(ControlLaw[MpviInputs, MpviOutputs]):
         tW = time.perf_counter()
         W = translational_mobility(dyn.M, J)
         t1 = time.perf_counter()
-        if self._protection is not None:  # the moved spheres of the hand and fingers (part of condensing)
+        if self._protection is not None:  # the moved spheres of link 7, the hand, fingers (condensing)
             self._protection.centers(rho, dyn.rotation, self._centers)
             if self._center_velocities is not None:
                 self._protection.center_velocities(rho, J[3:] @ inputs.dq, self._center_velocities)
