@@ -5,6 +5,10 @@ real-time-mode ``control_command_success_rate`` (fraction of 1 kHz cycles that h
 command, over the whole run, and the final 100-cycle value libfranka reports), and the
 per-step compute time of each node (median, p99) in seconds.
 
+The processes layout runs both nodes with the caller's ``PANDAHRC_GC``, ``PANDAHRC_CPUS`` and
+``PANDAHRC_RT_PRIORITY`` (:func:`caller_variant`; its JSON's ``settings`` say which); the tail
+study runs each of :data:`TAIL_VARIANTS` instead.
+
 The ``direct`` block is the same cycle (the impedance stage on the plant's closed loop) without
 ROS (:mod:`pandahrc.bench.direct_loop`) in the same run, and ``direct_over_composed_rtf`` their ratio.
 
@@ -33,6 +37,7 @@ import numpy as np
 
 from pandahrc.bench.machine import machine_info
 from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float
+from pandahrc.nodes.process_settings import from_environment
 from pandahrc.ros.environment import udp_only_profile
 
 
@@ -59,6 +64,20 @@ class TailVariant:
             env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(udp_only_profile())
             env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"  # the profile decides
         return env
+
+
+def caller_variant(env: dict[str, str] | None = None) -> TailVariant:
+    """The nodes' defaults with the caller's own ``PANDAHRC_GC``, ``PANDAHRC_CPUS`` and
+    ``PANDAHRC_RT_PRIORITY`` (for both processes), what ``processes()`` runs when no variant is
+    given; ``ValueError`` with the reason for a wrong value (:mod:`pandahrc.nodes.process_settings`)."""
+    settings = from_environment(env)
+    cpus = ",".join(str(c) for c in settings.cpus)
+    return TailVariant(
+        "caller",
+        gc=settings.gc,
+        cpus={"hardware": cpus, "controller": cpus} if cpus else {},
+        rt_priority=settings.rt_priority,
+    )
 
 
 TAIL_VARIANTS = (
@@ -175,8 +194,9 @@ def processes(
     sim_time: float,
     variant: TailVariant | None = None,
 ) -> dict[str, Any]:
-    """Hardware and controller as two ``pandahrc run`` processes (``variant``: their settings)."""
-    variant = variant or TAIL_VARIANTS[-1]
+    """Hardware and controller as two ``pandahrc run`` processes (``variant``: their settings;
+    default: the caller's, :func:`caller_variant`)."""
+    variant = variant or caller_variant()
     tmp = Path(tempfile.mkdtemp(prefix="pandahrc_bench_"))
     hw_stats, ctrl_stats = tmp / "hw.json", tmp / "ctrl.json"
     exe = [sys.executable, "-m", "pandahrc.cli.main", "run"]
@@ -239,6 +259,13 @@ def processes(
     if ctrl_stats.exists():
         c = json.loads(ctrl_stats.read_text())
         out["controller_step_time"] = {"median": c.get("median"), "p99": c.get("p99")}
+    out["settings"] = {
+        "name": variant.name,
+        "gc": variant.gc,
+        "cpus": dict(variant.cpus),
+        "rt_priority": variant.rt_priority,
+        "spin_margin": variant.spin_margin,
+    }
     return out
 
 
@@ -323,6 +350,8 @@ def handler(args: argparse.Namespace) -> int:
     configure_dds_environment()
     os.environ.setdefault("ROS_DOMAIN_ID", "42")
     layouts = ["composed", "processes"] if args.layout == "both" else [args.layout]
+    if "processes" in layouts:
+        caller_variant()  # a wrong PANDAHRC_* value: one line before anything runs
     results = run(
         args.lockstep_time, args.realtime_time, layouts, args.suite_time or None, args.tail_study or None
     )
