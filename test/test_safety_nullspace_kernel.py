@@ -1,6 +1,6 @@
 """The compiled null-space terms against the signed-minors definition (Eqs. 5-6) and a LAPACK
 Cholesky solve; sign continuity; the singular-Jacobian and non-positive-inertia refusals; the
-compiled merging of Eq. 45's rows and its violation check against the same formulas in Python."""
+compiled merging of Eq. 45's rows and its violation check against their definition in numpy."""
 
 from __future__ import annotations
 
@@ -72,36 +72,29 @@ def test_singular_jacobian_and_indefinite_inertia_are_reported():
     assert _run(dyn.J, M, z, z, z)[0] == INERTIA_NOT_POSITIVE_DEFINITE
 
 
-def _merged_in_python(coef, b, w0, w1, wn, tank_a0, tank_a1, tank_n, b_T, k_gap, d_gap, zero_row):
-    """The row merging of Eq. 45's QP written out in Python floats (the kernel's specification)."""
-    upper = lower = math.inf
-    stuck = -math.inf
-    for ci, bi in zip(coef, b, strict=True):
-        scale = abs(ci) * wn
-        if scale <= zero_row:
-            stuck = max(stuck, -bi)
-        elif ci > 0.0:
-            upper = min(upper, bi / scale)
-        else:
-            lower = min(lower, bi / scale)
+def _merged_by_numpy(coef, b, w0, w1, wn, tank_a0, tank_a1, tank_n, b_T, k_gap, d_gap, zero_row):
+    """The merged rows of Eq. 45's QP from their definition, as whole-array numpy: the rows no z
+    can change (violation ``-b_i``), the tightest bound of each sign of ``c_i`` along
+    ``w / |w|``, the unit tank row and the two positivity rows. Divisions and minima are exact in
+    IEEE arithmetic, so the kernel must give these values bit for bit."""
+    scale = np.abs(coef) * wn
+    free = scale <= zero_row
+    up, down = ~free & (coef > 0.0), ~free & ~(coef > 0.0)
+    stuck = float(np.max(-b[free], initial=-math.inf))
     if tank_n <= zero_row:
         stuck = max(stuck, -b_T)
-    C, u = [], []
-    if upper < math.inf:
-        C.append((w0 / wn, w1 / wn))
-        u.append(upper)
-    if lower < math.inf:
-        C.append((-w0 / wn, -w1 / wn))
-        u.append(lower)
+    rows = []
+    if up.any():
+        rows.append((w0 / wn, w1 / wn, float(np.min(b[up] / scale[up]))))
+    if down.any():
+        rows.append((-w0 / wn, -w1 / wn, float(np.min(b[down] / scale[down]))))
     if tank_n > zero_row:
-        C.append((tank_a0 / tank_n, tank_a1 / tank_n))
-        u.append(b_T / tank_n)
-    C += [(-1.0, 0.0), (0.0, -1.0)]
-    u += [k_gap, d_gap]
-    return C, u, stuck
+        rows.append((tank_a0 / tank_n, tank_a1 / tank_n, b_T / tank_n))
+    rows += [(-1.0, 0.0, k_gap), (0.0, -1.0, d_gap)]
+    return [[r[0], r[1]] for r in rows], [r[2] for r in rows], stuck
 
 
-def test_row_merging_and_the_violation_check_are_the_python_formulas_bit_for_bit():
+def test_row_merging_and_the_violation_check_match_their_definition_bit_for_bit():
     rng = np.random.default_rng(11)
     for trial in range(400):
         k = int(rng.integers(0, 8))
@@ -114,16 +107,12 @@ def test_row_merging_and_the_violation_check_are_the_python_formulas_bit_for_bit
         args = (w0, w1, wn, tank_a0, tank_a1, tank_n, b_T, k_gap, d_gap, 1e-12)
         C, u = np.full((5, 2), np.nan), np.full(5, np.nan)
         m, stuck = merged_rows(coef, b, *args, C, u)
-        C_py, u_py, stuck_py = _merged_in_python(coef.tolist(), b.tolist(), *args)
-        assert m == len(u_py) and stuck == stuck_py, trial
-        assert C[:m].tolist() == [list(r) for r in C_py] and u[:m].tolist() == u_py, trial
+        C_np, u_np, stuck_np = _merged_by_numpy(coef, b, *args)
+        assert m == len(u_np) and stuck == stuck_np, trial
+        assert C[:m].tolist() == C_np and u[:m].tolist() == u_np, trial
         z0, z1 = rng.normal(size=2).tolist()
         wz = w0 * z0 + w1 * z1
-        expected = max(
-            max((ci * wz - bi for ci, bi in zip(coef.tolist(), b.tolist(), strict=True)), default=-math.inf),
-            tank_a0 * z0 + tank_a1 * z1 - b_T,
-            -z0 - k_gap,
-            -z1 - d_gap,
-        )
+        rows = np.concatenate([coef * wz - b, [tank_a0 * z0 + tank_a1 * z1 - b_T, -z0 - k_gap, -z1 - d_gap]])
+        expected = float(rows.max())
         got = original_violation(coef, b, w0, w1, z0, z1, tank_a0, tank_a1, b_T, k_gap, d_gap)
         assert got == expected, trial
