@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pandahrc.bench.machine import cpuinfo, machine_info
+from pandahrc.bench.machine import CpuSteal, cpu_ticks, cpuinfo, finish_machine_info, machine_info
 
 _TWO_PROCESSORS = """processor\t: 0
 vendor_id\t: AuthenticAMD
@@ -43,3 +43,41 @@ def test_machine_info_has_the_keys_the_docs_quote() -> None:
     info = machine_info()
     for key in ("cpu", "cores", "python", "platform", "load_average_1min_at_start"):
         assert key in info
+
+
+def _stat(path: Path, user: int, idle: int, steal: int) -> None:
+    path.write_text(f"cpu  {user} 0 10 {idle} 0 0 0 {steal} 0 0\ncpu0 1 2 3 4 5 6 7 8 9 10\n")
+
+
+def test_cpu_steal_is_the_hypervisors_share_of_the_span(tmp_path: Path) -> None:
+    path = tmp_path / "stat"
+    _stat(path, user=100, idle=1000, steal=5)
+    assert cpu_ticks(str(path)) == {
+        "user": 100,
+        "nice": 0,
+        "system": 10,
+        "idle": 1000,
+        "iowait": 0,
+        "irq": 0,
+        "softirq": 0,
+        "steal": 5,
+    }
+    steal = CpuSteal(str(path))
+    assert steal.fraction() is None  # no time passed
+    _stat(path, user=160, idle=1030, steal=15)  # 60 + 30 + 10 ticks, 10 of them stolen
+    assert steal.fraction() == 0.1
+
+
+def test_cpu_steal_unreadable_gives_none(tmp_path: Path) -> None:
+    assert cpu_ticks(str(tmp_path / "missing")) is None
+    (tmp_path / "stat").write_text("intr 1 2 3\n")
+    assert cpu_ticks(str(tmp_path / "stat")) is None
+    assert CpuSteal(str(tmp_path / "missing")).fraction() is None
+
+
+def test_finish_machine_info_adds_the_end_load_and_the_steal() -> None:
+    info = machine_info()
+    finish_machine_info(info, CpuSteal())
+    assert "load_average_1min_at_end" in info
+    steal = info["cpu_steal_fraction"]
+    assert steal is None or 0.0 <= steal <= 1.0

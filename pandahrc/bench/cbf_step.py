@@ -275,15 +275,17 @@ def _print_against_proxsuite(name: str, block: dict[str, Any], other: str, title
 
 
 def handler(args: argparse.Namespace) -> int:
-    from pandahrc.bench.machine import machine_info
+    from pandahrc.bench.machine import CpuSteal, machine_info
 
     t0 = time.perf_counter()
+    steal = CpuSteal()
     machine = machine_info()
     result = run(args.egg_duration, args.head_duration, args.seed, not args.no_progress)
     result["seed"] = args.seed
     result["wall_time"] = time.perf_counter() - t0
     result["machine"] = machine
     result["load_average_1min_at_end"] = os.getloadavg()[0]
+    machine["cpu_steal_fraction"] = steal.fraction()
     print(
         f"{'filter':10s} {'measure':28s} {'before med':>10s} {'p99':>8s} {'after med':>10s} {'p99':>8s} "
         f"{'x med':>6s} {'x p99':>6s}   [us; x = after / before]"

@@ -132,15 +132,21 @@ def direct_loop(sim_time: float, seed: int = 0) -> dict[str, Any]:
     return result
 
 
+def _percent(fraction: float | None) -> str:
+    return "unknown" if fraction is None else f"{100 * fraction:.1f} %"
+
+
 def handler(args: argparse.Namespace) -> int:
-    from pandahrc.bench.machine import machine_info
+    from pandahrc.bench.machine import CpuSteal, machine_info
     from pandahrc.scenarios.runner import write_summary
 
+    steal = CpuSteal()
     machine = machine_info()
     result = direct_loop(args.sim_time, args.seed)
     result["seed"] = args.seed
     result["machine"] = machine
     result["load_average_1min_at_end"] = os.getloadavg()[0]
+    machine["cpu_steal_fraction"] = steal.fraction()
     print(f"{'span':10s} {'median':>9s} {'p99':>9s}   [us per cycle]")
     for name in STAGES:
         print(f"{name:10s} {result[name]['median'] * 1e6:9.1f} {result[name]['p99'] * 1e6:9.1f}")
@@ -148,7 +154,8 @@ def handler(args: argparse.Namespace) -> int:
         f"{result['cycles']} cycles, real-time factor {result['real_time_factor']:.2f}, "
         f"digest {result['digest'][:16]}, load average (1 min) "
         f"{machine['load_average_1min_at_start']:.2f} at start, "
-        f"{result['load_average_1min_at_end']:.2f} at end"
+        f"{result['load_average_1min_at_end']:.2f} at end, "
+        f"CPU steal {_percent(machine['cpu_steal_fraction'])}"
     )
     if args.json:
         write_summary(result, args.json)

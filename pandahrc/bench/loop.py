@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from pandahrc.bench.machine import machine_info
+from pandahrc.bench.machine import CpuSteal, finish_machine_info, machine_info
 from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float
 from pandahrc.nodes.process_settings import from_environment
 from pandahrc.ros.environment import udp_only_profile
@@ -310,13 +310,16 @@ def run(
     suite_time: float | None = None,
     tail_time: float | None = None,
 ) -> dict[str, Any]:
+    steal = CpuSteal()
     results: dict[str, Any] = {"machine": machine_info(), "units": "seconds; rates are fractions"}
     for layout in layouts:
         fn = composed if layout == "composed" else processes
         print(f"[bench loop] {layout}: lockstep {lockstep_time} s ...", flush=True)
         lock = fn("lockstep", lockstep_time)
         print(f"[bench loop] {layout}: realtime {realtime_time} s ...", flush=True)
+        rt_steal = CpuSteal()
         rt = fn("realtime", realtime_time)
+        rt["cpu_steal_fraction"] = rt_steal.fraction()
         results[layout] = {"lockstep": lock, "realtime": rt}
     if "composed" in results:
         c = results["composed"]
@@ -340,7 +343,7 @@ def run(
         results["suite"] = suite(suite_time)
     if tail_time:
         results["tail_study"] = tail_study(tail_time)
-    results["machine"]["load_average_1min_at_end"] = os.getloadavg()[0]
+    finish_machine_info(results["machine"], steal)
     return results
 
 

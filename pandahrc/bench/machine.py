@@ -56,3 +56,54 @@ def machine_info() -> dict[str, Any]:
         "platform": platform.platform(),
         "load_average_1min_at_start": load[0],
     }
+
+
+# the fields of /proc/stat's "cpu" line, in order (proc(5)); guest time is already in user
+_STAT_FIELDS = ("user", "nice", "system", "idle", "iowait", "irq", "softirq", "steal")
+
+
+def cpu_ticks(path: str = "/proc/stat") -> dict[str, int] | None:
+    """The machine's CPU time by kind since boot [clock ticks, all CPUs], or None off Linux."""
+    try:
+        with open(path) as f:
+            first = f.readline().split()
+    except OSError:
+        return None
+    if not first or first[0] != "cpu":
+        return None
+    values = [int(v) for v in first[1 : 1 + len(_STAT_FIELDS)] if v.isdigit()]
+    if len(values) < len(_STAT_FIELDS):
+        return None
+    return dict(zip(_STAT_FIELDS, values, strict=True))
+
+
+class CpuSteal:
+    """The share of the machine's CPU time its hypervisor gave to others over a span.
+
+    A virtual machine's vCPU can be descheduled by the host ("steal" in ``/proc/stat``); a 1 kHz
+    loop then misses deadlines that no setting inside the machine can prevent, so every realtime
+    figure carries this beside the load average.
+    """
+
+    def __init__(self, path: str = "/proc/stat") -> None:
+        self._path = path
+        self._start = cpu_ticks(path)
+
+    def fraction(self) -> float | None:
+        """Steal ticks over all ticks since construction (None if unreadable or no time passed)."""
+        end = cpu_ticks(self._path)
+        if self._start is None or end is None:
+            return None
+        total = sum(end.values()) - sum(self._start.values())
+        if total <= 0:
+            return None
+        return (end["steal"] - self._start["steal"]) / total
+
+
+def finish_machine_info(info: dict[str, Any], steal: CpuSteal) -> None:
+    """Add the load average at the end and the CPU steal over the run to ``machine_info()``."""
+    try:
+        info["load_average_1min_at_end"] = os.getloadavg()[0]
+    except OSError:
+        info["load_average_1min_at_end"] = float("nan")
+    info["cpu_steal_fraction"] = steal.fraction()

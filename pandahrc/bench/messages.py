@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from pandahrc.bench.machine import machine_info
+from pandahrc.bench.machine import CpuSteal, finish_machine_info, machine_info
 from pandahrc.cli.argument_types import output_file, positive_int
 from pandahrc.model.limits import JOINT_NAMES
 from pandahrc.ros.codecs import (
@@ -160,9 +160,10 @@ def figure(messages: dict[str, Any], path: Path) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    steal = CpuSteal()
     info = machine_info()
     messages = measure(args.rounds)
-    info["load_average_1min_at_end"] = os.getloadavg()[0]
+    finish_machine_info(info, steal)
     result = {
         "machine": info,
         "rounds": args.rounds,

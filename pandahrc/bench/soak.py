@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pandahrc.bench.machine import machine_info
+from pandahrc.bench.machine import CpuSteal, finish_machine_info, machine_info
 from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float
 from pandahrc.cli.errors import CliError
 
@@ -912,6 +912,7 @@ def soak(
     duration = minutes * 60.0
     warmup = min(120.0, max(10.0, 0.1 * duration)) if warmup_s is None else warmup_s
     workdir = Path(tempfile.mkdtemp(prefix="pandahrc_soak_"))
+    steal = CpuSteal()
     results: dict[str, Any] = {"machine": machine_info(), "minutes": minutes}
     run = Soak(
         duration,
@@ -929,7 +930,7 @@ def soak(
         results.update(run.run(progress))
     finally:
         run.stop()
-    results["machine"]["load_average_1min_at_end"] = os.getloadavg()[0]
+    finish_machine_info(results["machine"], steal)
     for bag in run.recorder_bags:  # the bags were read back; the logs stay for a look
         shutil.rmtree(bag, ignore_errors=True)
     return results
