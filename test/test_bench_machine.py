@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
-from pandahrc.bench.machine import CpuSteal, cpu_ticks, cpuinfo, finish_machine_info, machine_info
+from pandahrc.bench.machine import (
+    CpuSteal,
+    StealSampler,
+    cpu_ticks,
+    cpuinfo,
+    finish_machine_info,
+    machine_info,
+)
 
 _TWO_PROCESSORS = """processor\t: 0
 vendor_id\t: AuthenticAMD
@@ -81,3 +89,31 @@ def test_finish_machine_info_adds_the_end_load_and_the_steal() -> None:
     assert "load_average_1min_at_end" in info
     steal = info["cpu_steal_fraction"]
     assert steal is None or 0.0 <= steal <= 1.0
+
+
+def test_steal_sampler_keeps_each_period_and_finds_the_burst(tmp_path: Path) -> None:
+    path = tmp_path / "stat"
+    _stat(path, user=0, idle=0, steal=0)
+    sampler = StealSampler(period=1.0, path=str(path))
+    for user, idle, steal in ((100, 100, 0), (150, 120, 30), (250, 220, 30)):
+        _stat(path, user=user, idle=idle, steal=steal)
+        sampler.sample()
+    # 10 system ticks stay constant, so each period's total is its user + idle + steal change
+    assert sampler.fractions == [0.0, 30 / 100, 0.0]
+    assert sampler.summary() == {
+        "cpu_steal_period_s": 1.0,
+        "cpu_steal_worst_period": 0.3,
+        "cpu_steal_periods_over_5_percent": 1,
+        "cpu_steal_periods": 3,
+    }
+
+
+def test_steal_sampler_thread_samples_until_stopped() -> None:
+    sampler = StealSampler(period=0.01).start()
+    time.sleep(0.1)
+    sampler.stop()
+    n = len(sampler.fractions)
+    if cpu_ticks() is not None:
+        assert n >= 1
+    time.sleep(0.05)
+    assert len(sampler.fractions) == n  # stopped

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from pandahrc.bench.machine import CpuSteal, finish_machine_info, machine_info
+from pandahrc.bench.machine import CpuSteal, StealSampler, finish_machine_info, machine_info
 from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float
 from pandahrc.nodes.process_settings import from_environment
 from pandahrc.ros.environment import udp_only_profile
@@ -317,9 +317,13 @@ def run(
         print(f"[bench loop] {layout}: lockstep {lockstep_time} s ...", flush=True)
         lock = fn("lockstep", lockstep_time)
         print(f"[bench loop] {layout}: realtime {realtime_time} s ...", flush=True)
-        rt_steal = CpuSteal()
-        rt = fn("realtime", realtime_time)
+        rt_steal, sampler = CpuSteal(), StealSampler().start()
+        try:
+            rt = fn("realtime", realtime_time)
+        finally:
+            sampler.stop()
         rt["cpu_steal_fraction"] = rt_steal.fraction()
+        rt.update(sampler.summary())
         results[layout] = {"lockstep": lock, "realtime": rt}
     if "composed" in results:
         c = results["composed"]

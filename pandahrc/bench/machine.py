@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import platform
+import threading
 from typing import Any
 
 # /proc/cpuinfo fields that tell two VMs with the same model name apart ("AMD EPYC" covers
@@ -94,10 +95,62 @@ class CpuSteal:
         end = cpu_ticks(self._path)
         if self._start is None or end is None:
             return None
-        total = sum(end.values()) - sum(self._start.values())
-        if total <= 0:
-            return None
-        return (end["steal"] - self._start["steal"]) / total
+        return _steal_between(self._start, end)
+
+
+def _steal_between(a: dict[str, int], b: dict[str, int]) -> float | None:
+    total = sum(b.values()) - sum(a.values())
+    return None if total <= 0 else (b["steal"] - a["steal"]) / total
+
+
+class StealSampler:
+    """The steal of every ``period`` s of a run, to tell a burst from a steady share.
+
+    A realtime reflex needs ~20 ms without a command; a run's mean steal of 1 % can hide one
+    second at 30 %. :meth:`start` samples ``/proc/stat`` in a daemon thread (one read a period);
+    :meth:`summary` gives the worst period and how many periods were above 5 %.
+    """
+
+    def __init__(self, period: float = 1.0, path: str = "/proc/stat") -> None:
+        self.period = float(period)
+        self._path = path
+        self._last = cpu_ticks(path)
+        self.fractions: list[float] = []
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def sample(self) -> None:
+        """Close one period: the steal since the last sample."""
+        now = cpu_ticks(self._path)
+        if now is None or self._last is None:
+            return
+        fraction = _steal_between(self._last, now)
+        self._last = now
+        if fraction is not None:
+            self.fractions.append(fraction)
+
+    def start(self) -> StealSampler:
+        def run() -> None:
+            while not self._stop.wait(self.period):
+                self.sample()
+
+        self._thread = threading.Thread(target=run, name="steal-sampler", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+
+    def summary(self) -> dict[str, Any]:
+        f = self.fractions
+        return {
+            "cpu_steal_period_s": self.period,
+            "cpu_steal_worst_period": max(f) if f else None,
+            "cpu_steal_periods_over_5_percent": sum(x > 0.05 for x in f),
+            "cpu_steal_periods": len(f),
+        }
 
 
 def finish_machine_info(info: dict[str, Any], steal: CpuSteal) -> None:

@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pandahrc.bench.machine import CpuSteal, finish_machine_info, machine_info
+from pandahrc.bench.machine import CpuSteal, StealSampler, finish_machine_info, machine_info
 from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float
 from pandahrc.cli.errors import CliError
 
@@ -925,12 +925,15 @@ def soak(
         classifier_poll_period,
         filter_poll_state,
     )
+    sampler = StealSampler().start()
     try:
         run.start()
         results.update(run.run(progress))
     finally:
         run.stop()
+        sampler.stop()
     finish_machine_info(results["machine"], steal)
+    results["machine"].update(sampler.summary())
     for bag in run.recorder_bags:  # the bags were read back; the logs stay for a look
         shutil.rmtree(bag, ignore_errors=True)
     return results
