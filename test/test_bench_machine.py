@@ -105,6 +105,7 @@ def test_steal_sampler_keeps_each_period_and_finds_the_burst(tmp_path: Path) -> 
         "cpu_steal_worst_period": 0.3,
         "cpu_steal_periods_over_5_percent": 1,
         "cpu_steal_periods": 3,
+        "cpu_steal_by_period": [0.0, 0.3, 0.0],
     }
 
 

@@ -108,7 +108,8 @@ class StealSampler:
 
     A realtime reflex needs ~20 ms without a command; a run's mean steal of 1 % can hide one
     second at 30 %. :meth:`start` samples ``/proc/stat`` in a daemon thread (one read a period);
-    :meth:`summary` gives the worst period and how many periods were above 5 %.
+    :meth:`summary` gives the worst period, how many periods were above 5 % and every period's
+    steal in order (to set against the time of a reflex).
     """
 
     def __init__(self, period: float = 1.0, path: str = "/proc/stat") -> None:
@@ -150,6 +151,7 @@ class StealSampler:
             "cpu_steal_worst_period": max(f) if f else None,
             "cpu_steal_periods_over_5_percent": sum(x > 0.05 for x in f),
             "cpu_steal_periods": len(f),
+            "cpu_steal_by_period": [round(x, 4) for x in f],
         }
 
 
