@@ -107,3 +107,18 @@ def test_startup_parameter_out_of_range_is_refused(ros):
         _hw(observer_gain=-5.0)
     with pytest.raises(ValueError, match="clock_mode"):
         _hw(clock_mode="fast")
+
+
+def test_skipped_cycles_count_only_while_a_controller_is_connected(ros):
+    hw = _hw(clock_mode="realtime", autostart=False)
+    hw.skip_cycles(7)  # no controller yet: the robot is only read, nothing to skip
+    assert hw.run_stats()["cycles_skipped"] == 0 and hw.late_ticks == 0
+    hw.cycles = 1  # a controller answered once: the loop is running
+    hw.skip_cycles(7)
+    hw.skip_cycles(3)
+    stats = hw.run_stats()
+    assert stats["cycles_skipped"] == 10 and stats["late_ticks"] == 2
+    hw.paused = True  # a paused simulator skips nothing
+    hw.skip_cycles(5)
+    assert hw.run_stats()["cycles_skipped"] == 10
+    hw.destroy_node()

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 from conftest import spin_until
 from rclpy.parameter import Parameter
@@ -160,6 +161,49 @@ def test_spin_paced_ticks_at_the_speed_factor(ros, monkeypatch, speed, ticks):
     node = _Ticker(1e-3 / speed)
     spin_paced(_IdleExecutor(), [node], until=lambda: clock["t"] >= 0.1)
     assert abs(node.ticks - ticks) <= 10  # `until` is read every 10 ticks
+
+
+class _StallingTicker(_Ticker):
+    """Ticks on a fake clock; the tick numbered ``stall_at`` takes ``stall`` seconds."""
+
+    def __init__(self, clock: dict[str, float], stall_at: int, stall: float) -> None:
+        super().__init__(1e-3)
+        self.clock, self.stall_at, self.stall = clock, stall_at, stall
+        self.times: list[float] = []
+        self.skipped: list[int] = []
+
+    def realtime_tick(self) -> None:
+        self.times.append(self.clock["t"])
+        self.ticks += 1
+        if self.ticks == self.stall_at:
+            self.clock["t"] += self.stall
+
+    def skip_cycles(self, n: int) -> None:
+        self.skipped.append(n)
+
+
+@pytest.mark.parametrize(("stall", "skipped"), [(0.0015, []), (0.025, [24]), (0.2, [199])])
+def test_a_late_tick_does_not_catch_up_in_a_burst(ros, monkeypatch, stall, skipped):
+    """Up to 2 ms late the schedule is kept (the next tick comes sooner); later than that the
+    missed cycles are skipped and reported, and the next tick is a whole period away."""
+    clock = {"t": 0.0}
+
+    def perf_counter() -> float:
+        clock["t"] += 1e-5
+        return clock["t"]
+
+    monkeypatch.setattr(composition.time, "perf_counter", perf_counter)
+    node = _StallingTicker(clock, stall_at=10, stall=stall)
+    spin_paced(_IdleExecutor(), [node], until=lambda: node.ticks >= 30)
+    assert node.skipped == skipped
+    gaps = np.diff(node.times)
+    after = gaps[10:]  # from the tick after the stalled one
+    if skipped:
+        assert after.min() > 0.9e-3  # no burst: every state has a period to be answered
+    else:
+        assert after.min() < 0.6e-3  # the one late cycle is made up
+    # the ticks stay on one schedule: period, then (when skipped) restarted after the stall
+    assert len(node.times) >= 30
 
 
 def test_lockstep_refuses_pause_step_and_speed_factor_with_the_reason(ros):

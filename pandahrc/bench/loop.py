@@ -105,6 +105,8 @@ def tail_study(sim_time: float) -> dict[str, Any]:
                 "success_rate_overall",
                 "control_command_success_rate",
                 "reflex_errors",
+                "late_ticks",
+                "cycles_skipped",
                 "hardware_step_time",
                 "controller_step_time",
             )

@@ -346,7 +346,8 @@ class Monitor:
         self.rejected = 0
         self.status_count = 0
         self.sample_every = sample_every
-        self.samples: list[tuple[float, int, int]] = []  # (time, cycles, fresh cycles), ~10 Hz
+        # (time, cycles, fresh cycles, cycles the simulator skipped because it came late), ~10 Hz
+        self.samples: list[tuple[float, int, int, int]] = []
         self.reflexes: list[dict[str, Any]] = []
         self.published = 0
         self.joins: list[tuple[float, str]] = []  # (time, node) of every node that joined
@@ -423,7 +424,8 @@ class Monitor:
             self.rejected = int(values.get("rejected_commands", "0"))
             self.status_count += 1
             if "cycles" in values and self.status_count % self.sample_every == 0:
-                self.samples.append((now, int(values["cycles"]), int(values["fresh_cycles"])))
+                skipped = int(values.get("cycles_skipped", "0"))
+                self.samples.append((now, int(values["cycles"]), int(values["fresh_cycles"]), skipped))
 
     def _publish_counter(self) -> None:
         self._counter_msg.data = self.published
@@ -822,12 +824,13 @@ class Soak:
                     "joined": None if join is None else join[1],
                 }
             )
-        cycles = fresh = 0
+        cycles = fresh = skipped = 0
         samples = [s for s in m.samples if s[0] - self.t0 >= self.warmup_s]
-        for (ta, ca, fa), (tb, cb, fb) in zip(samples, samples[1:], strict=False):
+        for (ta, ca, fa, sa), (tb, cb, fb, sb) in zip(samples, samples[1:], strict=False):
             if not in_fault(ta) and not in_fault(tb) and cb >= ca:
                 cycles += cb - ca
                 fresh += fb - fa
+                skipped += max(0, sb - sa)
         by_kind: dict[str, list[float]] = {}
         for f in self.faults:
             if f.get("time_to_recover_s") is not None:
@@ -858,6 +861,8 @@ class Soak:
             "reflexes": reflexes,
             "success_rate_outside_faults": fresh / cycles if cycles else None,
             "cycles_outside_faults": cycles,
+            # cycles the hardware process came too late to run (simulated time fell behind)
+            "cycles_skipped_outside_faults": skipped,
             "commands_refused": m.state()[1],
             "bag_messages_lost": sum(x for x in lost if x is not None) if lost else 0,
             "bag_messages_lost_unknown": sum(x is None for x in lost),

@@ -43,6 +43,10 @@ def make_executor() -> Any:
 MIN_SPINS_PER_TICK = 3
 """Executor turns between two ticks, at least: the state's delivery, the command's, one spare."""
 
+RESYNC_LATENESS = 0.002
+"""A tick that starts more than this late [s wall] (or more than one period, if that is longer)
+restarts the schedule instead of catching up; the cycles in between are skipped."""
+
 
 def spin_paced(
     executor: Any,
@@ -69,9 +73,15 @@ def spin_paced(
 
     Between two ticks the executor gets at least :data:`MIN_SPINS_PER_TICK` turns, so a
     composed controller can answer a state (take it, publish the command, the hardware takes
-    that) even when the ticks run late. A cycle that starts late is not repeated: after a
-    stall of more than 50 ms the schedule is re-synchronised instead of bursting (the missed
-    cycles show up as a lower ``control_command_success_rate``, as on the real robot).
+    that) even when the ticks run late. A tick that starts up to :data:`RESYNC_LATENESS` (or
+    one period, if longer) late keeps the schedule: the next ones come sooner. A later one
+    does not catch up: the cycles it was late for are not run (simulated time falls behind
+    the wall clock by as much) and the schedule restarts from it. A real Panda runs its cycle
+    on its own computer and is never late; here the simulator shares the machine with the
+    controllers, and a catch-up burst would publish states faster than a controller in
+    another process can answer (20 in a row is a ``communication_constraints_violation``).
+    The skipped cycles are reported to the first tick node's ``skip_cycles(n)``, if it has
+    one, so the run says how often the simulator itself was late.
     """
 
     def tick_period() -> float:
@@ -82,6 +92,7 @@ def spin_paced(
     if spin_margin is None:
         first = tick_period()
         spin_margin = float(getattr(tick_nodes[0], "spin_margin", first)) if tick_nodes else first
+    skip_cycles = getattr(tick_nodes[0], "skip_cycles", None) if tick_nodes else None
     manage_gc = applied().gc == "freeze" and gc.isenabled()
     if manage_gc:
         gc.disable()
@@ -95,9 +106,13 @@ def spin_paced(
                 for node in tick_nodes:
                     node.realtime_tick()
                 step = tick_period()
-                next_t += step
-                if now - next_t > 0.05:
+                late = now - next_t
+                if late > max(RESYNC_LATENESS, step):
                     next_t = now + step
+                    if skip_cycles is not None:
+                        skip_cycles(int(late / step))
+                else:
+                    next_t += step
                 ticks += 1
                 if ticks % 10 == 0 and ((until is not None and until()) or (stop is not None and stop())):
                     return

@@ -305,6 +305,8 @@ class HardwareNode(Node):
         self.cycles = 0  # stepped cycles
         self.states_published = 0  # state publications incl. lockstep resends of an unanswered state
         self.fresh_cycles = 0  # stepped cycles that had a fresh command
+        self.cycles_skipped = 0  # realtime: cycles not run because this node's tick came late
+        self.late_ticks = 0  # realtime: ticks that came too late to catch up (spin_paced)
         self.wall_start: float | None = None  # perf_counter at the first step
         self.wall_end: float | None = None  # perf_counter when max_sim_time was reached
         self._digest = hashlib.sha256()
@@ -470,6 +472,20 @@ class HardwareNode(Node):
         """Wall time between two :meth:`realtime_tick` calls [s]: one 1 ms cycle / ``speed_factor``."""
         return DT / self.speed_factor
 
+    def skip_cycles(self, n: int) -> None:
+        """``n`` cycles this node's tick was too late for are not run (called by
+        :func:`~pandahrc.nodes.composition.spin_paced`): counted while a controller is connected,
+        with a throttled warning, since they slow simulated time, not the controller."""
+        if not self.cycles or self.paused or self.finished:
+            return
+        self.late_ticks += 1
+        self.cycles_skipped += n
+        self.get_logger().warning(
+            f"simulator late: {n} cycles not run ({self.cycles_skipped} in all, simulated time "
+            "falls behind the wall clock by as much); the machine is too busy for this rate",
+            throttle_duration_sec=10.0,
+        )
+
     def run_stats(self) -> dict[str, Any]:
         """Sim time, stepping wall time, real-time factor and the fraction of fresh-command cycles."""
         wall = None
@@ -482,6 +498,8 @@ class HardwareNode(Node):
             "real_time_factor": sim / wall if wall else None,
             "cycles": self.cycles,
             "success_rate_overall": self.fresh_cycles / self.cycles if self.cycles else None,
+            "late_ticks": self.late_ticks,
+            "cycles_skipped": self.cycles_skipped,
             "control_command_success_rate": self.plant.state.control_command_success_rate,
             "reflex_errors": sorted({e for event in self.reflex_events for e in event["errors"]}),
             "robot_mode": self.plant.mode.name.lower(),
@@ -768,6 +786,7 @@ class HardwareNode(Node):
             "rejected_commands": str(self.rejected),
             "cycles": str(self.cycles),  # stepped cycles, and those with a fresh command (soak bench)
             "fresh_cycles": str(self.fresh_cycles),
+            "cycles_skipped": str(self.cycles_skipped),  # realtime: the simulator came late
             "time": f"{s.time_ns // 1_000_000_000}.{s.time_ns % 1_000_000_000:09d}",
             "clock_mode": self.clock_mode,
             "paused": str(self.paused).lower(),
