@@ -164,11 +164,12 @@ def test_spin_paced_ticks_at_the_speed_factor(ros, monkeypatch, speed, ticks):
 
 
 class _StallingTicker(_Ticker):
-    """Ticks on a fake clock; the tick numbered ``stall_at`` takes ``stall`` seconds."""
+    """Ticks on a fake clock; the tick numbered ``stall_at`` takes ``stall`` seconds; every state
+    is answered at once (``answers``) or never."""
 
-    def __init__(self, clock: dict[str, float], stall_at: int, stall: float) -> None:
+    def __init__(self, clock: dict[str, float], stall_at: int, stall: float, answers: bool) -> None:
         super().__init__(1e-3)
-        self.clock, self.stall_at, self.stall = clock, stall_at, stall
+        self.clock, self.stall_at, self.stall, self.answers = clock, stall_at, stall, answers
         self.times: list[float] = []
         self.skipped: list[int] = []
 
@@ -178,14 +179,14 @@ class _StallingTicker(_Ticker):
         if self.ticks == self.stall_at:
             self.clock["t"] += self.stall
 
+    def answered(self) -> bool:
+        return self.answers
+
     def skip_cycles(self, n: int) -> None:
         self.skipped.append(n)
 
 
-@pytest.mark.parametrize(("stall", "skipped"), [(0.0015, []), (0.025, [24]), (0.2, [199])])
-def test_a_late_tick_does_not_catch_up_in_a_burst(ros, monkeypatch, stall, skipped):
-    """Up to 2 ms late the schedule is kept (the next tick comes sooner); later than that the
-    missed cycles are skipped and reported, and the next tick is a whole period away."""
+def _run_stalling(monkeypatch, stall: float, answers: bool, ticks: int) -> _StallingTicker:
     clock = {"t": 0.0}
 
     def perf_counter() -> float:
@@ -193,17 +194,31 @@ def test_a_late_tick_does_not_catch_up_in_a_burst(ros, monkeypatch, stall, skipp
         return clock["t"]
 
     monkeypatch.setattr(composition.time, "perf_counter", perf_counter)
-    node = _StallingTicker(clock, stall_at=10, stall=stall)
-    spin_paced(_IdleExecutor(), [node], until=lambda: node.ticks >= 30)
-    assert node.skipped == skipped
-    gaps = np.diff(node.times)
-    after = gaps[10:]  # from the tick after the stalled one
-    if skipped:
-        assert after.min() > 0.9e-3  # no burst: every state has a period to be answered
-    else:
-        assert after.min() < 0.6e-3  # the one late cycle is made up
-    # the ticks stay on one schedule: period, then (when skipped) restarted after the stall
-    assert len(node.times) >= 30
+    node = _StallingTicker(clock, stall_at=10, stall=stall, answers=answers)
+    spin_paced(_IdleExecutor(), [node], until=lambda: node.ticks >= ticks)
+    return node
+
+
+def test_a_late_tick_catches_up_only_as_fast_as_the_states_are_answered(ros, monkeypatch):
+    """25 ms late: answered at once, the missed cycles run back to back and the schedule is
+    kept; never answered, every state still gets a whole period (no burst of misses)."""
+    quick = _run_stalling(monkeypatch, 0.025, answers=True, ticks=60)
+    gaps = np.diff(quick.times)[10:]  # from the tick after the stalled one
+    assert quick.skipped == []
+    assert (gaps[:20] < 0.2e-3).all()  # the 24 missed cycles, caught up
+    assert np.median(gaps[30:]) == pytest.approx(1e-3, abs=0.05e-3)  # then on schedule again
+    assert quick.times[-1] == pytest.approx(59e-3, abs=0.5e-3)  # tick 60 on time: the stall made up
+
+    dead = _run_stalling(monkeypatch, 0.025, answers=False, ticks=40)
+    gaps = np.diff(dead.times)[10:]
+    assert dead.skipped == []
+    assert gaps.min() >= 1e-3  # one period per state, behind the schedule by the stall
+
+
+def test_a_tick_too_late_to_catch_up_skips_the_cycles_and_says_so(ros, monkeypatch):
+    node = _run_stalling(monkeypatch, 0.2, answers=True, ticks=30)
+    assert node.skipped == [199]
+    assert np.diff(node.times)[10:].min() > 0.9e-3  # the schedule restarts from the late tick
 
 
 def test_lockstep_refuses_pause_step_and_speed_factor_with_the_reason(ros):

@@ -9,6 +9,7 @@ latency differs between layouts. SIGINT/SIGTERM end the spin cleanly and every n
 from __future__ import annotations
 
 import gc
+import math
 import os
 import re
 import signal
@@ -43,7 +44,7 @@ def make_executor() -> Any:
 MIN_SPINS_PER_TICK = 3
 """Executor turns between two ticks, at least: the state's delivery, the command's, one spare."""
 
-RESYNC_LATENESS = 0.002
+RESYNC_LATENESS = 0.05
 """A tick that starts more than this late [s wall] (or more than one period, if that is longer)
 restarts the schedule instead of catching up; the cycles in between are skipped."""
 
@@ -73,15 +74,19 @@ def spin_paced(
 
     Between two ticks the executor gets at least :data:`MIN_SPINS_PER_TICK` turns, so a
     composed controller can answer a state (take it, publish the command, the hardware takes
-    that) even when the ticks run late. A tick that starts up to :data:`RESYNC_LATENESS` (or
-    one period, if longer) late keeps the schedule: the next ones come sooner. A later one
-    does not catch up: the cycles it was late for are not run (simulated time falls behind
-    the wall clock by as much) and the schedule restarts from it. A real Panda runs its cycle
+    that) even when the ticks run late.
+
+    Behind schedule, the loop catches up, but never faster than the states are answered: a
+    tick comes once the first tick node's ``answered()`` is true (the command for the last
+    state has arrived) or a whole period after the previous tick. A real Panda runs its cycle
     on its own computer and is never late; here the simulator shares the machine with the
-    controllers, and a catch-up burst would publish states faster than a controller in
-    another process can answer (20 in a row is a ``communication_constraints_violation``).
-    The skipped cycles are reported to the first tick node's ``skip_cycles(n)``, if it has
-    one, so the run says how often the simulator itself was late.
+    controllers, and when the hypervisor takes its vCPU away for a few milliseconds a plain
+    catch-up burst would publish states faster than a controller in another process can
+    answer (20 in a row is a ``communication_constraints_violation`` the controller did not
+    cause). Every state still gets a full period before it counts as missed. A tick more than
+    :data:`RESYNC_LATENESS` late does not catch up: the cycles in between are not run
+    (simulated time falls behind the wall clock by as much), the schedule restarts from it, and
+    the count goes to the first tick node's ``skip_cycles(n)``, if it has one.
     """
 
     def tick_period() -> float:
@@ -92,17 +97,28 @@ def spin_paced(
     if spin_margin is None:
         first = tick_period()
         spin_margin = float(getattr(tick_nodes[0], "spin_margin", first)) if tick_nodes else first
-    skip_cycles = getattr(tick_nodes[0], "skip_cycles", None) if tick_nodes else None
+    first_node = tick_nodes[0] if tick_nodes else None
+    skip_cycles = getattr(first_node, "skip_cycles", None)
+    answered = getattr(first_node, "answered", None)
     manage_gc = applied().gc == "freeze" and gc.isenabled()
     if manage_gc:
         gc.disable()
     next_t = time.perf_counter()
+    last_tick = -math.inf
+    step = tick_period()
     ticks = spins = 0
     try:
         while rclpy.ok():
             now = time.perf_counter()
-            if now >= next_t and spins >= MIN_SPINS_PER_TICK:
+            behind = now >= next_t
+            # behind schedule, a state waits for its answer or a whole period
+            if (
+                behind
+                and spins >= MIN_SPINS_PER_TICK
+                and (answered is None or now >= last_tick + step or answered())
+            ):
                 spins = 0
+                last_tick = now
                 for node in tick_nodes:
                     node.realtime_tick()
                 step = tick_period()
@@ -118,12 +134,13 @@ def spin_paced(
                     return
                 if manage_gc and ticks % 50 == 0:
                     collect_in_slack()
-            elif next_t - now > spin_margin:
-                executor.spin_once(timeout_sec=next_t - now - spin_margin)
-                spins += 1
+                continue
+            wake = last_tick + step if behind and answered is not None else next_t
+            if wake - now > spin_margin:
+                executor.spin_once(timeout_sec=wake - now - spin_margin)
             else:
                 executor.spin_once(timeout_sec=0.0)
-                spins += 1
+            spins += 1
     finally:
         if manage_gc:
             gc.enable()

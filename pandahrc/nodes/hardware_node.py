@@ -472,6 +472,11 @@ class HardwareNode(Node):
         """Wall time between two :meth:`realtime_tick` calls [s]: one 1 ms cycle / ``speed_factor``."""
         return DT / self.speed_factor
 
+    def answered(self) -> bool:
+        """Realtime: a valid command has arrived since the last tick (the pacing's cue to go on
+        when it is catching up)."""
+        return self._fresh
+
     def skip_cycles(self, n: int) -> None:
         """``n`` cycles this node's tick was too late for are not run (called by
         :func:`~pandahrc.nodes.composition.spin_paced`): counted while a controller is connected,
