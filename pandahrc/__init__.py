@@ -12,4 +12,8 @@ Subpackages (one concern each):
 - :mod:`pandahrc.cli`       the ``pandahrc`` command line (ros2-verb equivalents)
 """
 
+from pandahrc.reproducible_blas import pin_openblas_kernels
+
+pin_openblas_kernels()  # before anything below imports numpy
+
 __version__ = "0.1.0"

@@ -4,8 +4,9 @@ Inputs are declared read-only with any layout (``'A'``), so C- or Fortran-ordere
 broadcast or read-only arrays are all accepted by the one compiled version, which is compiled
 (or loaded from the on-disk cache) when the kernel's module is imported, never in a control
 cycle. Outputs are writable arrays of any layout. The ``C`` inputs are C-contiguous: a kernel
-that multiplies them with ``np.dot`` calls the same BLAS routine numpy's ``@`` does, so its
-products are numpy's to the last bit.
+that multiplies them with ``np.dot`` calls the same BLAS routine numpy's ``@`` does (in scipy's
+OpenBLAS build, whose small products are numpy's to the last bit on every CPU the tests ran on;
+linear solves go to numpy's own library, :mod:`pandahrc.compiled.solve`).
 """
 
 from __future__ import annotations
