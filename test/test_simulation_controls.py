@@ -186,7 +186,20 @@ class _StallingTicker(_Ticker):
         self.skipped.append(n)
 
 
-def _run_stalling(monkeypatch, stall: float, answers: bool, ticks: int) -> _StallingTicker:
+class _WaitingExecutor:
+    """No events ever arrive: a wait lasts its whole timeout on the fake clock."""
+
+    def __init__(self, clock: dict[str, float]) -> None:
+        self.clock = clock
+
+    def spin_once(self, timeout_sec: float = 0.0) -> None:
+        self.clock["t"] += timeout_sec
+
+
+def _run_stalling(
+    monkeypatch, stall: float, answers: bool, ticks: int, spin_margin: float | None = None
+) -> _StallingTicker:
+    """``spin_margin`` None: the loop always polls; 0: it only waits (on a :class:`_WaitingExecutor`)."""
     clock = {"t": 0.0}
 
     def perf_counter() -> float:
@@ -195,7 +208,8 @@ def _run_stalling(monkeypatch, stall: float, answers: bool, ticks: int) -> _Stal
 
     monkeypatch.setattr(composition.time, "perf_counter", perf_counter)
     node = _StallingTicker(clock, stall_at=10, stall=stall, answers=answers)
-    spin_paced(_IdleExecutor(), [node], until=lambda: node.ticks >= ticks)
+    executor = _IdleExecutor() if spin_margin is None else _WaitingExecutor(clock)
+    spin_paced(executor, [node], until=lambda: node.ticks >= ticks, spin_margin=spin_margin)
     return node
 
 
@@ -213,6 +227,17 @@ def test_a_late_tick_catches_up_only_as_fast_as_the_states_are_answered(ros, mon
     gaps = np.diff(dead.times)[10:]
     assert dead.skipped == []
     assert gaps.min() >= 1e-3  # one period per state, behind the schedule by the stall
+
+
+def test_a_loop_that_only_waits_catches_up_as_fast_as_one_that_polls(ros, monkeypatch):
+    """``spin_margin`` 0: a due tick's remaining executor turns do not wait for a timeout, so
+    the 24 cycles missed in a 25 ms stall still run back to back and the schedule is kept."""
+    node = _run_stalling(monkeypatch, 0.025, answers=True, ticks=60, spin_margin=0.0)
+    gaps = np.diff(node.times)[10:]
+    assert node.skipped == []
+    assert (gaps[:20] < 0.2e-3).all()
+    assert np.median(gaps[30:]) == pytest.approx(1e-3, abs=0.05e-3)
+    assert node.times[-1] == pytest.approx(59e-3, abs=0.5e-3)
 
 
 def test_a_tick_too_late_to_catch_up_skips_the_cycles_and_says_so(ros, monkeypatch):

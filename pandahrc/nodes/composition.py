@@ -65,6 +65,8 @@ def spin_paced(
     the wake-up latency of a sleeping thread. ``spin_margin >= period`` polls all the time
     (one core busy; on a VM an idle vCPU between ticks makes every step slower); ``0`` only
     sleeps. ``None`` takes the first tick node's ``spin_margin`` attribute, else ``period``.
+    A tick that is due and only waits for its executor turns polls them, whatever the margin,
+    so a loop that only waits catches up as fast as one that polls.
 
     Without ``period`` the first node's ``tick_period`` (the hardware node's 1 ms / speed factor)
     is read again at every tick, so a speed change applies from the next cycle; 1 ms without one.
@@ -112,11 +114,8 @@ def spin_paced(
             now = time.perf_counter()
             behind = now >= next_t
             # behind schedule, a state waits for its answer or a whole period
-            if (
-                behind
-                and spins >= MIN_SPINS_PER_TICK
-                and (answered is None or now >= last_tick + step or answered())
-            ):
+            due = behind and (answered is None or now >= last_tick + step or answered())
+            if due and spins >= MIN_SPINS_PER_TICK:
                 spins = 0
                 last_tick = now
                 for node in tick_nodes:
@@ -136,9 +135,9 @@ def spin_paced(
                     collect_in_slack()
                 continue
             wake = last_tick + step if behind and answered is not None else next_t
-            if wake - now > spin_margin:
+            if not due and wake - now > spin_margin:
                 executor.spin_once(timeout_sec=wake - now - spin_margin)
-            else:
+            else:  # a due tick waits only for its executor turns, never for a timeout
                 executor.spin_once(timeout_sec=0.0)
             spins += 1
     finally:
