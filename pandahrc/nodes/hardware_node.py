@@ -254,7 +254,8 @@ PARAMETERS = (
         "spin_margin",
         0.001,
         "realtime: wait for callbacks until this long before each tick, then poll without sleeping "
-        "[s] (0.001: always poll, 0: only wait)",
+        "[s] (0.001: always poll; 0: only wait, better where more busy processes than cores share "
+        "the machine)",
         finite_in(0.0, 0.001),
         read_only=True,
     ),
