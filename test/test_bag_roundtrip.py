@@ -300,3 +300,43 @@ def test_use_sim_time_log_time_is_latest_clock(ros: Any, tmp_path: Path) -> None
     assert len(log_times) == 51
     assert log_times[0] == 0
     assert log_times[1:] == [100_000_000_000 + i * 1_000_000 for i in range(50)]  # sim time, not wall time
+
+
+def test_a_best_effort_publisher_joining_a_recorded_topic_is_recorded(ros: Any, tmp_path: Path) -> None:
+    """A reliable publisher first, then a best-effort one on the same topic: the recorder's
+    reliable subscription cannot match the newcomer, so discovery (the publisher count changed)
+    re-subscribes best effort, records its messages and stores both offers."""
+    from rclpy.experimental import EventsExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from pandahrc.bags.reader import BagReader
+    from pandahrc.bags.recorder import Recorder
+
+    talker = ros.create_node("rt_late_talker")
+    first = talker.create_publisher(String, "/rt/late", 10)
+    recorder = Recorder("rt_late_recorder", tmp_path / "late", topics=["/rt/late"], discovery_period=0.05)
+    executor = EventsExecutor()
+    executor.add_node(talker)
+    executor.add_node(recorder)
+    try:
+        assert _spin_until(executor, lambda: first.get_subscription_count() > 0, 10.0)
+        late = talker.create_publisher(
+            String, "/rt/late", QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        )
+        assert _spin_until(executor, lambda: late.get_subscription_count() > 0, 10.0)
+        for i in range(5):
+            late.publish(String(data=f"late {i}"))
+        _spin_until(executor, lambda: False, 0.3)  # drain
+        stats = recorder.close()
+    finally:
+        executor.shutdown()
+        recorder.destroy_node()
+        talker.destroy_node()
+    assert stats.counts == {"/rt/late": 5}
+    # the MCAP channel keeps the first offer; metadata.yaml has both publishers'
+    assert "best_effort" not in BagReader(tmp_path / "late").topics["/rt/late"].offered_qos_profiles
+    info = yaml.safe_load((tmp_path / "late" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    (entry,) = [t["topic_metadata"] for t in info["topics_with_message_count"]]
+    offered = entry["offered_qos_profiles"]  # a YAML sequence, as rosbag2 Jazzy writes it
+    assert sorted(p["reliability"] for p in offered) == ["best_effort", "reliable"]

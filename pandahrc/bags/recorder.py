@@ -209,10 +209,12 @@ class Recorder(Node):
         for topic, types in self.get_topic_names_and_types():
             if not types or topic in self._unknown or not self._wants(topic):
                 continue
+            known = self._recorded.get(topic)
+            if known is not None and self.count_publishers(topic) == known.publishers:
+                continue  # the count alone is cheap; the publishers' QoS only when it changed
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
                 continue
-            known = self._recorded.get(topic)
             if known is None:
                 self._subscribe(topic, types, publishers)
             elif len(publishers) != known.publishers:
