@@ -29,6 +29,18 @@ def _spin_until(executor: Any, condition: Any, timeout: float) -> bool:
     return bool(condition())
 
 
+def _drain_and_close(executor: Any, recorder: Any) -> Any:
+    """Let the last messages arrive (0.3 s), then finish the bag: the recorder's statistics."""
+    _spin_until(executor, lambda: False, 0.3)
+    return recorder.close()
+
+
+def _tear_down(executor: Any, *nodes: Any) -> None:
+    executor.shutdown()
+    for node in nodes:
+        node.destroy_node()
+
+
 def _joint_state(i: int) -> Any:
     from sensor_msgs.msg import JointState
 
@@ -113,12 +125,9 @@ def _record_talker(ros: Any, out: Path) -> Any:
         timer = talker.create_timer(1.0 / RATE_HZ, tick)
         assert _spin_until(executor, lambda: sent["i"] >= N, 10.0)
         timer.cancel()
-        _spin_until(executor, lambda: False, 0.3)  # drain
-        stats = recorder.close()
+        stats = _drain_and_close(executor, recorder)
     finally:
-        executor.shutdown()
-        recorder.destroy_node()
-        talker.destroy_node()
+        _tear_down(executor, recorder, talker)
     return stats
 
 
@@ -327,12 +336,9 @@ def test_a_best_effort_publisher_joining_a_recorded_topic_is_recorded(ros: Any, 
         assert _spin_until(executor, lambda: late.get_subscription_count() > 0, 10.0)
         for i in range(5):
             late.publish(String(data=f"late {i}"))
-        _spin_until(executor, lambda: False, 0.3)  # drain
-        stats = recorder.close()
+        stats = _drain_and_close(executor, recorder)
     finally:
-        executor.shutdown()
-        recorder.destroy_node()
-        talker.destroy_node()
+        _tear_down(executor, recorder, talker)
     assert stats.counts == {"/rt/late": 5}
     # the MCAP channel keeps the first offer; metadata.yaml has both publishers'
     assert "best_effort" not in BagReader(tmp_path / "late").topics["/rt/late"].offered_qos_profiles
