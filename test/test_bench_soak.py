@@ -2,8 +2,9 @@
 
 A short soak (about 40 s of wall time after the robot first moves, the hardware at speed factor
 0.1 so a loaded two-core machine keeps up): the report has every key, every injected fault is
-detected and recovered, no reflex happened that was not injected (but for those within 2 s of
-a node joining the domain, reported apart), and the recorder's bag lost nothing up to its kill.
+detected and recovered, no reflex happened that was not injected (but for those while a restarted
+process joins the domain, from its start until 2 s after its nodes were seen, reported apart), and
+the recorder's bag lost nothing up to its kill.
 """
 
 from __future__ import annotations
@@ -38,6 +39,10 @@ def test_short_soak_recovers_every_fault(monkeypatch: pytest.MonkeyPatch, tmp_pa
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     out = soak(0.6, warmup_s=10.0, fault_period_s=3.0, speed_factor=0.1, progress=False)
     (tmp_path / "soak.json").write_text(json.dumps(out, default=float))
+    # the hardware's own account of each reflex and recovery (its cause), for a failure's message
+    log = Path(out["logs"]) / "hardware.log"
+    lines = log.read_text(errors="replace").splitlines() if log.exists() else []
+    hardware_said = [ln for ln in lines if "reflex" in ln.lower() or "recover" in ln.lower()]
     shutil.rmtree(out["logs"], ignore_errors=True)
     assert all(k in out for k in KEYS), sorted(out)
     # the schedule starts with the controller kill, whatever else fits in the time
@@ -48,8 +53,11 @@ def test_short_soak_recovers_every_fault(monkeypatch: pytest.MonkeyPatch, tmp_pa
     assert out["faults_recovered"] == out["faults_injected"], out["faults"]
     assert out["faults"][0]["errors"] == "communication_constraints_violation"
     # a node joining the domain (each restart) can hold a running node's DDS write for about a
-    # third of a second, a reflex at any speed: reported apart (JOIN_WINDOW_S); any other fails
-    assert out["unexpected_reflexes"] == out["unexpected_reflexes_after_a_join"], out["reflexes"]
+    # third of a second, a reflex at any speed: reported apart (JOIN_WINDOW_S); any other fails,
+    # with the whole timeline
+    timeline = json.dumps({k: out[k] for k in ("reflexes", "faults", "starts", "joins")}, default=float)
+    timeline += "\n" + "\n".join(hardware_said[-20:])
+    assert out["unexpected_reflexes"] == out["unexpected_reflexes_after_a_join"], timeline
     assert out["nodes_joined"] >= 6, out["nodes_joined"]  # the five processes' nodes, restarts
     assert out["bag_messages_lost"] == 0 and out["bag_messages_lost_unknown"] == 0
     bursts = [f for f in out["faults"] if f["kind"] == "bad_commands"]
@@ -60,6 +68,21 @@ def test_short_soak_recovers_every_fault(monkeypatch: pytest.MonkeyPatch, tmp_pa
     assert set(cpu) == {"hardware", "controller", "classifier", "filter", "recorder", "soak"}
     assert all(v is None or 0.0 <= v <= 100.0 * (os.cpu_count() or 1) for v in cpu.values()), cpu
     assert cpu["hardware"] is not None and cpu["hardware"] > 0.0
+
+
+def test_a_joining_window_runs_from_a_start_to_2_s_after_the_last_join_before_the_next_start() -> None:
+    from pandahrc.bench.soak import JOIN_WINDOW_S, joining_windows
+
+    starts = [(10.0, "recorder"), (4.0, "controller")]
+    joins = [(5.5, "/cartesian_impedance_controller"), (11.5, "/pandahrc_bag_recorder"), (11.7, "/x")]
+    assert joining_windows(starts, joins) == [
+        (4.0, 5.5 + JOIN_WINDOW_S, "controller"),
+        (10.0, 11.7 + JOIN_WINDOW_S, "recorder"),
+    ]
+    # a process not (yet) seen in the graph: from its start for JOIN_WINDOW_S
+    assert joining_windows([(1.0, "hardware")], []) == [(1.0, 1.0 + JOIN_WINDOW_S, "hardware")]
+    # a join seen before the start is not the start's
+    assert joining_windows([(3.0, "filter")], [(2.9, "/cbf_safety_filter")]) == [(3.0, 5.0, "filter")]
 
 
 def test_a_restarted_node_joins_again_under_its_old_name() -> None:

@@ -70,7 +70,10 @@ RECOVER_TIMEOUT_S = 120.0
 JOIN_WINDOW_S = 2.0
 """A reflex this soon after a node joined the domain is reported as after a join: a joining
 participant can hold a running node's DDS write for about a third of a second (measured:
-326-338 ms, inside Fast DDS), 20 cycles and more (``doc/realtime.md``)."""
+326-338 ms, inside Fast DDS), 20 cycles and more (``doc/realtime.md``). So can one that has not yet
+been seen in the graph: the hold comes 0.7-1.6 s after its process started, the graph shows a
+node once its ``ros_discovery_info`` arrived, so the window opens when the process starts
+(:func:`joining_windows`)."""
 GRAPH_PERIOD_S = 0.1  # between two looks at the nodes in the domain
 STORM_ROUNDS = 15
 BURST_GAP_S = 0.025  # between bad commands: the command topic keeps the last 10 (STATE_QOS)
@@ -269,6 +272,7 @@ class Proc:
     env: dict[str, str] = field(default_factory=dict)  # added to the environment (scheduling)
     ready: float = math.inf  # when this incarnation was seen doing its job (robot moving, bag growing)
     growth_before: float = 0.0  # growth of earlier incarnations (after their warm-up) [MB]
+    starts: list[float] = field(default_factory=list)  # when each incarnation was started
 
     def start(self, warmup_s: float) -> None:
         if self.popen is not None:
@@ -281,6 +285,7 @@ class Proc:
             env = {**os.environ, **self.env} if self.env else None
             self.popen = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT, env=env)
         self.started = time.monotonic()
+        self.starts.append(self.started)
         self.samples = []
 
     def sample(self) -> None:
@@ -316,6 +321,23 @@ class Proc:
         except subprocess.TimeoutExpired:
             self.popen.kill()
             self.popen.wait(timeout=10)
+
+
+def joining_windows(
+    starts: list[tuple[float, str]], joins: list[tuple[float, str]]
+) -> list[tuple[float, float, str]]:
+    """``(from, to, role)`` of every process start: from the start until :data:`JOIN_WINDOW_S`
+    after the last node seen joining before the next start (after the start itself without one).
+
+    ``starts`` are ``(time, role)`` and ``joins`` ``(time, node)``, in one clock.
+    """
+    ordered = sorted(starts)
+    out = []
+    for i, (t_start, role) in enumerate(ordered):
+        t_next = ordered[i + 1][0] if i + 1 < len(ordered) else math.inf
+        seen = [t for t, _node in joins if t_start <= t < t_next]
+        out.append((t_start, max(seen, default=t_start) + JOIN_WINDOW_S, role))
+    return out
 
 
 def joined_nodes(before: Counter[str], now: Counter[str]) -> list[str]:
@@ -811,10 +833,15 @@ class Soak:
             return any(a <= t - self.t0 <= b for a, b in windows)
 
         expected_windows = [(f["t"], f["t_end"]) for f in self.faults if f["kind"] == "controller_kill"]
+        starts = [(t, role) for role, p in self.procs.items() for t in p.starts]
+        with m.lock:
+            joins = list(m.joins)
+        joining = joining_windows(starts, joins)
         reflexes = []
         for r in m.reflexes:
             t = r["t"] - self.t0
             join = m.join_before(r["t"])
+            start = max(((a, role) for a, b, role in joining if a <= r["t"] <= b), default=None)
             reflexes.append(
                 {
                     "t": t,
@@ -822,6 +849,9 @@ class Soak:
                     "injected": any(a <= t <= b for a, b in expected_windows),
                     "after_join_s": None if join is None else round(join[0], 3),
                     "joined": None if join is None else join[1],
+                    # a process started and its nodes not yet joined, or joined JOIN_WINDOW_S ago
+                    "after_start_s": None if start is None else round(r["t"] - start[0], 3),
+                    "started": None if start is None else start[1],
                 }
             )
         cycles = fresh = skipped = 0
@@ -855,9 +885,12 @@ class Soak:
             "faults_by_kind": {k: sum(f["kind"] == k for f in self.faults) for k in FAULT_KINDS},
             "unexpected_reflexes": sum(not r["injected"] for r in reflexes),
             "unexpected_reflexes_after_a_join": sum(
-                not r["injected"] and r["after_join_s"] is not None for r in reflexes
+                not r["injected"] and (r["after_join_s"] is not None or r["after_start_s"] is not None)
+                for r in reflexes
             ),
             "nodes_joined": len(m.joins),
+            "joins": [{"t": round(t - self.t0, 3), "node": name} for t, name in joins],
+            "starts": [{"t": round(t - self.t0, 3), "role": role} for t, role in sorted(starts)],
             "reflexes": reflexes,
             "success_rate_outside_faults": fresh / cycles if cycles else None,
             "cycles_outside_faults": cycles,
