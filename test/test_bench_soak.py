@@ -113,6 +113,15 @@ def test_scheduling_goes_to_the_named_process_only() -> None:
     assert "poll_state:=false" in process_commands(1.0, filter_poll_state=False)["filter"]
 
 
+def test_a_restarted_recorder_joins_over_udp_unless_asked_to_join_as_the_first(tmp_path: Path) -> None:
+    from pandahrc.bench.soak import COUNTER_TOPIC, recorder_command
+
+    first = recorder_command(tmp_path / "bag_0", restart=False, rejoin="udp")
+    assert first[-5:] == ["bag", "record", "-o", str(tmp_path / "bag_0"), COUNTER_TOPIC]
+    assert recorder_command(tmp_path / "b", restart=True, rejoin="udp")[-1] == "--no-shared-memory"
+    assert "--no-shared-memory" not in recorder_command(tmp_path / "b", restart=True, rejoin="shared-memory")
+
+
 def test_composed_layout_runs_controller_and_filter_as_the_processes_do(tmp_path: Path) -> None:
     from pandahrc.bench.soak import composed_launch_file, process_commands
     from pandahrc.nodes.launch_file import load_launch_file
@@ -149,6 +158,7 @@ def test_composed_layout_runs_controller_and_filter_as_the_processes_do(tmp_path
         (["--classifier-poll-period", "0.5"], "must be in [0, 0.1]"),
         (["--compose-filter", "--rt-priority", "filter=50"], "runs in the controller's process"),
         (["--filter-poll-state", "yes"], "invalid choice: 'yes'"),
+        (["--recorder-rejoin", "tcp"], "invalid choice: 'tcp'"),
     ],
 )
 def test_bad_scheduling_options_get_one_line_and_exit_2(args: list[str], message: str) -> None:

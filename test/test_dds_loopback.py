@@ -193,3 +193,53 @@ def test_nodes_here_and_in_another_process_bind_only_loopback(ros):
         rclpy.try_shutdown(context=context)
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
+
+
+def _shared_memory_segments(pid: int) -> set[str]:
+    """The Fast DDS shared-memory segments the process has mapped."""
+    maps = Path(f"/proc/{pid}/maps").read_text().splitlines()
+    return {line.split()[-1] for line in maps if "/dev/shm/fastrtps" in line}
+
+
+@pytest.mark.parametrize("shared_memory", [False, True])
+def test_a_recorder_joins_without_shared_memory_when_asked_and_records_either_way(
+    ros: object, tmp_path: Path, shared_memory: bool
+) -> None:
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Int64
+
+    from pandahrc.bags.reader import BagReader
+
+    topic = f"/loopback_count_{os.getpid()}"
+    bag = tmp_path / "bag"
+    env = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    env.pop("FASTRTPS_DEFAULT_PROFILES_FILE")
+    command = [sys.executable, "-m", "pandahrc.cli.main", "bag", "record", "-o", str(bag), topic]
+    proc = subprocess.Popen(
+        command + ([] if shared_memory else ["--no-shared-memory"]),
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    import rclpy
+
+    node = rclpy.create_node(f"loopback_counter_{os.getpid()}")  # this process: shared memory
+    pub = node.create_publisher(Int64, topic, 10)
+    ex = make_executor()
+    ex.add_node(node)
+    try:
+        assert spin_until(ex, lambda: pub.get_subscription_count() > 0, 60.0), proc.stderr
+        for i in range(50):
+            pub.publish(Int64(data=i))
+            spin_until(ex, lambda: False, 0.01)
+        segments = _shared_memory_segments(proc.pid)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        ex.remove_node(node)
+        node.destroy_node()
+    assert proc.returncode == 0, err
+    assert bool(segments) == shared_memory, segments
+    values = [deserialize_message(m.data, Int64).data for m in BagReader(bag).messages()]
+    assert values == list(range(50)), (values, out)

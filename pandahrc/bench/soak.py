@@ -17,7 +17,10 @@ a second, and injects one fault after another (each once the robot moves and
   stiffness, NaN, a 100000-sample window) that must be refused; afterwards every value is what it
   was;
 - ``recorder_kill``: SIGKILL of the recorder; its bag is read back up to the damage and every
-  counter message between the first and the last one in it must be there; a new recorder starts.
+  counter message between the first and the last one in it must be there; a new recorder starts,
+  joining over UDP only (``bag record --no-shared-memory``; ``--recorder-rejoin shared-memory``
+  for the way the first one joined, which can hold the running chain's writes for a third of a
+  second: :data:`JOIN_WINDOW_S`).
 
 A fault is *recovered* when the robot moves again without a reflex that was not injected (and,
 per kind, the check above holds). Reported (JSON): ``rss_growth_mb`` (summed over the processes,
@@ -323,6 +326,13 @@ class Proc:
             self.popen.wait(timeout=10)
 
 
+def recorder_command(bag: Path, restart: bool, rejoin: str) -> list[str]:
+    """The recorder of the counter into ``bag``; a restart (the robot moving) joins over UDP only
+    with ``rejoin`` ``"udp"``, as the first one otherwise."""
+    command = [sys.executable, "-m", "pandahrc.cli.main", "bag", "record", "-o", str(bag), COUNTER_TOPIC]
+    return command + (["--no-shared-memory"] if restart and rejoin == "udp" else [])
+
+
 def joining_windows(
     starts: list[tuple[float, str]], joins: list[tuple[float, str]]
 ) -> list[tuple[float, float, str]]:
@@ -503,8 +513,10 @@ class Soak:
         compose_filter: bool = False,
         classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
         filter_poll_state: bool = True,
+        recorder_rejoin: str = "udp",
     ) -> None:
         self.duration_s, self.warmup_s, self.fault_period_s = duration_s, warmup_s, fault_period_s
+        self.recorder_rejoin = recorder_rejoin
         self.workdir, self.speed_factor = workdir, speed_factor
         self.scheduling = scheduling or Scheduling()
         self.compose_filter = compose_filter
@@ -535,16 +547,7 @@ class Soak:
     def _start_recorder(self) -> Path:
         bag = self.workdir / f"bag_{len(self.recorder_bags)}"
         rec = self.procs["recorder"]
-        rec.command = [
-            sys.executable,
-            "-m",
-            "pandahrc.cli.main",
-            "bag",
-            "record",
-            "-o",
-            str(bag),
-            COUNTER_TOPIC,
-        ]
+        rec.command = recorder_command(bag, restart=bool(self.recorder_bags), rejoin=self.recorder_rejoin)
         rec.start(self.warmup_s)
         self.recorder_bags.append(bag)
         return bag
@@ -876,6 +879,7 @@ class Soak:
             "layout": "controller+filter composed" if self.compose_filter else "one process per node",
             "classifier_poll_period": self.classifier_poll_period,
             "filter_poll_state": self.filter_poll_state,
+            "recorder_rejoin": self.recorder_rejoin,
             "rss_growth_mb": round(sum(growth.values()), 3),
             "rss_growth_mb_by_process": growth,
             "rss_mb_end": {r: (p.samples[-1][1] if p.samples else None) for r, p in self.procs.items()},
@@ -945,6 +949,7 @@ def soak(
     compose_filter: bool = False,
     classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
     filter_poll_state: bool = True,
+    recorder_rejoin: str = "udp",
 ) -> dict[str, Any]:
     """Run the soak for ``minutes`` (after the robot first moves); the JSON-ready results."""
     duration = minutes * 60.0
@@ -962,6 +967,7 @@ def soak(
         compose_filter,
         classifier_poll_period,
         filter_poll_state,
+        recorder_rejoin,
     )
     sampler = StealSampler().start()
     try:
@@ -997,6 +1003,7 @@ def handler(args: argparse.Namespace) -> int:
         compose_filter=args.compose_filter,
         classifier_poll_period=args.classifier_poll_period,
         filter_poll_state=args.filter_poll_state == "true",
+        recorder_rejoin=args.recorder_rejoin,
     )
     text = json.dumps(results, indent=2, default=float)
     print(text)
@@ -1080,6 +1087,13 @@ def register(bench_subparsers: Any) -> None:
         default="true",
         help="the filter's poll_state (true, its default: joint states and external torques taken "
         "with the nominal; false: a callback per message)",
+    )
+    p.add_argument(
+        "--recorder-rejoin",
+        choices=("udp", "shared-memory"),
+        default="udp",
+        help="how a recorder restarted after its kill joins (udp, the default: bag record "
+        "--no-shared-memory, holding no running node's writes; shared-memory: as the first one)",
     )
     p.add_argument(
         "--compose-filter",

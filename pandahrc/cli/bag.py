@@ -41,21 +41,22 @@ def _damaged(note: str) -> int:
     return fail(f"bag is damaged, used what is readable before the damage: {note}", EXIT_DAMAGED)
 
 
-def _configure_dds() -> None:
+def _configure_dds(shared_memory: bool = True) -> None:
     from pandahrc.ros.environment import configure_dds_environment
 
-    configure_dds_environment()
+    configure_dds_environment(shared_memory=shared_memory)
 
 
 def run_record(args: argparse.Namespace) -> int:
-    """``bag record -o PATH [TOPIC ... | --all] [--exclude REGEX] [--duration S] [--use-sim-time]``."""
+    """``bag record -o PATH [TOPIC ... | --all] [--exclude REGEX] [--duration S] [--use-sim-time]
+    [--no-shared-memory]``."""
     if args.all and args.topics:
         raise BagError("give topics or --all, not both")
     if not args.all and not args.topics:
         raise BagError("nothing to record: give topic names or --all")
     if args.duration is not None and not args.duration > 0:
         raise BagError(f"--duration must be > 0 s, got {args.duration}")
-    _configure_dds()
+    _configure_dds(shared_memory=not args.no_shared_memory)
     from pandahrc.bags.recorder import record
 
     stats = record(
@@ -132,6 +133,12 @@ def register(subparsers: Any) -> None:
     rec.add_argument("-x", "--exclude", metavar="REGEX", help="skip topics matching this regular expression")
     rec.add_argument("--duration", type=positive_float, metavar="S", help="stop after S seconds (wall time)")
     rec.add_argument("--use-sim-time", action="store_true", help="log_time = latest /clock (simulated time)")
+    rec.add_argument(
+        "--no-shared-memory",
+        action="store_true",
+        help="join over UDP on 127.0.0.1 only: starting while the robot moves holds no running node's "
+        "writes (a shared-memory join can, for ~1/3 s); each recorded message costs its publisher a send",
+    )
     rec.set_defaults(func=_guarded(run_record))
 
     ply = sub.add_parser("play", help="republish a bag with its recorded timing")

@@ -19,7 +19,7 @@ Short-lived tools (``pandahrc topic``, ``service``, ``param``, ``sim``:
 without its shared-memory transport (:func:`udp_only_profile`). A participant that joins while
 the realtime chain runs can hold the running nodes' shared-memory writes for about a third of a
 second, 333 cycles (``doc/realtime.md``, "A node joining the domain"). The nodes keep shared
-memory among themselves.
+memory among themselves; ``pandahrc bag record --no-shared-memory`` joins as the tools do.
 """
 
 from __future__ import annotations
