@@ -44,19 +44,22 @@ def test_short_soak_recovers_every_fault(monkeypatch: pytest.MonkeyPatch, tmp_pa
     lines = log.read_text(errors="replace").splitlines() if log.exists() else []
     hardware_said = [ln for ln in lines if "reflex" in ln.lower() or "recover" in ln.lower()]
     shutil.rmtree(out["logs"], ignore_errors=True)
+    # a failure's message: the whole timeline (a string, which pytest does not shorten)
+    timeline = json.dumps({k: out[k] for k in ("reflexes", "faults", "starts", "joins")}, default=float)
+    timeline += "\n" + "\n".join(hardware_said[-20:])
     assert all(k in out for k in KEYS), sorted(out)
     # the schedule starts with the controller kill, whatever else fits in the time
     assert out["faults"][0]["kind"] == "controller_kill" and out["faults_injected"] >= 2, out["faults"]
     assert [f["kind"] for f in out["faults"]] == [
         FAULT_KINDS[i % len(FAULT_KINDS)] for i in range(out["faults_injected"])
     ]
-    assert out["faults_recovered"] == out["faults_injected"], out["faults"]
+    assert out["faults_recovered"] == out["faults_injected"], timeline
     assert out["faults"][0]["errors"] == "communication_constraints_violation"
+    # the robot is recovered once the restarted controller's node was seen
+    kills = [f for f in out["faults"] if f["kind"] == "controller_kill"]
+    assert all(f["joined_s"] is not None and f["joined_s"] < f["time_to_recover_s"] for f in kills), timeline
     # a node joining the domain (each restart) can hold a running node's DDS write for about a
-    # third of a second, a reflex at any speed: reported apart (JOIN_WINDOW_S); any other fails,
-    # with the whole timeline
-    timeline = json.dumps({k: out[k] for k in ("reflexes", "faults", "starts", "joins")}, default=float)
-    timeline += "\n" + "\n".join(hardware_said[-20:])
+    # third of a second, a reflex at any speed: reported apart (JOIN_WINDOW_S); any other fails
     assert out["unexpected_reflexes"] == out["unexpected_reflexes_after_a_join"], timeline
     assert out["nodes_joined"] >= 6, out["nodes_joined"]  # the five processes' nodes, restarts
     assert out["bag_messages_lost"] == 0 and out["bag_messages_lost_unknown"] == 0

@@ -9,7 +9,8 @@ a second, and injects one fault after another (each once the robot moves and
 :data:`JOIN_WINDOW_S` after the newest node joined), cycling through:
 
 - ``controller_kill``: SIGKILL of the controller; the watchdog must latch a reflex, the controller
-  is started again and ``/hardware/error_recovery`` called until the robot moves again;
+  is started again and, once its node has joined and :data:`JOIN_WINDOW_S` passed (a join's hold
+  then falls in the reflex), ``/hardware/error_recovery`` called until the robot moves again;
 - ``bad_commands``: a burst of 10 torque commands with NaN and 10 of the wrong length on
   ``/hardware/torque_command``; every one must be refused (counted) and none may cause a reflex;
 - ``parameter_storm``: 60 parameter sets, as fast as they are answered, to the controller, the
@@ -77,6 +78,8 @@ participant can hold a running node's DDS write for about a third of a second (m
 been seen in the graph: the hold comes 0.7-1.6 s after its process started, the graph shows a
 node once its ``ros_discovery_info`` arrived, so the window opens when the process starts
 (:func:`joining_windows`)."""
+JOIN_TIMEOUT_S = 30.0  # for a restarted controller's node to be seen in the graph
+CONTROLLER_NODE = "/cartesian_impedance_controller"
 GRAPH_PERIOD_S = 0.1  # between two looks at the nodes in the domain
 STORM_ROUNDS = 15
 BURST_GAP_S = 0.025  # between bad commands: the command topic keeps the last 10 (STATE_QOS)
@@ -422,6 +425,11 @@ class Monitor:
             self.joins += [(now, name) for name in joined_nodes(self._nodes, nodes)]
             self._nodes = nodes
 
+    def joined_since(self, t: float, node: str) -> float | None:
+        """When ``node`` was first seen joining at or after ``t`` (monotonic time), None before."""
+        with self.lock:
+            return next((tj for tj, name in self.joins if tj >= t and name == node), None)
+
     def last_join(self) -> float | None:
         """When the newest node joined (monotonic time), None before any."""
         with self.lock:
@@ -623,13 +631,21 @@ class Soak:
         # own latch time (20 cycles), which its log has
         seen_s = (m.reflexes[-1]["t"] - t0) if detected else None
         errors = m.reflexes[-1]["errors"] if detected else ""
-        self.procs["controller"].start(self.warmup_s)
+        controller = self.procs["controller"]
+        controller.start(self.warmup_s)
+        # recovery once the new controller has joined and JOIN_WINDOW_S passed: the hold a join can
+        # cause falls while the robot stands in its reflex, as an operator restarts a controller and
+        # then recovers the robot
+        m.wait(lambda: m.joined_since(controller.started, CONTROLLER_NODE) is not None, JOIN_TIMEOUT_S)
+        t_joined = m.joined_since(controller.started, CONTROLLER_NODE)
+        self._after_joins()
         moving = self.wait_moving(RECOVER_TIMEOUT_S, recover=True)
-        self.procs["controller"].ready = moving or math.inf
+        controller.ready = moving or math.inf
         return {
             "detected": detected,
             "reflex_seen_s": seen_s,
             "errors": errors,
+            "joined_s": None if t_joined is None else round(t_joined - controller.started, 3),
             "recovered": bool(detected and moving is not None and "communication_constraints" in errors),
             "t_end": moving,
             "time_to_recover_s": (moving - t0) if moving is not None else None,
@@ -804,9 +820,14 @@ class Soak:
         return self.summary()
 
     def _after_joins(self) -> None:
-        """Until :data:`JOIN_WINDOW_S` has passed since the newest node joined."""
+        """Until :data:`JOIN_WINDOW_S` has passed since the newest node joined and since the newest
+        process start (its nodes may not be seen yet)."""
         assert self.monitor is not None
-        while (last := self.monitor.last_join()) is not None and time.monotonic() - last < JOIN_WINDOW_S:
+        last_start = max(t for p in self.procs.values() for t in p.starts)
+        while True:
+            last = max(self.monitor.last_join() or -math.inf, last_start)
+            if time.monotonic() - last >= JOIN_WINDOW_S:
+                return
             time.sleep(0.05)
 
     def _recover_unexpected(self) -> None:
