@@ -12,7 +12,9 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from conftest import side_domain
@@ -86,6 +88,32 @@ def test_a_joining_window_runs_from_a_start_to_2_s_after_the_last_join_before_th
     assert joining_windows([(1.0, "hardware")], []) == [(1.0, 1.0 + JOIN_WINDOW_S, "hardware")]
     # a join seen before the start is not the start's
     assert joining_windows([(3.0, "filter")], [(2.9, "/cbf_safety_filter")]) == [(3.0, 5.0, "filter")]
+
+
+def test_a_controller_is_seen_joining_by_its_command_publisher_alone(ros: Any) -> None:
+    """A restarted controller whose name's count did not change (the killed one's lease ran out in
+    the same look) still counts as joined: a new publisher of its command topic."""
+    from sensor_msgs.msg import JointState
+
+    from pandahrc.bench.soak import CONTROLLER_NODE, CONTROLLER_TOPIC, Monitor
+
+    monitor = Monitor(sample_every=1)
+    try:
+        time.sleep(0.3)  # a look at the graph before the publisher exists
+        t0 = time.monotonic()
+        assert monitor.controller_joined_since(t0) is None
+        node = ros.create_node("stand_in_for_a_controller")
+        node.create_publisher(JointState, CONTROLLER_TOPIC, 10)
+        end = time.monotonic() + 10.0
+        while monitor.controller_joined_since(t0) is None and time.monotonic() < end:
+            time.sleep(0.05)
+        seen = monitor.controller_joined_since(t0)
+        assert seen is not None and t0 <= seen <= time.monotonic()
+        assert all(name != CONTROLLER_NODE for _t, name in monitor.joins)
+        assert monitor.controller_joined_since(time.monotonic()) is None
+        node.destroy_node()
+    finally:
+        monitor.close()
 
 
 def test_a_restarted_node_joins_again_under_its_old_name() -> None:

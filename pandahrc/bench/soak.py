@@ -80,6 +80,7 @@ node once its ``ros_discovery_info`` arrived, so the window opens when the proce
 (:func:`joining_windows`)."""
 JOIN_TIMEOUT_S = 30.0  # for a restarted controller's node to be seen in the graph
 CONTROLLER_NODE = "/cartesian_impedance_controller"
+CONTROLLER_TOPIC = "/cbf_safety_filter/nominal_torque"  # the controller's commands, remapped
 GRAPH_PERIOD_S = 0.1  # between two looks at the nodes in the domain
 STORM_ROUNDS = 15
 BURST_GAP_S = 0.025  # between bad commands: the command topic keeps the last 10 (STATE_QOS)
@@ -97,7 +98,7 @@ ROLES = ("hardware", "controller", "classifier", "filter", "recorder")
 
 
 CONTROLLER_PARAMETERS = {"stiffness": NOMINAL_K, "nullspace_stiffness": "10.0"}
-CONTROLLER_REMAP = ("/hardware/torque_command", "/cbf_safety_filter/nominal_torque")
+CONTROLLER_REMAP = ("/hardware/torque_command", CONTROLLER_TOPIC)
 FILTER_PARAMETERS = {
     "dof": "7",
     "stiffness": NOMINAL_K,
@@ -387,6 +388,10 @@ class Monitor:
         self.published = 0
         self.joins: list[tuple[float, str]] = []  # (time, node) of every node that joined
         self._nodes: Counter[str] = Counter()
+        # when a new publisher of the controller's command topic was seen: a restarted controller
+        # even when the lease of a killed one ran out in the same look (its name's count unchanged)
+        self.controller_publishers: list[float] = []
+        self._controller_gids: set[tuple[int, ...]] = set()
         self.node.create_subscription(DiagnosticStatus, topics.HARDWARE_STATUS, self._on_status, 100)
         counter_qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.counter_pub = self.node.create_publisher(Int64, COUNTER_TOPIC, counter_qos)
@@ -420,15 +425,21 @@ class Monitor:
         """Note every node that joined since the last look (a restarted node has the name of the
         one it replaces, which may still be listed: nodes are counted per name)."""
         nodes = Counter(f"{ns.rstrip('/')}/{name}" for name, ns in self.node.get_node_names_and_namespaces())
+        gids = {tuple(info.endpoint_gid) for info in self.node.get_publishers_info_by_topic(CONTROLLER_TOPIC)}
         now = time.monotonic()
         with self.lock:
             self.joins += [(now, name) for name in joined_nodes(self._nodes, nodes)]
             self._nodes = nodes
+            if gids - self._controller_gids:
+                self.controller_publishers.append(now)
+            self._controller_gids = gids
 
-    def joined_since(self, t: float, node: str) -> float | None:
-        """When ``node`` was first seen joining at or after ``t`` (monotonic time), None before."""
+    def controller_joined_since(self, t: float) -> float | None:
+        """When a controller was first seen joining at or after ``t`` (its node's name listed once
+        more, or a new publisher of its command topic; monotonic time), None before."""
         with self.lock:
-            return next((tj for tj, name in self.joins if tj >= t and name == node), None)
+            seen = [tj for tj, name in self.joins if name == CONTROLLER_NODE]
+            return min((tj for tj in seen + self.controller_publishers if tj >= t), default=None)
 
     def last_join(self) -> float | None:
         """When the newest node joined (monotonic time), None before any."""
@@ -636,8 +647,8 @@ class Soak:
         # recovery once the new controller has joined and JOIN_WINDOW_S passed: the hold a join can
         # cause falls while the robot stands in its reflex, as an operator restarts a controller and
         # then recovers the robot
-        m.wait(lambda: m.joined_since(controller.started, CONTROLLER_NODE) is not None, JOIN_TIMEOUT_S)
-        t_joined = m.joined_since(controller.started, CONTROLLER_NODE)
+        m.wait(lambda: m.controller_joined_since(controller.started) is not None, JOIN_TIMEOUT_S)
+        t_joined = m.controller_joined_since(controller.started)
         self._after_joins()
         moving = self.wait_moving(RECOVER_TIMEOUT_S, recover=True)
         controller.ready = moving or math.inf
@@ -860,7 +871,9 @@ class Soak:
         starts = [(t, role) for role, p in self.procs.items() for t in p.starts]
         with m.lock:
             joins = list(m.joins)
-        joining = joining_windows(starts, joins)
+            # a controller seen by its publisher only (its name's count unchanged) joined too
+            seen = joins + [(t, CONTROLLER_NODE) for t in m.controller_publishers]
+        joining = joining_windows(starts, seen)
         reflexes = []
         for r in m.reflexes:
             t = r["t"] - self.t0
