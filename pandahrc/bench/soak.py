@@ -434,22 +434,26 @@ class Monitor:
                 self.controller_publishers.append(now)
             self._controller_gids = gids
 
-    def controller_joined_since(self, t: float) -> float | None:
-        """When a controller was first seen joining at or after ``t`` (its node's name listed once
-        more, or a new publisher of its command topic; monotonic time), None before."""
+    def seen_joins(self) -> list[tuple[float, str]]:
+        """``(time, node)`` of every join: each node listed once more, and the controller at each
+        new publisher of its command topic (which can be seen before its name, or without it)."""
         with self.lock:
-            seen = [tj for tj, name in self.joins if name == CONTROLLER_NODE]
-            return min((tj for tj in seen + self.controller_publishers if tj >= t), default=None)
+            return sorted(self.joins + [(t, CONTROLLER_NODE) for t in self.controller_publishers])
+
+    def controller_joined_since(self, t: float) -> float | None:
+        """When a controller was first seen joining at or after ``t`` (monotonic time), None before."""
+        return min(
+            (tj for tj, name in self.seen_joins() if name == CONTROLLER_NODE and tj >= t), default=None
+        )
 
     def last_join(self) -> float | None:
         """When the newest node joined (monotonic time), None before any."""
-        with self.lock:
-            return self.joins[-1][0] if self.joins else None
+        joins = self.seen_joins()
+        return joins[-1][0] if joins else None
 
     def join_before(self, t: float) -> tuple[float, str] | None:
         """The newest join at or before ``t`` within :data:`JOIN_WINDOW_S` (seconds before, node)."""
-        with self.lock:
-            before = [(t - tj, name) for tj, name in self.joins if 0.0 <= t - tj <= JOIN_WINDOW_S]
+        before = [(t - tj, name) for tj, name in self.seen_joins() if 0.0 <= t - tj <= JOIN_WINDOW_S]
         return min(before) if before else None
 
     def _count(self) -> None:
@@ -871,9 +875,7 @@ class Soak:
         starts = [(t, role) for role, p in self.procs.items() for t in p.starts]
         with m.lock:
             joins = list(m.joins)
-            # a controller seen by its publisher only (its name's count unchanged) joined too
-            seen = joins + [(t, CONTROLLER_NODE) for t in m.controller_publishers]
-        joining = joining_windows(starts, seen)
+        joining = joining_windows(starts, m.seen_joins())
         reflexes = []
         for r in m.reflexes:
             t = r["t"] - self.t0
