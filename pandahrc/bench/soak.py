@@ -6,11 +6,11 @@ a bag recorder as separate ``pandahrc run`` / ``pandahrc bag record`` processes.
 watches ``/hardware/status`` (robot mode, stepped and fresh-command cycles, refused commands),
 publishes a counter the recorder records, samples every process's resident memory (RSS) once
 a second, and injects one fault after another (each once the robot moves and
-:data:`JOIN_WINDOW_S` after the newest node joined), cycling through:
+:data:`SETTLE_S` after the newest process start and node join), cycling through:
 
 - ``controller_kill``: SIGKILL of the controller; the watchdog must latch a reflex, the controller
-  is started again and, once its node has joined and :data:`JOIN_WINDOW_S` passed (a join's hold
-  then falls in the reflex), ``/hardware/error_recovery`` called until the robot moves again;
+  is started again and, :data:`SETTLE_S` after it was seen joining (a join's hold then falls in
+  the reflex), ``/hardware/error_recovery`` called until the robot moves again;
 - ``bad_commands``: a burst of 10 torque commands with NaN and 10 of the wrong length on
   ``/hardware/torque_command``; every one must be refused (counted) and none may cause a reflex;
 - ``parameter_storm``: 60 parameter sets, as fast as they are answered, to the controller, the
@@ -78,6 +78,13 @@ participant can hold a running node's DDS write for about a third of a second (m
 been seen in the graph: the hold comes 0.7-1.6 s after its process started, the graph shows a
 node once its ``ros_discovery_info`` arrived, so the window opens when the process starts
 (:func:`joining_windows`)."""
+SETTLE_S = 4.0
+"""A fault is injected, and the robot recovered after a controller restart, only this long after
+the newest process start and node join, so that no fault overlaps a join: with one core kept
+busy, a reflex came 2.6 s after a restarted controller was seen (5.05 s after its process
+started), 0.6 s after the robot had been recovered at :data:`JOIN_WINDOW_S`; Fast DDS announces
+a participant again every 3 s, and a node that matches it only then opens its shared-memory port
+then (a likely cause, not confirmed)."""
 JOIN_TIMEOUT_S = 30.0  # for a restarted controller's node to be seen in the graph
 CONTROLLER_NODE = "/cartesian_impedance_controller"
 CONTROLLER_TOPIC = "/cbf_safety_filter/nominal_torque"  # the controller's commands, remapped
@@ -648,7 +655,7 @@ class Soak:
         errors = m.reflexes[-1]["errors"] if detected else ""
         controller = self.procs["controller"]
         controller.start(self.warmup_s)
-        # recovery once the new controller has joined and JOIN_WINDOW_S passed: the hold a join can
+        # recovery once the new controller has joined and SETTLE_S passed: the hold a join can
         # cause falls while the robot stands in its reflex, as an operator restarts a controller and
         # then recovers the robot
         m.wait(lambda: m.controller_joined_since(controller.started) is not None, JOIN_TIMEOUT_S)
@@ -835,13 +842,13 @@ class Soak:
         return self.summary()
 
     def _after_joins(self) -> None:
-        """Until :data:`JOIN_WINDOW_S` has passed since the newest node joined and since the newest
+        """Until :data:`SETTLE_S` has passed since the newest node joined and since the newest
         process start (its nodes may not be seen yet)."""
         assert self.monitor is not None
         last_start = max(t for p in self.procs.values() for t in p.starts)
         while True:
             last = max(self.monitor.last_join() or -math.inf, last_start)
-            if time.monotonic() - last >= JOIN_WINDOW_S:
+            if time.monotonic() - last >= SETTLE_S:
                 return
             time.sleep(0.05)
 
