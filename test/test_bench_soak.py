@@ -45,10 +45,14 @@ def test_short_soak_recovers_every_fault(monkeypatch: pytest.MonkeyPatch, tmp_pa
     log = Path(out["logs"]) / "hardware.log"
     lines = log.read_text(errors="replace").splitlines() if log.exists() else []
     hardware_said = [ln for ln in lines if "reflex" in ln.lower() or "recover" in ln.lower()]
+    controller_log = Path(out["logs"]) / "controller.log"
+    controller_said = (
+        controller_log.read_text(errors="replace").splitlines()[-15:] if controller_log.exists() else []
+    )
     shutil.rmtree(out["logs"], ignore_errors=True)
     # a failure's message: the whole timeline (a string, which pytest does not shorten)
     timeline = json.dumps({k: out[k] for k in ("reflexes", "faults", "starts", "joins")}, default=float)
-    timeline += "\n" + "\n".join(hardware_said[-20:])
+    timeline += "\n" + "\n".join(hardware_said[-20:]) + "\ncontroller:\n" + "\n".join(controller_said)
     assert all(k in out for k in KEYS), sorted(out)
     # the schedule starts with the controller kill, whatever else fits in the time
     assert out["faults"][0]["kind"] == "controller_kill" and out["faults_injected"] >= 2, out["faults"]
@@ -190,6 +194,7 @@ def test_composed_layout_runs_controller_and_filter_as_the_processes_do(tmp_path
         (["--compose-filter", "--rt-priority", "filter=50"], "runs in the controller's process"),
         (["--filter-poll-state", "yes"], "invalid choice: 'yes'"),
         (["--recorder-rejoin", "tcp"], "invalid choice: 'tcp'"),
+        (["--controller-rejoin", "udp4"], "invalid choice: 'udp4'"),
     ],
 )
 def test_bad_scheduling_options_get_one_line_and_exit_2(args: list[str], message: str) -> None:

@@ -243,3 +243,40 @@ def test_a_recorder_joins_without_shared_memory_when_asked_and_records_either_wa
     assert bool(segments) == shared_memory, segments
     values = [deserialize_message(m.data, Int64).data for m in BagReader(bag).messages()]
     assert values == list(range(50)), (values, out)
+
+
+def test_a_node_restarted_by_the_soak_joins_over_loopback_udp_only(ros: object, tmp_path: Path) -> None:
+    """The environment ``bench soak`` restarts its controller with: the node process maps no Fast
+    DDS shared-memory segment, binds only 127.0.0.1, and a node here (shared memory) hears it."""
+    import rclpy
+    from sensor_msgs.msg import JointState
+
+    from pandahrc.bench.soak import udp_only_environment
+
+    topic = f"/soak_rejoin_{os.getpid()}/joint_states"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pandahrc.cli.main", "run", "hardware_node", "--ros-args"]
+        + ["-p", "clock_mode:=realtime", "-r", f"/joint_states:={topic}"],
+        env={**os.environ, **udp_only_environment(tmp_path)},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    node = rclpy.create_node(f"soak_rejoin_listener_{os.getpid()}")
+    got: list[JointState] = []
+    node.create_subscription(JointState, topic, got.append, 10)
+    ex = make_executor()
+    ex.add_node(node)
+    try:
+        assert spin_until(ex, lambda: len(got) >= 5, 60.0), "no joint state from the UDP-only process"
+        segments = _shared_memory_segments(proc.pid)
+        there = _bound(proc.pid)
+    finally:
+        ex.remove_node(node)
+        node.destroy_node()
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+    assert segments == set(), segments
+    assert there["udp"] and all(address == "127.0.0.1" for address, _ in there["udp"]), there
+    assert there["tcp_listen"] == [], there
+    assert len(got[0].position) == 7

@@ -344,6 +344,19 @@ def recorder_command(bag: Path, restart: bool, rejoin: str) -> list[str]:
     return command + (["--no-shared-memory"] if restart and rejoin == "udp" else [])
 
 
+def udp_only_environment(workdir: Path) -> dict[str, str]:
+    """The environment of a process that joins over UDP on 127.0.0.1 only: the shipped profile
+    without shared memory (:func:`pandahrc.ros.environment.udp_only_profile`) as a profile of the
+    run's own, which the process keeps as given, with the discovery range the shipped profile
+    asks for (``SYSTEM_DEFAULT``: the profile discovers on 127.0.0.1 only)."""
+    from pandahrc.ros.environment import udp_only_profile
+
+    path = workdir / "fastdds_udp_only.xml"
+    if not path.is_file():
+        path.write_text(udp_only_profile().read_text())
+    return {"FASTRTPS_DEFAULT_PROFILES_FILE": str(path), "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT"}
+
+
 def joining_windows(
     starts: list[tuple[float, str]], joins: list[tuple[float, str]]
 ) -> list[tuple[float, float, str]]:
@@ -544,9 +557,10 @@ class Soak:
         classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
         filter_poll_state: bool = True,
         recorder_rejoin: str = "udp",
+        controller_rejoin: str = "udp",
     ) -> None:
         self.duration_s, self.warmup_s, self.fault_period_s = duration_s, warmup_s, fault_period_s
-        self.recorder_rejoin = recorder_rejoin
+        self.recorder_rejoin, self.controller_rejoin = recorder_rejoin, controller_rejoin
         self.workdir, self.speed_factor = workdir, speed_factor
         self.scheduling = scheduling or Scheduling()
         self.compose_filter = compose_filter
@@ -654,6 +668,8 @@ class Soak:
         seen_s = (m.reflexes[-1]["t"] - t0) if detected else None
         errors = m.reflexes[-1]["errors"] if detected else ""
         controller = self.procs["controller"]
+        if self.controller_rejoin == "udp":
+            controller.env = {**controller.env, **udp_only_environment(self.workdir)}
         controller.start(self.warmup_s)
         # recovery once the new controller has joined and SETTLE_S passed: the hold a join can
         # cause falls while the robot stands in its reflex, as an operator restarts a controller and
@@ -923,6 +939,7 @@ class Soak:
             "classifier_poll_period": self.classifier_poll_period,
             "filter_poll_state": self.filter_poll_state,
             "recorder_rejoin": self.recorder_rejoin,
+            "controller_rejoin": self.controller_rejoin,
             "rss_growth_mb": round(sum(growth.values()), 3),
             "rss_growth_mb_by_process": growth,
             "rss_mb_end": {r: (p.samples[-1][1] if p.samples else None) for r, p in self.procs.items()},
@@ -993,6 +1010,7 @@ def soak(
     classifier_poll_period: float = CLASSIFIER_POLL_PERIOD,
     filter_poll_state: bool = True,
     recorder_rejoin: str = "udp",
+    controller_rejoin: str = "udp",
 ) -> dict[str, Any]:
     """Run the soak for ``minutes`` (after the robot first moves); the JSON-ready results."""
     duration = minutes * 60.0
@@ -1011,6 +1029,7 @@ def soak(
         classifier_poll_period,
         filter_poll_state,
         recorder_rejoin,
+        controller_rejoin,
     )
     sampler = StealSampler().start()
     try:
@@ -1047,6 +1066,7 @@ def handler(args: argparse.Namespace) -> int:
         classifier_poll_period=args.classifier_poll_period,
         filter_poll_state=args.filter_poll_state == "true",
         recorder_rejoin=args.recorder_rejoin,
+        controller_rejoin=args.controller_rejoin,
     )
     text = json.dumps(results, indent=2, default=float)
     print(text)
@@ -1137,6 +1157,13 @@ def register(bench_subparsers: Any) -> None:
         default="udp",
         help="how a recorder restarted after its kill joins (udp, the default: bag record "
         "--no-shared-memory, holding no running node's writes; shared-memory: as the first one)",
+    )
+    p.add_argument(
+        "--controller-rejoin",
+        choices=("udp", "shared-memory"),
+        default="udp",
+        help="how a controller restarted after its kill joins (udp, the default: UDP on 127.0.0.1 "
+        "only, as bag record --no-shared-memory; shared-memory: as the first one)",
     )
     p.add_argument(
         "--compose-filter",
