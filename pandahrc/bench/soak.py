@@ -9,8 +9,10 @@ a second, and injects one fault after another (each once the robot moves and
 :data:`SETTLE_S` after the newest process start and node join), cycling through:
 
 - ``controller_kill``: SIGKILL of the controller; the watchdog must latch a reflex, the controller
-  is started again and, :data:`SETTLE_S` after it was seen joining (a join's hold then falls in
-  the reflex), ``/hardware/error_recovery`` called until the robot moves again;
+  is started again, joining over UDP only (:func:`udp_only_environment`; ``--controller-rejoin
+  shared-memory`` for the way the first one joined), and, :data:`SETTLE_S` after it was seen
+  joining (a join's hold then falls in the reflex), ``/hardware/error_recovery`` called until the
+  robot moves again;
 - ``bad_commands``: a burst of 10 torque commands with NaN and 10 of the wrong length on
   ``/hardware/torque_command``; every one must be refused (counted) and none may cause a reflex;
 - ``parameter_storm``: 60 parameter sets, as fast as they are answered, to the controller, the
@@ -83,8 +85,8 @@ SETTLE_S = 4.0
 the newest process start and node join, so that no fault overlaps a join: with one core kept
 busy, a reflex came 2.6 s after a restarted controller was seen (5.05 s after its process
 started), 0.6 s after the robot had been recovered at :data:`JOIN_WINDOW_S`; Fast DDS announces
-a participant again every 3 s, and a node that matches it only then opens its shared-memory port
-then (a likely cause, not confirmed)."""
+a participant again every 3 s, and a node that matches it only at that announcement opens its
+shared-memory port then (a likely cause, not confirmed)."""
 JOIN_TIMEOUT_S = 30.0  # for a restarted controller's node to be seen in the graph
 CONTROLLER_NODE = "/cartesian_impedance_controller"
 CONTROLLER_TOPIC = "/cbf_safety_filter/nominal_torque"  # the controller's commands, remapped
