@@ -21,6 +21,7 @@
     autostart: true                           # publish the first state at start-up (false: wait for start()) (ro)
     max_sim_time: 0.0                         # stop stepping once simulated time reaches this [s] (0: never) (ro)
     speed_factor: 1.0                         # realtime: simulated time per wall time [-] (0.1-10; lockstep: refused)
+    start_paused: false                       # realtime: start paused (no step, no state published) until /hardware/pause with data: false, so every node can join first (lockstep: refused) (ro)
     step_count: 1                             # realtime, paused: cycles one /hardware/step call advances [-]
     viewer: false                             # open MuJoCo's passive viewer on the simulation (mouse pushes the robot; needs a display) (ro)
     safety_status_topic: /cbf_safety_filter/status  # safety filter status (diagnostic_msgs/DiagnosticStatus, key h_min) shown in the viewer (ro)

@@ -21,6 +21,8 @@ from conftest import side_domain
 
 from pandahrc.bench.soak import FAULT_KINDS, soak
 
+DOMAIN = side_domain(23)  # the `ros` fixture's: no other test's nodes in the graph
+
 KEYS = (
     "rss_growth_mb",
     "faults_injected",
@@ -113,7 +115,7 @@ def test_a_controller_is_seen_joining_by_its_command_publisher_alone(ros: Any) -
             time.sleep(0.05)
         seen = monitor.controller_joined_since(t0)
         assert seen is not None and t0 <= seen <= time.monotonic()
-        assert all(name != CONTROLLER_NODE for _t, name in monitor.joins)
+        assert all(name != CONTROLLER_NODE for t, name in monitor.joins if t >= t0)
         assert monitor.controller_joined_since(time.monotonic()) is None
         node.destroy_node()
     finally:
@@ -141,6 +143,7 @@ def test_scheduling_goes_to_the_named_process_only() -> None:
     assert s.env("controller") == {"PANDAHRC_RT_PRIORITY": "50"}
     assert s.env("recorder") == {}
     assert "spin_margin:=0.0" in process_commands(1.0, 0.0)["hardware"]
+    assert "start_paused:=true" in process_commands(1.0)["hardware"]
     assert not any(a.startswith("spin_margin") for a in process_commands(1.0)["hardware"])
     assert "poll_period:=0.01" in process_commands(1.0)["classifier"]
     assert "poll_period:=0.0" in process_commands(1.0, classifier_poll_period=0.0)["classifier"]

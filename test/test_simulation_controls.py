@@ -246,6 +246,45 @@ def test_a_tick_too_late_to_catch_up_skips_the_cycles_and_says_so(ros, monkeypat
     assert np.diff(node.times)[10:].min() > 0.9e-3  # the schedule restarts from the late tick
 
 
+def test_a_hardware_started_paused_publishes_nothing_until_resumed(ros):
+    hw = _hw(clock_mode="realtime", start_paused=True, speed_factor=0.5)
+    tester = ros.create_node("sim_controls_start_paused")
+    stamps: list[int] = []
+    tester.create_subscription(
+        JointState,
+        topics.JOINT_STATES,
+        lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
+        STATE_QOS,
+    )
+    pause = tester.create_client(SetBool, topics.PAUSE)
+    ex = make_executor()
+    for n in (hw, tester):
+        ex.add_node(n)
+    assert spin_until(ex, lambda: hw.pub_joint_states.get_subscription_count() >= 1, 5.0)
+    assert hw.paused
+    ticks = {"n": 0}
+    tick = hw.realtime_tick
+
+    def counted() -> None:
+        ticks["n"] += 1
+        tick()
+
+    hw.realtime_tick = counted  # type: ignore[method-assign]
+    spin_paced(ex, [hw], until=lambda: ticks["n"] >= 50)
+    spin_until(ex, lambda: False, 0.2)
+    assert stamps == [] and hw.cycles == 0 and hw.plant.time_ns == 0
+    r = _call(ex, pause, SetBool.Request(data=False), hw)
+    assert r.success and r.message == "running at t=0.000 s"
+    ticks["n"] = 0
+    spin_paced(ex, [hw], until=lambda: ticks["n"] >= 50)
+    spin_until(ex, lambda: len(stamps) >= 10, 2.0)
+    # resumed, with no controller yet: the robot is only read, every tick
+    assert len(stamps) >= 10 and set(stamps) == {0} and hw.cycles == 0
+    for n in (hw, tester):
+        ex.remove_node(n)
+        n.destroy_node()
+
+
 def test_lockstep_refuses_pause_step_and_speed_factor_with_the_reason(ros):
     hw = _hw()
     tester = ros.create_node("sim_controls_lockstep")
@@ -263,6 +302,8 @@ def test_lockstep_refuses_pause_step_and_speed_factor_with_the_reason(ros):
     assert hw.speed_factor == 1.0 and not hw.paused
     with pytest.raises(ValueError, match="speed_factor"):
         _hw(speed_factor=2.0)
+    with pytest.raises(ValueError, match="start_paused.*clock_mode realtime only"):
+        _hw(start_paused=True)
     for n in (hw, tester):
         ex.remove_node(n)
         n.destroy_node()

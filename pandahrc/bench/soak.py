@@ -2,7 +2,9 @@
 
 Runs the realtime hardware node, the Cartesian impedance controller, the contact classifier, the
 CBF safety filter (between the controller and the hardware, with the launch file's obstacle) and
-a bag recorder as separate ``pandahrc run`` / ``pandahrc bag record`` processes. This process
+a bag recorder as separate ``pandahrc run`` / ``pandahrc bag record`` processes; the hardware
+starts paused (``start_paused``) and is resumed once every node is listed in the domain and
+:data:`SETTLE_S` passed. This process
 watches ``/hardware/status`` (robot mode, stepped and fresh-command cycles, refused commands),
 publishes a counter the recorder records, samples every process's resident memory (RSS) once
 a second, and injects one fault after another (each once the robot moves and
@@ -90,6 +92,9 @@ shared-memory port then (a likely cause, not confirmed)."""
 JOIN_TIMEOUT_S = 30.0  # for a restarted controller's node to be seen in the graph
 CONTROLLER_NODE = "/cartesian_impedance_controller"
 CONTROLLER_TOPIC = "/cbf_safety_filter/nominal_torque"  # the controller's commands, remapped
+EXPECTED_NODES = frozenset(
+    {"/hardware", CONTROLLER_NODE, "/contact_classifier", "/cbf_safety_filter", "/pandahrc_bag_recorder"}
+)
 GRAPH_PERIOD_S = 0.1  # between two looks at the nodes in the domain
 STORM_ROUNDS = 15
 BURST_GAP_S = 0.025  # between bad commands: the command topic keeps the last 10 (STATE_QOS)
@@ -165,7 +170,8 @@ def process_commands(
     ``poll_state``). With ``composed_launch`` (a
     :func:`composed_launch_file`), the controller and the filter are one process, role
     ``controller``, and there is no ``filter`` role."""
-    hardware = ["clock_mode:=realtime", f"speed_factor:={speed_factor}"]
+    # paused until every node joined (Soak.resume_when_joined): a join holds no moving robot
+    hardware = ["clock_mode:=realtime", f"speed_factor:={speed_factor}", "start_paused:=true"]
     if spin_margin is not None:
         hardware.append(f"spin_margin:={spin_margin}")
     commands = {
@@ -393,7 +399,7 @@ class Monitor:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Int64
-        from std_srvs.srv import Trigger
+        from std_srvs.srv import SetBool, Trigger
 
         from pandahrc.ros import topics
 
@@ -421,6 +427,8 @@ class Monitor:
         self.command_pub = self.node.create_publisher(JointState, topics.TORQUE_COMMAND, 10)
         self.recovery = self.node.create_client(Trigger, topics.ERROR_RECOVERY)
         self.trigger_request = Trigger.Request
+        self.pause = self.node.create_client(SetBool, topics.PAUSE)
+        self.resume_request = SetBool.Request(data=False)
         self.params = {
             name: AsyncParameterClient(self.node, name)
             for name in ("/cartesian_impedance_controller", "/contact_classifier", "/cbf_safety_filter")
@@ -524,6 +532,18 @@ class Monitor:
     def result(self, future: Any, timeout: float) -> Any:
         return future.result() if self.wait(future.done, timeout) else None
 
+    def listed(self) -> set[str]:
+        """The nodes in the domain at the last look."""
+        with self.lock:
+            return set(self._nodes)
+
+    def resume(self) -> bool:
+        """``/hardware/pause`` with ``data: false``; True when the hardware runs."""
+        if not self.pause.wait_for_service(timeout_sec=10.0):
+            return False
+        response = self.result(self.pause.call_async(self.resume_request), 10.0)
+        return bool(response is not None and response.success)
+
     def recover(self) -> bool:
         """One ``/hardware/error_recovery`` call; True when the hardware cleared its errors."""
         if not self.recovery.wait_for_service(timeout_sec=5.0):
@@ -606,10 +626,11 @@ class Soak:
         for role in ("controller", "classifier", "filter"):
             if role in self.procs:
                 self.procs[role].start(self.warmup_s)
-        # the recorder before the hardware too: a node joining once the robot moves can hold the
+        # the recorder before the hardware too; the hardware starts paused and is resumed once
+        # every node joined (resume_when_joined): a node joining once the robot moves can hold the
         # chain's writes for a third of a second (JOIN_WINDOW_S)
         self._start_recorder()
-        time.sleep(2.0)  # the controller first, so the hardware's first state is answered
+        time.sleep(2.0)
         self.procs["hardware"].start(self.warmup_s)
         self.t0 = time.monotonic()
 
@@ -829,6 +850,10 @@ class Soak:
                 recovered = sum(f["recovered"] for f in self.faults)
                 bar.set_postfix_str(f"faults {recovered}/{len(self.faults)}")
 
+        if not self.resume_when_joined():
+            raise RuntimeError(
+                f"the nodes never joined or the hardware never resumed: see the logs in {self.workdir}"
+            )
         started = self.wait_moving(180.0, recover=True)  # a reflex before this is unexpected too
         if started is None:
             raise RuntimeError(f"the robot never moved: see the logs in {self.workdir}")
@@ -858,6 +883,16 @@ class Soak:
         if bar is not None:
             bar.close()
         return self.summary()
+
+    def resume_when_joined(self) -> bool:
+        """Resume the hardware (started paused) once every node is listed in the domain and
+        :data:`SETTLE_S` passed; False if they were not listed within 120 s or it did not resume."""
+        assert self.monitor is not None
+        m = self.monitor
+        if not m.wait(lambda: m.listed() >= EXPECTED_NODES, 120.0):
+            return False
+        self._after_joins()
+        return m.resume()
 
     def _after_joins(self) -> None:
         """Until :data:`SETTLE_S` has passed since the newest node joined and since the newest

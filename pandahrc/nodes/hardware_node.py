@@ -19,7 +19,8 @@ Clock modes (parameter ``clock_mode``, read-only):
   a control loop starts), so a controller that is still being discovered costs no cycles.
 
 Simulation controls (as mujoco_ros2_control offers them), realtime only: ``/hardware/pause``
-(std_srvs/SetBool) freezes the plant (no step, no state published, so no cycle counts as missed);
+(std_srvs/SetBool) freezes the plant (no step, no state published, so no cycle counts as missed;
+``start_paused: true`` starts that way, so every node can join the domain before the robot moves);
 ``/hardware/step`` (std_srvs/Trigger) advances ``step_count`` cycles while paused, one per tick so
 the controllers answer each; ``speed_factor`` (0.1-10) scales the tick rate, so simulated time runs
 at that multiple of wall time. In lockstep all three are refused with the reason: time there
@@ -225,6 +226,13 @@ PARAMETERS = (
         finite_in(0.1, 10.0),
     ),
     ParameterSpec(
+        "start_paused",
+        False,
+        "realtime: start paused (no step, no state published) until /hardware/pause with data: false, "
+        "so every node can join the domain before the robot moves (lockstep: refused)",
+        read_only=True,
+    ),
+    ParameterSpec(
         "step_count",
         1,
         "realtime, paused: cycles one /hardware/step call advances [-]",
@@ -300,7 +308,9 @@ class HardwareNode(Node):
             raise ValueError(f"parameter 'speed_factor' {_LOCKSTEP_REFUSAL}")
         self.speed_factor = float(p["speed_factor"])
         self.step_count = int(p["step_count"])
-        self.paused = False
+        if self.clock_mode == "lockstep" and bool(p["start_paused"]):
+            raise ValueError(f"parameter 'start_paused' {_LOCKSTEP_REFUSAL}")
+        self.paused = bool(p["start_paused"])
         self.steps_left = 0  # cycles still to run while paused (/hardware/step)
         self.finished = False
         self.cycles = 0  # stepped cycles
