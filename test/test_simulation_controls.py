@@ -28,6 +28,31 @@ def _hw(**params) -> HardwareNode:
     )
 
 
+def _state_stamps(tester) -> list[int]:
+    """The stamps [ns] of every joint state ``tester`` receives, appended as they come."""
+    stamps: list[int] = []
+    tester.create_subscription(
+        JointState,
+        topics.JOINT_STATES,
+        lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
+        STATE_QOS,
+    )
+    return stamps
+
+
+def _count_ticks(hw) -> dict[str, int]:
+    """Count the paced loop's calls of ``hw.realtime_tick`` in the returned ``["n"]``."""
+    ticks = {"n": 0}
+    tick = hw.realtime_tick
+
+    def counted() -> None:
+        ticks["n"] += 1
+        tick()
+
+    hw.realtime_tick = counted
+    return ticks
+
+
 def _call(ex, client, request, hw=None):
     """Call a service over DDS; with ``hw`` the realtime loop keeps ticking meanwhile."""
     assert client.wait_for_service(timeout_sec=5.0)
@@ -49,13 +74,7 @@ def test_realtime_pause_step_resume_with_a_live_controller(ros):
     hw = _hw(clock_mode="realtime", autostart=False, step_count=5, speed_factor=0.1)
     ctrl = CartesianImpedanceControllerNode(use_global_arguments=False)
     tester = ros.create_node("sim_controls_tester")
-    stamps: list[int] = []
-    tester.create_subscription(
-        JointState,
-        topics.JOINT_STATES,
-        lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
-        STATE_QOS,
-    )
+    stamps = _state_stamps(tester)
     pause = tester.create_client(SetBool, topics.PAUSE)
     step = tester.create_client(Trigger, topics.STEP)
     ex = make_executor()
@@ -82,14 +101,7 @@ def test_realtime_pause_step_resume_with_a_live_controller(ros):
     spin_until(ex, lambda: False, 0.3)  # deliver what was in flight before the pause
     published = len(stamps)
     # 50 more ticks of the paced loop while paused: nothing steps, nothing is published
-    ticks = {"n": 0}
-    tick = hw.realtime_tick
-
-    def counted() -> None:
-        ticks["n"] += 1
-        tick()
-
-    hw.realtime_tick = counted  # type: ignore[method-assign]
+    ticks = _count_ticks(hw)
     spin_paced(ex, [hw], until=lambda: ticks["n"] >= 50)
     assert hw.plant.time_ns == frozen and hw.cycles == cycles
     assert len(stamps) == published and max(stamps) <= frozen
@@ -249,27 +261,14 @@ def test_a_tick_too_late_to_catch_up_skips_the_cycles_and_says_so(ros, monkeypat
 def test_a_hardware_started_paused_publishes_nothing_until_resumed(ros):
     hw = _hw(clock_mode="realtime", start_paused=True, speed_factor=0.5)
     tester = ros.create_node("sim_controls_start_paused")
-    stamps: list[int] = []
-    tester.create_subscription(
-        JointState,
-        topics.JOINT_STATES,
-        lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
-        STATE_QOS,
-    )
+    stamps = _state_stamps(tester)
     pause = tester.create_client(SetBool, topics.PAUSE)
     ex = make_executor()
     for n in (hw, tester):
         ex.add_node(n)
     assert spin_until(ex, lambda: hw.pub_joint_states.get_subscription_count() >= 1, 5.0)
     assert hw.paused
-    ticks = {"n": 0}
-    tick = hw.realtime_tick
-
-    def counted() -> None:
-        ticks["n"] += 1
-        tick()
-
-    hw.realtime_tick = counted  # type: ignore[method-assign]
+    ticks = _count_ticks(hw)
     spin_paced(ex, [hw], until=lambda: ticks["n"] >= 50)
     spin_until(ex, lambda: False, 0.2)
     assert stamps == [] and hw.cycles == 0 and hw.plant.time_ns == 0
