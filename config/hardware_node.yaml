@@ -26,7 +26,7 @@
     viewer: false                             # open MuJoCo's passive viewer on the simulation (mouse pushes the robot; needs a display) (ro)
     safety_status_topic: /cbf_safety_filter/status  # safety filter status (diagnostic_msgs/DiagnosticStatus, key h_min) shown in the viewer (ro)
     stats_file: ''                            # on shutdown, write per-step compute-time statistics (JSON) here (ro)
-    spin_margin: 0.001                        # realtime: wait for callbacks until this long before each tick, then poll without sleeping [s] (0.001: always poll; 0: only wait, better where more busy processes than cores share the machine) (ro)
+    spin_margin: 0.0                          # realtime: wait for callbacks until this long before each tick, then poll without sleeping [s] (0: only wait, the choice under SCHED_FIFO and where more busy processes than cores share the machine; 0.001: always poll, refused under SCHED_FIFO on one CPU) (ro)
     status_rate: 100.0                        # status topic rate [Hz] (plus on every mode change)
     marker_rate: 30.0                         # ~/markers rate (scene, force arrows, contact colour) [Hz of simulated time] (0: off) (ro)
     contact_state_topic: /contact_classifier/state  # classifier state (std_msgs/UInt8) that colours the contact marker (ro)

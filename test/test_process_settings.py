@@ -73,3 +73,31 @@ def test_a_node_refuses_a_bad_setting_in_one_line_with_exit_2() -> None:
     )
     assert out.returncode == 2
     assert out.stderr.strip() == "error: PANDAHRC_GC must be one of freeze, default, got 'sometimes'"
+
+
+def test_a_hardware_that_would_poll_under_fifo_on_one_cpu_refuses_in_one_line_with_exit_2() -> None:
+    allowed = subprocess.run(
+        [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"],
+        capture_output=True,
+    )
+    if allowed.returncode != 0:
+        pytest.skip("SCHED_FIFO is not permitted here")
+    env = dict(
+        os.environ, PANDAHRC_RT_PRIORITY="1", PANDAHRC_CPUS="0", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"
+    )
+    out = subprocess.run(
+        [
+            *(sys.executable, "-m", "pandahrc.cli.main", "run", "hardware_node", "--ros-args"),
+            *("-p", "clock_mode:=realtime", "-p", "spin_margin:=0.001"),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 2
+    assert out.stderr.strip() == (
+        "error: parameter 'spin_margin' 0.001 polls without sleeping, and this process runs SCHED_FIFO "
+        "on one CPU: its DDS threads would never run and no command would arrive (set spin_margin:=0, "
+        "or give the process more CPUs)"
+    )

@@ -308,6 +308,26 @@ def test_lockstep_refuses_pause_step_and_speed_factor_with_the_reason(ros):
         n.destroy_node()
 
 
+def test_polling_under_sched_fifo_on_one_cpu_is_refused_with_the_reason(ros, monkeypatch):
+    """Polling between ticks under SCHED_FIFO on one CPU keeps the process's own DDS threads off
+    it; the default only waits and runs there; on more CPUs polling runs (with a warning)."""
+    from pandahrc.nodes import hardware_node
+
+    monkeypatch.setattr(hardware_node, "realtime_policy", lambda: "SCHED_FIFO")
+    monkeypatch.setattr(hardware_node.os, "sched_getaffinity", lambda pid: {1})
+    with pytest.raises(ValueError, match=r"'spin_margin' 0.001 polls .* on one CPU.*spin_margin:=0"):
+        _hw(clock_mode="realtime", spin_margin=0.001)
+    hw = _hw(clock_mode="realtime")
+    assert hw.spin_margin == 0.0
+    hw.destroy_node()
+    lockstep = _hw(spin_margin=0.001)  # lockstep is not paced: nothing polls
+    lockstep.destroy_node()
+    monkeypatch.setattr(hardware_node.os, "sched_getaffinity", lambda pid: {0, 1})
+    hw = _hw(clock_mode="realtime", spin_margin=0.001)
+    assert hw.spin_margin == 0.001
+    hw.destroy_node()
+
+
 def _cli(ex, hw, *words: str) -> subprocess.CompletedProcess:
     """``pandahrc sim ...`` in its own process while this one keeps the hardware ticking."""
     proc = subprocess.Popen(

@@ -47,7 +47,7 @@ class TailVariant:
 
     name: str
     gc: str = "freeze"
-    spin_margin: float = 0.001
+    spin_margin: float = 0.0
     cpus: dict[str, str] = field(default_factory=dict)
     rt_priority: int = 0
     dds_transports: str = ""
@@ -84,12 +84,13 @@ TAIL_VARIANTS = (
     TailVariant("plain", gc="default"),
     TailVariant("udp_only", dds_transports="UDPv4"),
     TailVariant("sleep_then_spin", spin_margin=0.0002),
+    TailVariant("always_poll", spin_margin=0.001),
     TailVariant("sched_fifo", rt_priority=10),
     TailVariant("affinity", cpus={"hardware": "1", "controller": "0"}),
     TailVariant("gc_freeze"),
 )
-"""Each alone against ``plain``; the last is what the nodes do by default (gc freeze, always
-poll, the shipped loopback profile's shared memory and UDP, any CPU, normal scheduler);
+"""Each alone against ``plain``; the last is what the nodes do by default (gc freeze, only wait
+between ticks, the shipped loopback profile's shared memory and UDP, any CPU, normal scheduler);
 ``udp_only`` leaves shared memory out of that profile."""
 
 

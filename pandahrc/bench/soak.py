@@ -1171,7 +1171,7 @@ def register(bench_subparsers: Any) -> None:
         "--spin-margin",
         type=non_negative_float,
         default=None,
-        help="the hardware node's spin_margin [s] (its default: 0.001, poll the last ms; 0: only wait)",
+        help="the hardware node's spin_margin [s] (its default: 0, only wait; 0.001: poll the last ms)",
     )
     p.add_argument(
         "--classifier-poll-period",

@@ -42,6 +42,7 @@ the error names and the quantity over its limit), every recovery from one as inf
 from __future__ import annotations
 
 import hashlib
+import os
 import threading
 import time
 from collections import deque
@@ -58,6 +59,7 @@ from visualization_msgs.msg import MarkerArray
 
 from pandahrc.model.description import load_description, viewer_urdf
 from pandahrc.model.limits import PANDA_LIMITS, Q_READY
+from pandahrc.nodes.process_settings import realtime_policy
 from pandahrc.nodes.step_times import StepTimes
 from pandahrc.nodes.viewer import KEY_HOME, KEY_RIGHT, KEY_SPACE, PassiveViewer, Push, display_problem
 from pandahrc.plant.reflex import reflex_cause
@@ -260,10 +262,10 @@ PARAMETERS = (
     ),
     ParameterSpec(
         "spin_margin",
-        0.001,
+        0.0,
         "realtime: wait for callbacks until this long before each tick, then poll without sleeping "
-        "[s] (0.001: always poll; 0: only wait, better where more busy processes than cores share "
-        "the machine)",
+        "[s] (0: only wait, the choice under SCHED_FIFO and where more busy processes than cores "
+        "share the machine; 0.001: always poll, refused under SCHED_FIFO on one CPU)",
         finite_in(0.0, 0.001),
         read_only=True,
     ),
@@ -295,6 +297,9 @@ class HardwareNode(Node):
         super().__init__("hardware", **kwargs)
         p = declare_parameters(self, PARAMETERS, self._apply_parameters)
         self.clock_mode = p["clock_mode"]
+        self.spin_margin = float(p["spin_margin"])
+        if self.clock_mode == "realtime" and self.spin_margin > 0.0:
+            self._check_polling_is_safe()
         plant_cfg = plant_config_from(p)
         self.plant = SimulatedPanda(plant_cfg)
         self.publish_ground_truth = bool(p["publish_ground_truth"])
@@ -303,7 +308,6 @@ class HardwareNode(Node):
         self.status_every = max(1, int(round(1000.0 / float(p["status_rate"]))))
         self.max_sim_ns = int(round(float(p["max_sim_time"]) * 1e9))
         self.stats_file = str(p["stats_file"])
-        self.spin_margin = float(p["spin_margin"])
         if self.clock_mode == "lockstep" and float(p["speed_factor"]) != 1.0:
             raise ValueError(f"parameter 'speed_factor' {_LOCKSTEP_REFUSAL}")
         self.speed_factor = float(p["speed_factor"])
@@ -530,6 +534,24 @@ class HardwareNode(Node):
         return self._digest.hexdigest()
 
     # -- parameters ------------------------------------------------------------------
+    def _check_polling_is_safe(self) -> None:
+        """A loop that polls between ticks under ``SCHED_FIFO`` on one CPU keeps this process's
+        own DDS threads (same policy and priority, which FIFO never time-slices) off that CPU: no
+        command would ever be taken. Refused with the reason; on more CPUs, a warning."""
+        policy = realtime_policy()
+        if policy is None:
+            return
+        if len(os.sched_getaffinity(0)) == 1:
+            raise ValueError(
+                f"parameter 'spin_margin' {self.spin_margin} polls without sleeping, and this process runs "
+                f"{policy} on one CPU: its DDS threads would never run and no command would arrive "
+                "(set spin_margin:=0, or give the process more CPUs)"
+            )
+        self.get_logger().warning(
+            f"spin_margin {self.spin_margin} polls between ticks under {policy}: the poll keeps a CPU "
+            "from this process's DDS threads and the other real-time processes (spin_margin:=0 only waits)"
+        )
+
     def _apply_parameters(self, changed: dict[str, Any]) -> None:
         cfg = self.plant.config if hasattr(self, "plant") else None
         if cfg is None:

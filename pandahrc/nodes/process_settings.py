@@ -108,6 +108,15 @@ def scheduling_from_environment() -> ProcessSettings:
     return settings
 
 
+def realtime_policy() -> str | None:
+    """``'SCHED_FIFO'`` or ``'SCHED_RR'`` when this process runs under a real-time policy, else
+    None. Its threads share the policy and priority, so a thread that never sleeps keeps the
+    others off its CPU (FIFO: until it sleeps; RR: for its 100 ms quantum)."""
+    policy = os.sched_getscheduler(0)
+    names = {os.SCHED_FIFO: "SCHED_FIFO", os.SCHED_RR: "SCHED_RR"}
+    return names.get(policy)
+
+
 def applied() -> ProcessSettings:
     """The settings :func:`apply` last applied in this process (``gc='default'`` before)."""
     return _APPLIED
