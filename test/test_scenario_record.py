@@ -35,3 +35,24 @@ def test_record_every_topic_loses_nothing_and_keeps_the_digest(tmp_path):
     )
     for topic in one_khz:
         assert counts[topic] == published, (topic, counts[topic], published)
+
+
+def test_a_lockstep_chain_writes_its_bag_in_its_own_thread(tmp_path, monkeypatch):
+    from pandahrc.bags.writer import BagWriter
+
+    threaded = []
+    init = BagWriter.__init__
+
+    def spy(self, *args, **kwargs):
+        threaded.append(kwargs.get("threaded", True))
+        init(self, *args, **kwargs)
+
+    monkeypatch.setattr(BagWriter, "__init__", spy)
+    out = run_scenario(
+        "impedance_push",
+        seed=1,
+        overrides=["duration=0.3", "script.0.t=0.1", "script.0.duration=0.1"],
+        record=str(tmp_path / "bag"),
+    )
+    assert threaded == [False]  # no writer thread to hand the GIL to between the chain's steps
+    assert bag_info(tmp_path / "bag").message_count == sum(out["recording"]["counts"].values()) > 0

@@ -29,7 +29,9 @@ Behaviour:
   millisecond). A drain sorts what it took by DDS receive time and only appends
   ``(channel, log_time, publish_time, bytes)`` to the writer's queue
   (:class:`~pandahrc.bags.writer.BagWriter`); a full queue drops and counts, never blocks.
-  :meth:`Recorder.close` drains once more before it stops.
+  :meth:`Recorder.close` drains once more before it stops. With ``writer_thread=False`` each
+  drain also writes what it queued, in the drain's thread (:meth:`BagWriter.pump`): for a
+  process that runs everything in one thread without a deadline, as a lockstep chain does.
 * ``log_time`` is the DDS receive time, or with ``use_sim_time=True`` ROS time: the latest
   ``/clock`` received before the message (by DDS receive time), what a node's time source
   would read when the message arrives; messages before the first ``/clock`` are logged at 0
@@ -150,6 +152,7 @@ class Recorder(Node):
         flush_period: float = 1.0,
         tf_rate: float | None = 100.0,
         drain_period: float = 0.005,
+        writer_thread: bool = True,
         **node_kwargs: Any,
     ) -> None:
         try:
@@ -162,10 +165,13 @@ class Recorder(Node):
         self._depth = int(depth)
         self._tf_rate = tf_rate
         try:
-            self._writer = BagWriter(output_path, queue_size=queue_size, flush_period=flush_period)
+            self._writer = BagWriter(
+                output_path, queue_size=queue_size, flush_period=flush_period, threaded=writer_thread
+            )
         except BaseException:
             super().destroy_node()
             raise
+        self._pump = None if writer_thread else self._writer.pump
         # the subscriptions' node: never spun, its messages are taken by drain()
         self._reader = rclpy.create_node(
             f"{node_name}_inputs",
@@ -300,6 +306,8 @@ class Recorder(Node):
         if self._clock_subscription is None:
             for received, channel_id, source, data in batch:
                 put(channel_id, received, source, data)
+            if self._pump is not None:
+                self._pump()
             return len(batch)
         # every /clock received before a message taken above is taken now (it came earlier); a
         # later one waits for the messages received after it
@@ -316,6 +324,8 @@ class Recorder(Node):
         if i:
             sim_ns = clocks[i - 1][1]
         self._sim_ns, self._pending_clocks = sim_ns, clocks[i:]
+        if self._pump is not None:
+            self._pump()
         return len(batch)
 
     def _clock_times(self, taken: list[tuple[bytes, dict[str, int]]]) -> list[tuple[int, int]]:

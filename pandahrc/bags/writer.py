@@ -20,6 +20,13 @@ bounded deque (no lock on the normal path); a writer thread drains it into the M
 flushes a chunk at least every ``flush_period`` seconds, so a killed process loses at most that
 much. When the queue is full the message is dropped and counted; :meth:`BagWriter.close`
 returns the counts and the drops.
+
+``threaded=False`` starts no thread: the owner calls :meth:`BagWriter.pump` (what the thread does
+in one turn) from its own thread. That is for a process whose one thread does everything in turn,
+as a lockstep chain does: nothing is published while it writes, and there is no second thread to
+hand the GIL to and back (on two cores the handovers, not the writing, cost the chain most of
+what recording costs it). A thread that must keep a deadline keeps the writer thread: a chunk's
+compression takes milliseconds.
 """
 
 from __future__ import annotations
@@ -118,6 +125,7 @@ class BagWriter:
         queue_size: int = 200_000,
         chunk_size: int = 1 << 20,
         flush_period: float = 1.0,
+        threaded: bool = True,
     ) -> None:
         self._directory, self._mcap_path = resolve_output(path)
         self._path = Path(path)
@@ -146,8 +154,11 @@ class BagWriter:
         self._closed = False
         self._error: BaseException | None = None
         self._stats: WriteStats | None = None
-        self._thread = threading.Thread(target=self._run, name="bag-writer", daemon=True)
-        self._thread.start()
+        self._last_flush = time.monotonic()
+        self._thread: threading.Thread | None = None
+        if threaded:
+            self._thread = threading.Thread(target=self._run, name="bag-writer", daemon=True)
+            self._thread.start()
         atexit.register(self.close)
 
     # -- producer side ---------------------------------------------------------------------
@@ -238,18 +249,38 @@ class BagWriter:
             topic.end_ns = log_ns
         topic.count += 1
 
+    def _turn(self) -> int:
+        """Write what is queued (up to 5000 messages) and flush a chunk if ``flush_period`` has
+        passed since the last; the number written."""
+        n = self._drain()
+        now = time.monotonic()
+        if now - self._last_flush >= self._flush_period:
+            with self._lock:
+                self._mcap.flush()
+            self._last_flush = now
+        return n
+
+    def pump(self) -> int:
+        """Write everything queued now, in the caller's thread (``threaded=False``); the number
+        written. A failure is kept for :meth:`close` to raise, and later messages are dropped."""
+        if self._thread is not None:
+            raise RuntimeError("BagWriter.pump: this writer has its own thread (threaded=True)")
+        if self._error is not None:
+            return 0
+        written = 0
+        try:
+            while n := self._turn():
+                written += n
+        except BaseException as exc:  # noqa: BLE001 - reported by close()
+            self._error = exc
+            self._closed = True
+        return written
+
     def _run(self) -> None:
-        last_flush = time.monotonic()
         try:
             while True:
                 stopping = self._stop.is_set()
-                n = self._drain()
-                now = time.monotonic()
-                if now - last_flush >= self._flush_period:
-                    with self._lock:
-                        self._mcap.flush()
-                    last_flush = now
-                if n == 0:
+                if self._turn() == 0:
                     if stopping:
                         break
                     time.sleep(0.002)
@@ -264,7 +295,10 @@ class BagWriter:
             return self._stats
         self._closed = True
         self._stop.set()
-        self._thread.join()
+        if self._thread is not None:
+            self._thread.join()
+        else:
+            self.pump()
         atexit.unregister(self.close)
         stats = self._collect_stats()
         try:

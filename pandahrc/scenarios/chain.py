@@ -217,8 +217,17 @@ def run_chain(
         if ctx.record:
             from pandahrc.bags.recorder import Recorder  # optional: the bag package
 
-            # log_time = simulated time (the hardware's /clock), as rosbag2 does under sim time
-            recorder = Recorder("scenario_recorder", ctx.record, topics=None, use_sim_time=True)
+            # log_time = simulated time (the hardware's /clock), as rosbag2 does under sim time;
+            # in lockstep the chain's own thread writes the bag between its steps (no writer
+            # thread to hand the GIL to), in realtime a writer thread keeps the chunk
+            # compression off the paced thread
+            recorder = Recorder(
+                "scenario_recorder",
+                ctx.record,
+                topics=None,
+                use_sim_time=True,
+                writer_thread=ctx.mode != "lockstep",
+            )
             nodes.append(recorder)
         for n in nodes:
             executor.add_node(n)
