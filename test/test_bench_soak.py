@@ -19,7 +19,7 @@ from typing import Any
 import pytest
 from conftest import side_domain
 
-from pandahrc.bench.soak import FAULT_KINDS, soak
+from pandahrc.bench.soak import FAULT_KINDS, soak, success_timeline
 
 DOMAIN = side_domain(23)  # the `ros` fixture's: no other test's nodes in the graph
 
@@ -94,6 +94,27 @@ def test_a_joining_window_runs_from_a_start_to_2_s_after_the_last_join_before_th
     assert joining_windows([(1.0, "hardware")], []) == [(1.0, 1.0 + JOIN_WINDOW_S, "hardware")]
     # a join seen before the start is not the start's
     assert joining_windows([(3.0, "filter")], [(2.9, "/cbf_safety_filter")]) == [(3.0, 5.0, "filter")]
+
+
+def test_the_success_timeline_bins_the_counters_and_flags_the_faults() -> None:
+    # (time, cycles, fresh, skipped) every 5 s from t0 = 100; a fault's window 114-116 holds the
+    # sample at 115; the hardware restarted at 125 (its counters from 0 again)
+    samples = [
+        (100.0, 0, 0, 0),
+        (105.0, 5000, 5000, 0),
+        (110.0, 10000, 9990, 0),
+        (115.0, 15000, 14000, 2),
+        (120.0, 20000, 14500, 7),
+        (125.0, 100, 90, 0),
+        (130.0, 5100, 5090, 0),
+    ]
+    timeline = success_timeline(samples, lambda t: 114.0 <= t <= 116.0, t0=100.0, bin_s=10.0)
+    assert timeline == [
+        {"t": 0.0, "cycles": 10000, "success_rate": 0.999, "skipped": 0, "in_fault": False},
+        {"t": 10.0, "cycles": 10000, "success_rate": 0.451, "skipped": 7, "in_fault": True},
+        {"t": 20.0, "cycles": 5000, "success_rate": 1.0, "skipped": 0, "in_fault": False},
+    ]
+    assert success_timeline(samples[:1], lambda t: False, t0=100.0) == []
 
 
 def test_a_controller_is_seen_joining_by_its_command_publisher_alone(ros: Any) -> None:

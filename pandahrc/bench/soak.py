@@ -31,7 +31,8 @@ A fault is *recovered* when the robot moves again without a reflex that was not 
 per kind, the check above holds). Reported (JSON): ``rss_growth_mb`` (summed over the processes,
 from the end of each one's warm-up to the end), ``faults_injected``, ``faults_recovered``,
 ``unexpected_reflexes``, ``success_rate_outside_faults`` (fresh-command cycles over stepped
-cycles, after warm-up, outside every fault's window), ``bag_messages_lost``, ``time_to_recover_s``
+cycles, after warm-up, outside every fault's window; ``success_timeline`` the same in 10 s bins,
+faults flagged), ``bag_messages_lost``, ``time_to_recover_s``
 per fault kind, ``commands_refused``, ``cpu_percent_by_process`` (after warm-up, % of one core,
 this process as ``soak``) and the machine (``pandahrc.bench.machine``).
 
@@ -380,6 +381,47 @@ def joining_windows(
         seen = [t for t, _node in joins if t_start <= t < t_next]
         out.append((t_start, max(seen, default=t_start) + JOIN_WINDOW_S, role))
     return out
+
+
+TIMELINE_BIN_S = 10.0
+"""Width of one bin of the ``success_timeline`` [s wall]."""
+
+
+def success_timeline(
+    samples: list[tuple[float, int, int, int]],
+    in_fault: Callable[[float], bool],
+    t0: float,
+    bin_s: float = TIMELINE_BIN_S,
+) -> list[dict[str, Any]]:
+    """The success rate in bins of ``bin_s`` from ``t0``: for each bin that has stepped cycles,
+    ``t`` (its start from ``t0``), ``cycles``, ``success_rate`` (fresh / stepped), ``skipped`` and
+    ``in_fault`` (a sample pair of the bin lies in a fault's window), so a run shows where its
+    cycles went stale.
+
+    ``samples`` are the hardware's ``(time, cycles, fresh cycles, cycles skipped)`` counters in
+    time order; a pair of samples counts in the bin of its first sample, a counter reset (a
+    restarted hardware) not at all.
+    """
+    bins: dict[int, list[Any]] = {}
+    for (ta, ca, fa, sa), (tb, cb, fb, sb) in zip(samples, samples[1:], strict=False):
+        if cb < ca:
+            continue
+        entry = bins.setdefault(math.floor((ta - t0) / bin_s), [0, 0, 0, False])
+        entry[0] += cb - ca
+        entry[1] += fb - fa
+        entry[2] += max(0, sb - sa)
+        entry[3] = entry[3] or in_fault(ta) or in_fault(tb)
+    return [
+        {
+            "t": round(k * bin_s, 3),
+            "cycles": c,
+            "success_rate": round(f / c, 5),
+            "skipped": sk,
+            "in_fault": fault,
+        }
+        for k, (c, f, sk, fault) in sorted(bins.items())
+        if c > 0
+    ]
 
 
 def joined_nodes(before: Counter[str], now: Counter[str]) -> list[str]:
@@ -997,6 +1039,8 @@ class Soak:
             "cycles_outside_faults": cycles,
             # cycles the hardware process came too late to run (simulated time fell behind)
             "cycles_skipped_outside_faults": skipped,
+            # after warm-up, every TIMELINE_BIN_S, the faults' bins flagged
+            "success_timeline": success_timeline(samples, in_fault, self.t0),
             "commands_refused": m.state()[1],
             "bag_messages_lost": sum(x for x in lost if x is not None) if lost else 0,
             "bag_messages_lost_unknown": sum(x is None for x in lost),
