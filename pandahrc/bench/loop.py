@@ -13,9 +13,11 @@ The ``direct`` block is the same cycle (the impedance stage on the plant's close
 ROS (:mod:`pandahrc.bench.direct_loop`) in the same run, and ``direct_over_composed_rtf`` their ratio.
 
 The ``suite`` block runs the ``teach_session`` chain (every node of the demo, composed, lockstep)
-once plain and once recording every topic into an MCAP bag, and reports both real-time factors
-of the chain (simulated time over the chain's wall time, start-up excluded) and the recording's
-extra wall time.
+plain and recording every topic into an MCAP bag, alternating, ``--suite-rounds`` pairs, and
+reports both real-time factors of the chain (simulated time over the chain's wall time, start-up
+excluded; medians over the rounds) and the recording's extra wall time (the median of the
+rounds' ratios; each round in ``rounds``): a VM whose speed drifts between runs is compared
+within a round.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from pandahrc.bench.machine import CpuSteal, StealSampler, finish_machine_info, machine_info
-from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float
+from pandahrc.cli.argument_types import non_negative_float, output_file, positive_float, positive_int
 from pandahrc.nodes.process_settings import from_environment
 from pandahrc.ros.environment import udp_only_profile
 
@@ -272,8 +274,9 @@ def processes(
     return out
 
 
-def suite(sim_time: float) -> dict[str, Any]:
-    """The ``teach_session`` chain for ``sim_time`` s, plain and recording every topic."""
+def suite(sim_time: float, rounds: int = 1) -> dict[str, Any]:
+    """The ``teach_session`` chain for ``sim_time`` s, plain and recording every topic, ``rounds``
+    alternating pairs."""
     from pandahrc.experiments.learning.tasks import load_task
     from pandahrc.experiments.teach.session import chain_spec, session_scene
     from pandahrc.ros.transport import default_transport
@@ -284,25 +287,43 @@ def suite(sim_time: float) -> dict[str, Any]:
     spec = apply_overrides(load_scenario("teach_session"), [f"duration={sim_time}"])
     task = load_task(str(spec["task"]), dof=7)
     cspec = chain_spec(spec, task, session_scene(task, spec))
-    out: dict[str, Any] = {"scenario": "teach_session", "sim_time": sim_time}
+    pairs: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="pandahrc_suite_") as tmp:
-        for label, record in (("plain", None), ("recorded", str(Path(tmp) / "bag"))):
-            print(f"[bench loop] suite {label}: teach_session chain {sim_time} s ...", flush=True)
-            ctx = ScenarioContext(
-                "teach_session", cspec, "lockstep", 0, record, False, None, default_transport()
+        for r in range(rounds):
+            pair: dict[str, Any] = {}
+            for label, record in (("plain", None), ("recorded", str(Path(tmp) / f"bag_{r}"))):
+                print(
+                    f"[bench loop] suite {label} ({r + 1}/{rounds}): teach_session chain {sim_time} s ...",
+                    flush=True,
+                )
+                ctx = ScenarioContext(
+                    "teach_session", cspec, "lockstep", 0, record, False, None, default_transport()
+                )
+                chain = run_chain(ctx)
+                entry = {
+                    "real_time_factor": chain.extra["chain_real_time_factor"],
+                    "wall_time": chain.extra["wall_time_chain"],
+                    "digest": chain.digest,
+                }
+                if "recording" in chain.extra:
+                    rec = chain.extra["recording"]
+                    entry["messages_recorded"] = int(sum(rec.get("counts", {}).values()))
+                pair[label] = entry
+            pair["recording_extra_wall_time"] = (
+                pair["recorded"]["wall_time"] / pair["plain"]["wall_time"] - 1.0
             )
-            chain = run_chain(ctx)
-            entry = {
-                "real_time_factor": chain.extra["chain_real_time_factor"],
-                "wall_time": chain.extra["wall_time_chain"],
-                "digest": chain.digest,
-            }
-            if "recording" in chain.extra:
-                rec = chain.extra["recording"]
-                entry["messages_recorded"] = int(sum(rec.get("counts", {}).values()))
-            out[label] = entry
-    out["recording_extra_wall_time"] = out["recorded"]["wall_time"] / out["plain"]["wall_time"] - 1.0
-    out["same_digest"] = out["plain"]["digest"] == out["recorded"]["digest"]
+            pairs.append(pair)
+    out: dict[str, Any] = {"scenario": "teach_session", "sim_time": sim_time}
+    for label in ("plain", "recorded"):
+        out[label] = {
+            key: float(np.median([p[label][key] for p in pairs])) for key in ("real_time_factor", "wall_time")
+        }
+        out[label]["digest"] = pairs[0][label]["digest"]
+    out["recorded"]["messages_recorded"] = pairs[0]["recorded"].get("messages_recorded")
+    out["recording_extra_wall_time"] = float(np.median([p["recording_extra_wall_time"] for p in pairs]))
+    digests = {p[label]["digest"] for p in pairs for label in ("plain", "recorded")}
+    out["same_digest"] = len(digests) == 1
+    out["rounds"] = pairs
     return out
 
 
@@ -312,6 +333,7 @@ def run(
     layouts: list[str],
     suite_time: float | None = None,
     tail_time: float | None = None,
+    suite_rounds: int = 1,
 ) -> dict[str, Any]:
     steal = CpuSteal()
     results: dict[str, Any] = {"machine": machine_info(), "units": "seconds; rates are fractions"}
@@ -347,7 +369,7 @@ def run(
             direct["real_time_factor"] / results["composed"]["lockstep"]["real_time_factor"]
         )
     if suite_time:
-        results["suite"] = suite(suite_time)
+        results["suite"] = suite(suite_time, suite_rounds)
     if tail_time:
         results["tail_study"] = tail_study(tail_time)
     finish_machine_info(results["machine"], steal)
@@ -363,7 +385,12 @@ def handler(args: argparse.Namespace) -> int:
     if "processes" in layouts:
         caller_variant()  # a wrong PANDAHRC_* value: one line before anything runs
     results = run(
-        args.lockstep_time, args.realtime_time, layouts, args.suite_time or None, args.tail_study or None
+        args.lockstep_time,
+        args.realtime_time,
+        layouts,
+        args.suite_time or None,
+        args.tail_study or None,
+        suite_rounds=args.suite_rounds,
     )
     text = json.dumps(results, indent=2, default=float)
     print(text)
@@ -387,6 +414,12 @@ def register(bench_subparsers: Any) -> None:
         type=non_negative_float,
         default=16.0,
         help="simulated seconds of the teach_session chain, plain and recorded (0: skip the suite)",
+    )
+    p.add_argument(
+        "--suite-rounds",
+        type=positive_int,
+        default=1,
+        help="alternating plain / recorded pairs of the suite (medians reported)",
     )
     p.add_argument(
         "--tail-study",
