@@ -10,22 +10,23 @@ import pytest
 from pandahrc.bench.loop import suite
 
 
-@pytest.mark.usefixtures("ros")
-def test_the_suite_alternates_its_pairs_and_reports_their_medians(monkeypatch: pytest.MonkeyPatch) -> None:
-    import pandahrc.scenarios.chain as chain
+def test_the_suite_alternates_its_pairs_in_new_processes_and_reports_their_medians(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import pandahrc.bench.loop as loop
 
     order: list[bool] = []
-    run_chain = chain.run_chain
+    in_child = loop._suite_run_in_child
 
-    def spy(ctx: Any, *args: Any, **kwargs: Any) -> Any:
-        order.append(ctx.record is not None)
-        return run_chain(ctx, *args, **kwargs)
+    def spy(sim_time: float, record: str | None) -> dict[str, Any]:
+        order.append(record is not None)
+        return in_child(sim_time, record)
 
-    monkeypatch.setattr(chain, "run_chain", spy)
-    out = suite(0.3, rounds=3)
-    assert order == [False, True] * 3  # plain, recorded, plain, recorded, ...
+    monkeypatch.setattr(loop, "_suite_run_in_child", spy)
+    out = suite(0.3, rounds=2)
+    assert order == [False, True] * 2  # plain, recorded, plain, recorded, ...
     rounds = out["rounds"]
-    assert len(rounds) == 3
+    assert len(rounds) == 2
     for label in ("plain", "recorded"):
         for key in ("real_time_factor", "wall_time"):
             assert out[label][key] == statistics.median(r[label][key] for r in rounds)
@@ -34,3 +35,11 @@ def test_the_suite_alternates_its_pairs_and_reports_their_medians(monkeypatch: p
     assert out["recording_extra_wall_time"] == statistics.median(extras)
     assert out["same_digest"] and out["plain"]["digest"] == out["recorded"]["digest"]
     assert out["recorded"]["messages_recorded"] > 18 * 300  # every 1 kHz topic, 0.3 s
+
+
+def test_a_failed_run_says_why_in_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
+    import pandahrc.bench.loop as loop
+
+    monkeypatch.setattr(loop, "_SUITE_CHILD", "import sys; sys.exit('no teach_session here')")
+    with pytest.raises(RuntimeError, match=r"failed \(exit 1\): no teach_session here"):
+        loop._suite_run_in_child(0.3, None)

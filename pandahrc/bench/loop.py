@@ -13,11 +13,11 @@ The ``direct`` block is the same cycle (the impedance stage on the plant's close
 ROS (:mod:`pandahrc.bench.direct_loop`) in the same run, and ``direct_over_composed_rtf`` their ratio.
 
 The ``suite`` block runs the ``teach_session`` chain (every node of the demo, composed, lockstep)
-plain and recording every topic into an MCAP bag, alternating, ``--suite-rounds`` pairs, and
-reports both real-time factors of the chain (simulated time over the chain's wall time, start-up
-excluded; medians over the rounds) and the recording's extra wall time (the median of the
-rounds' ratios; each round in ``rounds``): a VM whose speed drifts between runs is compared
-within a round.
+plain and recording every topic into an MCAP bag, alternating, ``--suite-rounds`` pairs, each
+run in a process of its own, and reports both real-time factors of the chain (simulated time
+over the chain's wall time, start-up excluded; medians over the rounds) and the recording's
+extra wall time (the median of the rounds' ratios; each round in ``rounds``): a VM whose speed
+drifts between runs is compared within a round.
 """
 
 from __future__ import annotations
@@ -274,9 +274,9 @@ def processes(
     return out
 
 
-def suite(sim_time: float, rounds: int = 1) -> dict[str, Any]:
-    """The ``teach_session`` chain for ``sim_time`` s, plain and recording every topic, ``rounds``
-    alternating pairs."""
+def suite_run(sim_time: float, record: str | None) -> dict[str, Any]:
+    """One run of the ``teach_session`` chain for ``sim_time`` s in this process, recording every
+    topic to ``record`` if given: its real-time factor, wall time and digest."""
     from pandahrc.experiments.learning.tasks import load_task
     from pandahrc.experiments.teach.session import chain_spec, session_scene
     from pandahrc.ros.transport import default_transport
@@ -287,6 +287,44 @@ def suite(sim_time: float, rounds: int = 1) -> dict[str, Any]:
     spec = apply_overrides(load_scenario("teach_session"), [f"duration={sim_time}"])
     task = load_task(str(spec["task"]), dof=7)
     cspec = chain_spec(spec, task, session_scene(task, spec))
+    ctx = ScenarioContext("teach_session", cspec, "lockstep", 0, record, False, None, default_transport())
+    chain = run_chain(ctx)
+    entry: dict[str, Any] = {
+        "real_time_factor": chain.extra["chain_real_time_factor"],
+        "wall_time": chain.extra["wall_time_chain"],
+        "digest": chain.digest,
+    }
+    if "recording" in chain.extra:
+        entry["messages_recorded"] = int(sum(chain.extra["recording"].get("counts", {}).values()))
+    return entry
+
+
+_SUITE_CHILD = """
+import json, sys
+from pandahrc.bench.loop import suite_run
+print("SUITE_RUN " + json.dumps(suite_run(float(sys.argv[1]), sys.argv[2] or None)), flush=True)
+"""
+
+
+def _suite_run_in_child(sim_time: float, record: str | None) -> dict[str, Any]:
+    """:func:`suite_run` in a new process: a run that recorded leaves its process slower for the
+    next run (a plain 5 s chain 11.2-13.2 s wall in a process that only ran plain ones,
+    14.9-15.3 s after a recorded one), so each run starts as a node process would."""
+    proc = subprocess.run(
+        [sys.executable, "-c", _SUITE_CHILD, str(sim_time), record or ""],
+        capture_output=True,
+        text=True,
+    )
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("SUITE_RUN ")]
+    if proc.returncode != 0 or not lines:
+        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        raise RuntimeError(f"bench loop suite: the teach_session run failed (exit {proc.returncode}): {tail}")
+    return dict(json.loads(lines[-1].removeprefix("SUITE_RUN ")))
+
+
+def suite(sim_time: float, rounds: int = 1) -> dict[str, Any]:
+    """The ``teach_session`` chain for ``sim_time`` s, plain and recording every topic, ``rounds``
+    alternating pairs, each run in a process of its own."""
     pairs: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="pandahrc_suite_") as tmp:
         for r in range(rounds):
@@ -296,19 +334,7 @@ def suite(sim_time: float, rounds: int = 1) -> dict[str, Any]:
                     f"[bench loop] suite {label} ({r + 1}/{rounds}): teach_session chain {sim_time} s ...",
                     flush=True,
                 )
-                ctx = ScenarioContext(
-                    "teach_session", cspec, "lockstep", 0, record, False, None, default_transport()
-                )
-                chain = run_chain(ctx)
-                entry = {
-                    "real_time_factor": chain.extra["chain_real_time_factor"],
-                    "wall_time": chain.extra["wall_time_chain"],
-                    "digest": chain.digest,
-                }
-                if "recording" in chain.extra:
-                    rec = chain.extra["recording"]
-                    entry["messages_recorded"] = int(sum(rec.get("counts", {}).values()))
-                pair[label] = entry
+                pair[label] = _suite_run_in_child(sim_time, record)
             pair["recording_extra_wall_time"] = (
                 pair["recorded"]["wall_time"] / pair["plain"]["wall_time"] - 1.0
             )
