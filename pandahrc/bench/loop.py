@@ -307,9 +307,9 @@ print("SUITE_RUN " + json.dumps(suite_run(float(sys.argv[1]), sys.argv[2] or Non
 
 
 def _suite_run_in_child(sim_time: float, record: str | None) -> dict[str, Any]:
-    """:func:`suite_run` in a new process: a run that recorded leaves its process slower for the
-    next run (a plain 5 s chain 11.2-13.2 s wall in a process that only ran plain ones,
-    14.9-15.3 s after a recorded one), so each run starts as a node process would."""
+    """:func:`suite_run` in a new process, so that each run starts as a node process would and
+    none inherits what an earlier one left (in one process, a plain 5 s chain took 11.2-13.2 s
+    wall after plain runs and 14.9-15.3 s after a recorded one, one sequence each)."""
     proc = subprocess.run(
         [sys.executable, "-c", _SUITE_CHILD, str(sim_time), record or ""],
         capture_output=True,
