@@ -1,4 +1,4 @@
-description: Hold a pose under Cartesian impedance, push the hand with 15 N for 1 s, release (issue 2).
+description: Hold a pose under Cartesian impedance, push the hand with 15 N for 1 s, release.
 kind: chain
 sensing: ideal            # foundation check of the ideal plant (config/sensing/profiles.yaml)
 duration: 5.0

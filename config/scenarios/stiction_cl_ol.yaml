@@ -1,4 +1,4 @@
-description: Paper I Exp. 2 / Table 1 - final EE position error of MPC point-to-point runs, closed vs open loop, with and without null-space motion (issue 7).
+description: Paper I Exp. 2 / Table 1 - final EE position error of MPC point-to-point runs, closed vs open loop, with and without null-space motion.
 kind: stiction_cl_ol
 sensing: panda_measured   # the thesis experiments run the imperfect robot (config/sensing/profiles.yaml)
 scene:

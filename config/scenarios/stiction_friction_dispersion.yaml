@@ -1,4 +1,4 @@
-description: Paper I Exp. 4 - 15 s lead-through under tau = tau_ext with a simulated hand; Eq. 24 friction estimate std near zero velocity vs elsewhere, joint 3 (issue 7).
+description: Paper I Exp. 4 - 15 s lead-through under tau = tau_ext with a simulated hand; Eq. 24 friction estimate std near zero velocity vs elsewhere, joint 3.
 kind: stiction_friction_dispersion
 sensing: panda_measured   # the thesis experiments run the imperfect robot (config/sensing/profiles.yaml)
 scene:

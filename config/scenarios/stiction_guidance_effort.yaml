@@ -1,4 +1,4 @@
-description: The point of Paper I - force an operator needs to start a path correction during the Exp. 3 trajectory, with vs without null-space motion, seeded repetitions (issue 7).
+description: The point of Paper I - force an operator needs to start a path correction during the Exp. 3 trajectory, with vs without null-space motion, seeded repetitions.
 kind: stiction_guidance_effort
 sensing: panda_measured   # the thesis experiments run the imperfect robot (config/sensing/profiles.yaml)
 scene:

@@ -1,4 +1,4 @@
-description: Paper I Exp. 1 - pure null-space motion (alpha 3, 1 Hz, 10 s, open loop); EE drift per null-space sampling period 1/2/5/10 ms (issue 7).
+description: Paper I Exp. 1 - pure null-space motion (alpha 3, 1 Hz, 10 s, open loop); EE drift per null-space sampling period 1/2/5/10 ms.
 kind: stiction_nullspace_drift
 sensing: panda_measured   # the thesis experiments run the imperfect robot (config/sensing/profiles.yaml)
 # panda_link1's collision capsule intersects the foundation's floor plane: run without the floor

@@ -1,4 +1,4 @@
-description: Paper I Exp. 3 - a closed-loop MPC plan that leaves joint 3 still, with and without null-space motion; time joint 3 spends static and EE path difference (issue 7).
+description: Paper I Exp. 3 - a closed-loop MPC plan that leaves joint 3 still, with and without null-space motion; time joint 3 spends static and EE path difference.
 kind: stiction_static_joint
 sensing: panda_measured   # the thesis experiments run the imperfect robot (config/sensing/profiles.yaml)
 scene:
