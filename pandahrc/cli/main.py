@@ -29,6 +29,13 @@ VERB_MODULES = (
 )
 
 
+DESCRIPTION = (
+    "pHRC controller nodes for a MuJoCo-simulated Franka Emika Panda at 1 kHz on ROS 2: run nodes, "
+    "reconfigure them, run the thesis scenarios, record and replay MCAP bags, benchmark. "
+    "`pandahrc VERB -h` shows a verb's usage."
+)
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse whose usage errors are one line on stderr (exit code 2) like every other refusal;
     ``-h`` still prints the usage. Sub-command parsers are made of this class too."""
@@ -38,7 +45,7 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = OneLineParser(prog="pandahrc", description=__doc__)
+    parser = OneLineParser(prog="pandahrc", description=DESCRIPTION)
     register_modules(parser.add_subparsers(dest="verb", required=True), VERB_MODULES)
     return parser
 
@@ -62,11 +69,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # here, where a reader that went away is answered below
+        return code
     except CliError as exc:
         return fail(str(exc), exc.code)
     except BagError as exc:  # a bag that cannot be used as asked (e.g. a --record path that exists)
         return fail(str(exc))
+    except BrokenPipeError:
+        # the reader of stdout went away (`pandahrc topic echo ... | head`): stop quietly, as a
+        # Unix filter does, and keep the interpreter's final flush from raising again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except (ValueError, OSError) as exc:
         # a value or a file the library refused, with its reason (every validation raises
         # ValueError); the traceback is for developers
