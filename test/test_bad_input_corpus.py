@@ -172,6 +172,7 @@ def _cases(d: Path) -> list[tuple[list[str], int, str]]:
         (["topic", "pub", "/t", "std_msgs/msg/Float64", "--rate", "0"], 2, "--rate"),
         (["topic", "pub", "/t", "std_msgs/msg/Float64", "--times", "0"], 2, "--times"),
         (["topic", "echo", "/t", "--wait", "-1"], 2, "--wait"),
+        (["topic", "echo", "/t", "--once", "--count", "2"], 2, "not allowed with"),
         (["topic", "hz", "/t", "--window", ".nan"], 2, "--window"),
         (["service", "call", "/hardware/error_recovery", "std_srvs/srv/NoSuch"], 2, "unknown srv type"),
         (["service", "call", "/hardware/user_stop", "std_srvs/srv/SetBool", "{data: 2}"], 2, "not a bool"),

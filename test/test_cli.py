@@ -120,7 +120,7 @@ def test_one_process_per_node_layout_exchanges_messages(tmp_path):
         sim_time, deadline = 0.0, time.monotonic() + 60
         while sim_time < 0.5 and time.monotonic() < deadline:
             r = _cli("topic", "echo", "/hardware/status", "--count", "1", "--wait", "5", "--timeout", "10")
-            found = re.findall(r"key='time', value='([0-9.]+)'", r.stdout)
+            found = re.findall(r"key: time\n\s+value: '?([0-9.]+)", r.stdout)
             sim_time = float(found[0]) if found else sim_time
     finally:
         for p in (hw, ctrl):
@@ -287,3 +287,11 @@ def test_a_launcher_started_with_sigint_ignored_still_stops_on_sigint(tmp_path):
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_output_into_a_closed_pipe_stops_quietly():
+    """``pandahrc ... | head``: the reader goes away; the command stops without a traceback."""
+    proc = subprocess.Popen([*CLI, "scenario", "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # before the command has written anything
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 141 and err == b"", (proc.returncode, err)

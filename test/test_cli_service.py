@@ -75,6 +75,52 @@ def test_service_call_recovers_the_hardware_from_a_reflex(hardware: Any) -> None
 
 
 @pytest.mark.slow
+def test_service_list_hides_the_tools_own_node_unless_asked(hardware: Any) -> None:
+    r = _cli("service", "list", "--wait", "3")
+    assert r.returncode == 0 and "/hardware/error_recovery" in r.stdout.split(), r.stderr
+    assert not [name for name in r.stdout.split() if "_pandahrc_cli_" in name]
+    r = _cli("service", "list", "--wait", "3", "--include-hidden-services")
+    own = {name.rpartition("/")[2] for name in r.stdout.split() if name.startswith("/_pandahrc_cli_")}
+    assert {"set_parameters", "get_parameters", "list_parameters"} <= own, r.stdout
+
+
+@pytest.mark.slow
+def test_topic_echo_once_prints_one_message_as_yaml(ros: Any) -> None:
+    import yaml
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    node = ros.create_node("echo_source")
+    pub = node.create_publisher(JointState, "/cli_echo/joints", 10)
+    msg = JointState(name=["a", "b"], position=[0.5, -1.25])
+    msg.header.frame_id = "base"
+    msg.header.stamp.sec = 7
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    stop = threading.Event()
+    timer = node.create_timer(0.02, lambda: pub.publish(msg))
+    t = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.02) for _ in iter(stop.is_set, True)])
+    t.start()
+    try:
+        r = _cli("topic", "echo", "/cli_echo/joints", "--once", "--wait", "15", "--timeout", "30")
+    finally:
+        stop.set()
+        t.join(timeout=5)
+        node.destroy_timer(timer)
+        node.destroy_node()
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.endswith("\n---\n") and r.stdout.count("---") == 1, r.stdout
+    printed = yaml.safe_load(r.stdout.removesuffix("---\n"))
+    assert printed == {
+        "header": {"stamp": {"sec": 7, "nanosec": 0}, "frame_id": "base"},
+        "name": ["a", "b"],
+        "position": [0.5, -1.25],
+        "velocity": [],
+        "effort": [],
+    }
+
+
+@pytest.mark.slow
 def test_topic_pub_delivers_the_messages(ros: Any) -> None:
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float64MultiArray

@@ -132,7 +132,7 @@ def test_tools_join_without_shared_memory_unless_the_user_chose_a_profile(monkey
     monkeypatch.setenv("ROS_DOMAIN_ID", DOMAIN)
     with cli_node() as node:  # a tool's node: its process chose the UDP-only profile
         assert os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(udp_only_profile())
-        assert node.get_name().startswith("pandahrc_cli_")
+        assert node.get_name().startswith("_pandahrc_cli_")
 
 
 @pytest.mark.slow  # a whole scenario or several processes

@@ -77,6 +77,7 @@ from pandahrc.bags.tf_message import (
 from pandahrc.bags.types import message_class, normalize_type
 from pandahrc.bags.writer import BagWriter, WriteStats
 from pandahrc.ros.codecs import ClockCodec
+from pandahrc.ros.topics import is_hidden
 
 
 @dataclass
@@ -120,10 +121,6 @@ def _take_all(subscription: Subscription) -> list[tuple[bytes, dict[str, int]]]:
         while (got := handle.take_message(msg_type, True)) is not None:
             out.append(got)
     return out
-
-
-def _is_hidden(topic: str) -> bool:
-    return any(part.startswith("_") for part in topic.split("/") if part)
 
 
 @dataclass
@@ -204,7 +201,7 @@ class Recorder(Node):
         if self._wanted is not None:
             if topic not in self._wanted:
                 return False
-        elif _is_hidden(topic):
+        elif is_hidden(topic):
             return False
         return not (self._exclude and self._exclude.search(topic))
 

@@ -16,10 +16,11 @@ from pandahrc.ros.environment import configure_dds_environment
 
 
 @contextlib.contextmanager
-def cli_node(name: str = "pandahrc_cli") -> Iterator[Node]:
+def cli_node(name: str = "_pandahrc_cli") -> Iterator[Node]:
     """A node of this short-lived tool, joined over UDP only: a shared-memory participant joining
     can hold a running realtime chain's writes for a third of a second
-    (:mod:`pandahrc.ros.environment`)."""
+    (:mod:`pandahrc.ros.environment`). Its name is hidden (``_``), as ros2cli's own node is, so
+    the graph it lists does not show the tool itself."""
     configure_dds_environment(shared_memory=False)
     rclpy.init(args=[])
     node = rclpy.create_node(f"{name}_{os.getpid()}")

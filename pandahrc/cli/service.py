@@ -20,6 +20,7 @@ from pandahrc.cli.argument_types import positive_float
 from pandahrc.cli.errors import CliError
 from pandahrc.cli.ros_context import cli_node
 from pandahrc.ros.message_fields import FieldError, fill_message, interface_class, message_to_plain
+from pandahrc.ros.topics import is_hidden
 from pandahrc.ros.yaml_values import load_yaml
 
 
@@ -92,6 +93,8 @@ def cmd_list(args: argparse.Namespace) -> int:
     with cli_node() as node:
         settle(node, args.wait)
         for name, types in sorted(node.get_service_names_and_types()):
+            if is_hidden(name) and not args.include_hidden_services:
+                continue
             print(f"{name} [{', '.join(types)}]" if args.show_types else name)
     return 0
 
@@ -102,6 +105,7 @@ def register(subparsers: Any) -> None:
     sp = sub.add_parser("list")
     sp.add_argument("-t", "--show-types", action="store_true")
     sp.add_argument("--wait", type=positive_float, default=2.0, help="discovery time [s]")
+    sp.add_argument("--include-hidden-services", action="store_true", help="also names with a '_' token")
     sp.set_defaults(func=cmd_list)
     sp = sub.add_parser("call")
     sp.add_argument("service", help="e.g. /hardware/error_recovery")

@@ -1,5 +1,8 @@
 """``pandahrc topic list|echo|hz|pub``.
 
+``echo TOPIC`` prints each message as YAML followed by ``---``, as ``ros2 topic echo`` does;
+``--once`` or ``--count N`` stop after one or N messages.
+
 ``pub TOPIC TYPE VALUES`` publishes a message built from YAML, as ``ros2 topic pub`` does: once
 (``--once``, after a subscriber has matched or ``--wait`` has passed), ``--times N`` at ``--rate``,
 or at ``--rate`` until Ctrl-C. The type, the YAML and every field are checked before any DDS
@@ -13,11 +16,14 @@ import time
 from typing import Any
 
 import rclpy
+import yaml
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from pandahrc.cli.argument_types import non_negative_float, non_negative_int, positive_float, positive_int
 from pandahrc.cli.errors import CliError
 from pandahrc.cli.ros_context import cli_node, message_class
+from pandahrc.ros.message_fields import message_to_plain
+from pandahrc.ros.topics import is_hidden
 
 
 def _discover(node: Any, wait: float) -> dict[str, list[str]]:
@@ -50,6 +56,8 @@ def _topic_type(node: Any, topic: str, wait: float) -> str:
 def cmd_list(args: argparse.Namespace) -> int:
     with cli_node() as node:
         for name, types in sorted(_discover(node, args.wait).items()):
+            if is_hidden(name) and not args.include_hidden_topics:
+                continue
             print(f"{name} [{', '.join(types)}]" if args.show_types else name)
     return 0
 
@@ -61,12 +69,13 @@ def cmd_echo(args: argparse.Namespace) -> int:
 
         def cb(msg: Any) -> None:
             count["n"] += 1
-            print(msg)
-            print("---")
+            print(yaml.safe_dump(message_to_plain(msg), default_flow_style=False, sort_keys=False), end="")
+            print("---", flush=True)
 
         node.create_subscription(cls, args.topic, cb, _qos_for(node, args.topic))
         end = time.monotonic() + args.timeout if args.timeout else None
-        while rclpy.ok() and (args.count == 0 or count["n"] < args.count):
+        wanted = 1 if args.once else args.count
+        while rclpy.ok() and (wanted == 0 or count["n"] < wanted):
             if end is not None and time.monotonic() > end:
                 break
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -136,10 +145,13 @@ def register(subparsers: Any) -> None:
     sp = sub.add_parser("list")
     sp.add_argument("-t", "--show-types", action="store_true")
     sp.add_argument("--wait", type=positive_float, default=2.0, help="discovery time [s] (loopback: 0-3 s)")
+    sp.add_argument("--include-hidden-topics", action="store_true", help="also names with a '_' token")
     sp.set_defaults(func=cmd_list)
     sp = sub.add_parser("echo")
     sp.add_argument("topic")
-    sp.add_argument("--count", type=non_negative_int, default=0, help="stop after N messages (0: never)")
+    many = sp.add_mutually_exclusive_group()
+    many.add_argument("--count", type=non_negative_int, default=0, help="stop after N messages (0: never)")
+    many.add_argument("--once", action="store_true", help="print one message and exit (--count 1)")
     sp.add_argument("--timeout", type=non_negative_float, default=0.0, help="stop after S seconds (0: never)")
     sp.add_argument("--wait", type=positive_float, default=3.0, help="wait for the topic [s]")
     sp.set_defaults(func=cmd_echo)

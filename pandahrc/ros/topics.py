@@ -64,3 +64,9 @@ HARDWARE_1KHZ_TOPICS = (
     GT_CONTACT_WRENCH,
     GT_FRICTION_TORQUES,
 )
+
+
+def is_hidden(name: str) -> bool:
+    """A hidden topic, service or node name: one of its tokens starts with ``_`` (the ROS 2
+    convention ``ros2 topic list`` and ``ros2 bag record -a`` follow, e.g. a CLI tool's own node)."""
+    return any(part.startswith("_") for part in name.split("/") if part)
