@@ -1,4 +1,4 @@
-"""bench loop's suite: alternating plain / recorded pairs of the teach_session chain, medians."""
+"""bench loop's suite: plain / recorded pairs of the teach_session chain in alternating order, medians."""
 
 from __future__ import annotations
 
@@ -23,10 +23,11 @@ def test_the_suite_alternates_its_pairs_in_new_processes_and_reports_their_media
         return in_child(sim_time, record)
 
     monkeypatch.setattr(loop, "_suite_run_in_child", spy)
-    out = suite(0.3, rounds=2)
-    assert order == [False, True] * 2  # plain, recorded, plain, recorded, ...
+    out = suite(0.3, rounds=3)
+    assert order == [False, True, True, False, False, True]  # the order alternates pair by pair
     rounds = out["rounds"]
-    assert len(rounds) == 2
+    assert [r["first"] for r in rounds] == ["plain", "recorded", "plain"]
+    assert len(rounds) == 3
     for label in ("plain", "recorded"):
         for key in ("real_time_factor", "wall_time"):
             assert out[label][key] == statistics.median(r[label][key] for r in rounds)

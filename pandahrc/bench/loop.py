@@ -13,8 +13,8 @@ The ``direct`` block is the same cycle (the impedance stage on the plant's close
 ROS (:mod:`pandahrc.bench.direct_loop`) in the same run, and ``direct_over_composed_rtf`` their ratio.
 
 The ``suite`` block runs the ``teach_session`` chain (every node of the demo, composed, lockstep)
-plain and recording every topic into an MCAP bag, alternating, ``--suite-rounds`` pairs, each
-run in a process of its own, and reports both real-time factors of the chain (simulated time
+plain and recording every topic into an MCAP bag, ``--suite-rounds`` pairs (plain first in the
+first, recorded first in the second, and so on), each run in a process of its own, and reports both real-time factors of the chain (simulated time
 over the chain's wall time, start-up excluded; medians over the rounds) and the recording's
 extra wall time (the median of the rounds' ratios; each round in ``rounds``): a VM whose speed
 drifts between runs is compared within a round.
@@ -324,12 +324,20 @@ def _suite_run_in_child(sim_time: float, record: str | None) -> dict[str, Any]:
 
 def suite(sim_time: float, rounds: int = 1) -> dict[str, Any]:
     """The ``teach_session`` chain for ``sim_time`` s, plain and recording every topic, ``rounds``
-    alternating pairs, each run in a process of its own."""
+    pairs, each run in a process of its own.
+
+    The order inside a pair alternates (plain first, then recorded first, ...): this VM's
+    speed drifts by up to 2x within minutes, and a drift in one direction would otherwise
+    favour whichever run comes second in every pair."""
     pairs: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="pandahrc_suite_") as tmp:
         for r in range(rounds):
             pair: dict[str, Any] = {}
-            for label, record in (("plain", None), ("recorded", str(Path(tmp) / f"bag_{r}"))):
+            runs = [("plain", None), ("recorded", str(Path(tmp) / f"bag_{r}"))]
+            if r % 2:
+                runs.reverse()
+            pair["first"] = runs[0][0]
+            for label, record in runs:
                 print(
                     f"[bench loop] suite {label} ({r + 1}/{rounds}): teach_session chain {sim_time} s ...",
                     flush=True,
@@ -445,7 +453,7 @@ def register(bench_subparsers: Any) -> None:
         "--suite-rounds",
         type=positive_int,
         default=1,
-        help="alternating plain / recorded pairs of the suite (medians reported)",
+        help="plain / recorded pairs of the suite, in alternating order (medians reported)",
     )
     p.add_argument(
         "--tail-study",
