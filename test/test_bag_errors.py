@@ -210,3 +210,42 @@ def test_unknown_type_topic_filter_and_missing_path(tmp_path: Path) -> None:
     assert_one_line_error(cli("bag", "record", "-o", str(good)), 2, "nothing to record")
     assert_one_line_error(cli("bag", "record", "-o", str(good), "--all"), 2, "exists already")
     assert_one_line_error(cli("bag", "play", str(good), "--remap", "nonsense"), 2, "bad remap")
+
+
+def test_a_topic_of_a_type_not_installed_is_left_out_and_named(tmp_path: Path) -> None:
+    """A recorder's bag holds ``/tf`` (tf2_msgs, not on PyPI): the rest plays, the rest is said."""
+    from mcap.writer import Writer
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    path = tmp_path / "mixed.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="test")
+        channels = []
+        for topic, type_name, text in (
+            ("/e/text", "std_msgs/msg/String", b"string data\n"),
+            ("/tf", "tf2_msgs/msg/TFMessage", b"geometry_msgs/TransformStamped[] transforms\n"),
+            ("/weird", "nonexistent_msgs/msg/Thing", b"int32 x\n"),
+        ):
+            sid = w.register_schema(type_name, "ros2msg", text)
+            channels.append(w.register_channel(topic, "cdr", sid, {"offered_qos_profiles": ""}))
+        for i in range(20):
+            t = 1_000_000_000 + i * 1_000_000
+            w.add_message(
+                channels[0], log_time=t, data=serialize_message(String(data=f"m{i}")), publish_time=t
+            )
+            w.add_message(channels[1], log_time=t, data=b"\x00\x01\x00\x00\x00\x00\x00\x00", publish_time=t)
+            w.add_message(channels[2], log_time=t, data=b"\x00\x01\x00\x00\x05\x00\x00\x00", publish_time=t)
+        w.finish()
+    r = cli("bag", "play", str(path), "--rate", "20", "--wait-for-subscribers", "0")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("played 20 messages on 1 topics"), r.stdout
+    assert r.stderr.strip().splitlines() == [
+        "pandahrc bag play: not played (message type not installed): /tf "
+        "(tf2_msgs/msg/TFMessage); /weird (nonexistent_msgs/msg/Thing)"
+    ]
+    # asked for the uninstalled ones only: nothing to play, one line, exit 2
+    assert_one_line_error(
+        cli("bag", "play", str(path), "--topics", "/tf", "/weird"), 2, "nothing to play", "(and 1 more)"
+    )

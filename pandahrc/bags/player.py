@@ -6,6 +6,11 @@ Timing comes from ``log_time`` (what rosbag2 uses): message *k* is published at
 Each topic gets a publisher of the recorded type with the QoS derived from the recorded
 ``offered_qos_profiles`` (:func:`~pandahrc.bags.qos.playback_qos`).
 
+A topic whose message type is not installed here (e.g. ``/tf`` of ``tf2_msgs``, which the
+recorder derives and PyPI does not carry) cannot get a publisher: it is left out and named in
+:attr:`PlayStats.skipped`, as ``ros2 bag play`` ignores such a topic with a warning; when no
+topic is left, :class:`BagError` says why.
+
 Options mirror ``ros2 bag play``: ``rate``, ``clock_hz`` (publish ``/clock`` with the bag time at
 that rate; the recorded ``/clock`` is then not replayed), ``topics``, ``remap`` (``{from: to}``),
 ``loop``, ``start_offset`` [s from the bag start], and ``wait_for_subscribers`` [s]: before the
@@ -49,6 +54,7 @@ class PlayStats:
     loops: int = 0
     wall_s: float = 0.0
     damage: str | None = None  # the bag was damaged: messages after the damage are missing
+    skipped: dict[str, str] = field(default_factory=dict)  # topic -> its type, not installed here
 
     @property
     def message_count(self) -> int:
@@ -114,7 +120,8 @@ class Player(Node):
         selected = self.bag.select_topics(topics)
         if clock_hz is not None:
             selected = [t for t in selected if t != CLOCK_TOPIC]
-        classes = self.bag.message_classes(selected)
+        classes, self.skipped = self._installed_classes(selected)
+        selected = [t for t in selected if t in classes]
         super().__init__(node_name, **node_kwargs)
         self._remap = {k: v for k, v in (remap or {}).items()}
         self._topics = selected
@@ -136,6 +143,25 @@ class Player(Node):
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._result: PlayStats | None = None
+
+    def _installed_classes(self, topics: Sequence[str]) -> tuple[dict[str, Any], dict[str, str]]:
+        """``(topic -> message class, topic -> type not installed)``; :class:`BagError` when no
+        topic's type is installed (nothing could be played)."""
+        classes: dict[str, Any] = {}
+        skipped: dict[str, str] = {}
+        reasons: list[str] = []
+        for topic in topics:
+            try:
+                classes[topic] = self.bag.message_classes([topic])[topic]
+            except BagError as exc:
+                skipped[topic] = self.bag.topics[topic].type
+                reasons.append(str(exc))
+        if topics and not classes:
+            raise BagError(
+                f"nothing to play: {reasons[0]}"
+                + (f" (and {len(reasons) - 1} more)" if len(reasons) > 1 else "")
+            )
+        return classes, skipped
 
     @property
     def output_topics(self) -> list[str]:
@@ -166,7 +192,11 @@ class Player(Node):
 
     def play(self) -> PlayStats:
         """Play (all loops) in the calling thread; returns when done or :meth:`stop` was called."""
-        stats = PlayStats(counts={self._remap.get(t, t): 0 for t in self._topics}, damage=self.bag.damage)
+        stats = PlayStats(
+            counts={self._remap.get(t, t): 0 for t in self._topics},
+            damage=self.bag.damage,
+            skipped=dict(self.skipped),
+        )
         self._wait_for_subscribers()
         wall0 = time.perf_counter_ns()
         clock_msg = Clock()

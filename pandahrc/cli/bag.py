@@ -99,6 +99,15 @@ def run_play(args: argparse.Namespace) -> int:
         start_offset=args.start_offset,
         wait_for_subscribers=args.wait_for_subscribers,
     )
+    if stats.skipped:
+        by_type: dict[str, list[str]] = {}
+        for topic, type_name in sorted(stats.skipped.items()):
+            by_type.setdefault(type_name, []).append(topic)
+        print(
+            "pandahrc bag play: not played (message type not installed): "
+            + "; ".join(f"{', '.join(topics)} ({type_name})" for type_name, topics in by_type.items()),
+            file=sys.stderr,
+        )
     print(
         f"played {stats.message_count} messages on {len(stats.counts)} topics in {stats.wall_s:.3f} s"
         + (f" ({stats.loops} loops)" if stats.loops > 1 else "")
