@@ -14,10 +14,11 @@ ROS (:mod:`pandahrc.bench.direct_loop`) in the same run, and ``direct_over_compo
 
 The ``suite`` block runs the ``teach_session`` chain (every node of the demo, composed, lockstep)
 plain and recording every topic into an MCAP bag, ``--suite-rounds`` pairs (plain first in the
-first, recorded first in the second, and so on), each run in a process of its own, and reports both real-time factors of the chain (simulated time
-over the chain's wall time, start-up excluded; medians over the rounds) and the recording's
-extra wall time (the median of the rounds' ratios; each round in ``rounds``): a VM whose speed
-drifts between runs is compared within a round.
+first, recorded first in the second, and so on), each run in a process of its own, and reports
+both real-time factors of the chain (simulated time over the chain's wall time, start-up
+excluded; medians over the rounds) and the recording's extra wall time (the median of the
+rounds' ratios; each round in ``rounds``): a VM whose speed drifts between runs is compared
+within a round.
 """
 
 from __future__ import annotations
