@@ -55,6 +55,27 @@ def test_affinity_and_freeze_in_a_child_process() -> None:
     assert out.stdout.split() == ["[0]", "True", "True"]
 
 
+@pytest.mark.parametrize("freeze", ["freeze_after_start_up(ProcessSettings(gc='freeze'))", "gc.freeze()"])
+def test_a_frozen_process_frees_its_cycles_before_the_interpreter_ends(freeze: str) -> None:
+    """A proxsuite QP in a reference cycle, frozen with the rest after start-up: the process's end
+    collects it (nanobind's leak report stays silent); a bare ``gc.freeze()`` leaves it leaked."""
+    code = (
+        "import gc\n"
+        "import numpy as np, proxsuite\n"
+        "from pandahrc.nodes.process_settings import ProcessSettings, freeze_after_start_up\n"
+        "class Stage:\n"
+        "    def __init__(self):\n"
+        "        self.qp = proxsuite.proxqp.dense.QP(2, 0, 0)\n"
+        "        self.me = self\n"
+        "stage = Stage()\n"
+        f"{freeze}\n"
+        "del stage\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    leaked = "nanobind: leaked" in out.stderr
+    assert leaked == (freeze == "gc.freeze()"), out.stderr
+
+
 def test_default_gc_leaves_the_collector_alone() -> None:
     before = gc.get_freeze_count()
     freeze_after_start_up(ProcessSettings(gc="default"))

@@ -23,6 +23,7 @@ A wrong value is a ``ValueError`` naming the variable (the CLI answers it with e
 
 from __future__ import annotations
 
+import atexit
 import gc
 import os
 import sys
@@ -96,7 +97,18 @@ def freeze_after_start_up(settings: ProcessSettings) -> None:
     if settings.gc == "freeze":
         gc.collect()
         gc.freeze()
+        atexit.register(release_frozen)
     _APPLIED = settings
+
+
+def release_frozen() -> None:
+    """Undo the freeze at the process's end (an ``atexit`` handler, after the nodes' last
+    references are gone): the frozen objects are collectable again and collected, so extension
+    objects inside reference cycles (proxsuite's QPs in a node's stage) are freed as usual rather
+    than left to the interpreter's teardown, where nanobind lists each as leaked on stderr."""
+    if gc.get_freeze_count():
+        gc.unfreeze()
+        gc.collect()
 
 
 def scheduling_from_environment() -> ProcessSettings:
