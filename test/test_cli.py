@@ -295,3 +295,17 @@ def test_output_into_a_closed_pipe_stops_quietly():
     proc.stdout.close()  # before the command has written anything
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 141 and err == b"", (proc.returncode, err)
+
+
+def test_the_summary_prints_the_chains_own_speed_and_overall_rate_only_when_it_has_them(capsys):
+    from pandahrc.cli.scenario import print_summary
+
+    base = {"scenario": "s", "mode": "realtime", "real_time_factor": 0.8, "control_command_success_rate": 1.0}
+    print_summary({**base, "chain_real_time_factor": 0.9948, "success_rate_overall": 0.99153})
+    lines = capsys.readouterr().out.splitlines()
+    names = [line.split()[0] for line in lines]
+    assert names.index("real_time_factor") + 1 == names.index("chain_real_time_factor")
+    assert f"{'success_rate_overall':30s} 0.9915" in lines
+    print_summary(base)  # a direct run: neither line
+    out = capsys.readouterr().out
+    assert "chain_real_time_factor" not in out and "success_rate_overall" not in out

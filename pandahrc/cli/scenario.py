@@ -32,6 +32,12 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+#: printed only by runs that have them (the nodes' chain): the loop's own speed without the
+#: start-up, and the share of fresh commands over the whole run (``control_command_success_rate``
+#: is libfranka's, over the last 100 cycles)
+CHAIN_KEYS = ("chain_real_time_factor", "success_rate_overall")
+
+
 def print_summary(summary: dict[str, Any]) -> None:
     keys = (
         "scenario",
@@ -41,10 +47,14 @@ def print_summary(summary: dict[str, Any]) -> None:
         "sim_duration",
         "wall_time",
         "real_time_factor",
+        "chain_real_time_factor",
         "control_command_success_rate",
+        "success_rate_overall",
         "digest",
     )
     for k in keys:
+        if k in CHAIN_KEYS and k not in summary:
+            continue
         v = summary.get(k)
         print(f"{k:30s} {v:.4g}" if isinstance(v, float) else f"{k:30s} {v}")
     for k in ("robot_mode", "reflexes", "recoveries", "reflex_errors"):  # runs with the robot
