@@ -173,3 +173,27 @@ def test_bad_requests_and_messages_are_one_line(args: tuple[str, ...], fragment:
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and fragment in lines[0], err
+
+
+@pytest.mark.slow
+def test_topic_echo_receives_a_latched_message_published_before_it_started(ros: Any) -> None:
+    """``/robot_description`` is published once, transient-local: echo subscribes to match."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_msgs.msg import String
+
+    node = ros.create_node("latched_source")
+    qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_publisher(String, "/cli_echo/latched", qos).publish(String(data="<robot/>"))
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    stop = threading.Event()
+    t = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.02) for _ in iter(stop.is_set, True)])
+    t.start()
+    try:
+        r = _cli("topic", "echo", "/cli_echo/latched", "--once", "--wait", "15", "--timeout", "30")
+    finally:
+        stop.set()
+        t.join(timeout=5)
+        node.destroy_node()
+    assert r.returncode == 0 and r.stdout == "data: <robot/>\n---\n", (r.stdout, r.stderr)

@@ -17,8 +17,9 @@ from typing import Any
 
 import rclpy
 import yaml
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 
+from pandahrc.bags.qos import subscription_qos
 from pandahrc.cli.argument_types import non_negative_float, non_negative_int, positive_float, positive_int
 from pandahrc.cli.errors import CliError
 from pandahrc.cli.ros_context import cli_node, message_class
@@ -36,11 +37,10 @@ def _discover(node: Any, wait: float) -> dict[str, list[str]]:
 
 
 def _qos_for(node: Any, topic: str) -> QoSProfile:
-    infos = node.get_publishers_info_by_topic(topic)
-    best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
-    return QoSProfile(
-        depth=100, reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE
-    )
+    """A subscription every publisher of ``topic`` matches, as ``ros2 topic echo`` chooses it:
+    best-effort if any publisher is, transient-local if all are (so a latched topic such as
+    ``/robot_description`` is received from a publisher that sent it long ago)."""
+    return subscription_qos([i.qos_profile for i in node.get_publishers_info_by_topic(topic)], depth=100)
 
 
 def _topic_type(node: Any, topic: str, wait: float) -> str:
