@@ -74,6 +74,38 @@ def test_param_set_get_list_via_cli(running_chain):
 
 
 @pytest.mark.slow
+def test_param_describe_and_dump_via_cli(running_chain):
+    import yaml
+
+    hw, ctrl = running_chain
+    r = _cli("param", "describe", "/cartesian_impedance_controller", "translational_stiffness")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines() == [
+        "Parameter name: translational_stiffness",
+        "  Type: double",
+        "  Description: K_t [N/m] (franka range 0-400; here 0-5000)",
+        "  Constraints:",
+        "    Min value: 0.0",
+        "    Max value: 5000.0",
+        "    Additional constraints: a finite number in [0.0, 5000.0]",
+    ]
+    r = _cli("param", "describe", "/cartesian_impedance_controller", "no_such_parameter")
+    assert r.returncode == 2 and "not declared" in r.stderr and r.stderr.count("\n") == 1
+    r = _cli("param", "dump", "cartesian_impedance_controller")
+    assert r.returncode == 0, r.stderr
+    dumped = yaml.safe_load(r.stdout)
+    assert list(dumped) == ["/cartesian_impedance_controller"]
+    values = dumped["/cartesian_impedance_controller"]["ros__parameters"]
+    names = ctrl.get_parameters_by_prefix("")
+    assert set(values) == set(names)
+    for name, param in names.items():
+        expected = param.value
+        assert values[name] == (
+            list(expected) if hasattr(expected, "tolist") or isinstance(expected, tuple) else expected
+        )
+
+
+@pytest.mark.slow
 def test_topic_list_and_hz(running_chain):
     # cross-process discovery on loopback takes 0-3 s (more under load): retry a few times
     for _ in range(4):

@@ -148,3 +148,46 @@ def test_every_joint_limit_bounds_the_posture_targets():
             assert f"panda_joint{j + 1} = " in (check(q) or "")
     assert "non-finite" in (check([math.nan] * 7) or "")
     assert "7" in (joint_positions(allow_empty=False)([]) or "")
+
+
+@pytest.mark.parametrize("node_type", sorted(NODE_TYPES))
+def test_every_bound_is_stated_in_words_for_param_describe(node_type):
+    from pandahrc.ros.parameters import constraint_of
+
+    for spec in _specs(node_type):
+        if not isinstance(spec.default, bool):
+            assert constraint_of(spec.check), f"{node_type}.{spec.name}: its check states no constraint"
+
+
+def test_the_stated_constraints_say_what_each_check_enforces():
+    from pandahrc.ros.parameters import (
+        constraint_of,
+        finite_array,
+        integer_in,
+        joint_positions,
+        names,
+        one_of,
+        text,
+    )
+
+    assert constraint_of(finite_in(0.0, 5.0)) == "a finite number in [0.0, 5.0]"
+    assert constraint_of(integer_in(2, 2000, "allocates")) == "an integer in [2, 2000] (allocates)"
+    assert constraint_of(finite_array((0, 6), 0.0, 1e3)) == "0 or 6 finite values in [0.0, 1000.0]"
+    assert constraint_of(finite_array(3)) == "3 finite values"
+    assert constraint_of(finite_array(range(0, 40))) == "at most 39 finite values"
+    assert constraint_of(joint_positions(allow_empty=True)).startswith("[] or 7 joint angles")
+    assert constraint_of(text(256)) == "a string of at most 256 characters"
+    assert constraint_of(names(8)) == "at most 8 unique names of at most 256 characters"
+    assert constraint_of(one_of("fast", "ordinary")) == "one of: fast, ordinary"
+    assert constraint_of(lambda v: None) == ""
+
+
+def test_the_descriptor_carries_the_stated_constraint(ros):
+    node = Node("described_node")
+    try:
+        declare_parameters(node, [ParameterSpec("gain", 1.0, "a gain", finite_in(0.0, 5.0))])
+        descriptor = node.describe_parameter("gain")
+        assert descriptor.additional_constraints == "a finite number in [0.0, 5.0]"
+        assert descriptor.description == "a gain"
+    finally:
+        node.destroy_node()

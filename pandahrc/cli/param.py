@@ -1,4 +1,9 @@
-"""``pandahrc param list|get|set NODE ...`` through the standard parameter services."""
+"""``pandahrc param list|get|set|describe|dump NODE ...`` through the standard parameter services.
+
+``describe NODE NAME`` prints a parameter's type, description and constraints (its range, read
+only) as ``ros2 param describe`` does; ``dump NODE`` prints every parameter as a params file
+(``NODE: {ros__parameters: ...}``) that ``--ros-args --params-file`` and launch files load.
+"""
 
 from __future__ import annotations
 
@@ -55,8 +60,7 @@ def cmd_get(args: argparse.Namespace) -> int:
         values = result.values
         if not values or values[0].type == 0:
             raise CliError(f"parameter {args.name!r} not set on {args.node}")
-        value = _value(values[0])
-        value = list(value) if hasattr(value, "tolist") or isinstance(value, tuple) else value
+        value = _plain(_value(values[0]))
         print(yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip())
     return 0
 
@@ -96,13 +100,76 @@ def cmd_set(args: argparse.Namespace) -> int:
     return 0
 
 
+#: ``rcl_interfaces/msg/ParameterType`` -> the word ``ros2 param describe`` prints
+TYPE_NAMES = {
+    ParameterType.PARAMETER_BOOL: "boolean",
+    ParameterType.PARAMETER_INTEGER: "integer",
+    ParameterType.PARAMETER_DOUBLE: "double",
+    ParameterType.PARAMETER_STRING: "string",
+    ParameterType.PARAMETER_BYTE_ARRAY: "byte array",
+    ParameterType.PARAMETER_BOOL_ARRAY: "boolean array",
+    ParameterType.PARAMETER_INTEGER_ARRAY: "integer array",
+    ParameterType.PARAMETER_DOUBLE_ARRAY: "double array",
+    ParameterType.PARAMETER_STRING_ARRAY: "string array",
+}
+
+
+def describe_lines(descriptor: Any) -> list[str]:
+    """A ``ParameterDescriptor`` as ``ros2 param describe`` prints it."""
+    lines = [
+        f"Parameter name: {descriptor.name}",
+        f"  Type: {TYPE_NAMES.get(descriptor.type, 'not set')}",
+    ]
+    if descriptor.description:
+        lines.append(f"  Description: {descriptor.description}")
+    lines.append("  Constraints:")
+    if descriptor.read_only:
+        lines.append("    Read only: true")
+    for ranges in (descriptor.floating_point_range, descriptor.integer_range):
+        for r in ranges:
+            lines += [f"    Min value: {r.from_value}", f"    Max value: {r.to_value}"]
+            if r.step:
+                lines.append(f"    Step: {r.step}")
+    if descriptor.additional_constraints:
+        lines.append(f"    Additional constraints: {descriptor.additional_constraints}")
+    return lines
+
+
+def cmd_describe(args: argparse.Namespace) -> int:
+    with cli_node() as node:
+        client = _client(node, args.node, args.timeout)
+        result = _wait(node, client.describe_parameters([args.name]), args.timeout)
+        descriptors = [d for d in result.descriptors if d.type != ParameterType.PARAMETER_NOT_SET]
+        if not descriptors:
+            raise CliError(f"parameter {args.name!r} not declared on {args.node}")
+        print("\n".join(describe_lines(descriptors[0])))
+    return 0
+
+
+def _plain(value: Any) -> Any:
+    return list(value) if hasattr(value, "tolist") or isinstance(value, tuple) else value
+
+
+def cmd_dump(args: argparse.Namespace) -> int:
+    with cli_node() as node:
+        client = _client(node, args.node, args.timeout)
+        names = sorted(_wait(node, client.list_parameters([], 0), args.timeout).result.names)
+        values = _wait(node, client.get_parameters(names), args.timeout).values if names else []
+    parameters = {name: _plain(_value(pv)) for name, pv in zip(names, values, strict=True) if pv.type != 0}
+    node_name = args.node if args.node.startswith("/") else "/" + args.node
+    print(yaml.safe_dump({node_name: {"ros__parameters": parameters}}, sort_keys=False), end="")
+    return 0
+
+
 def register(subparsers: Any) -> None:
-    p = subparsers.add_parser("param", help="list/get/set parameters of a running node")
+    p = subparsers.add_parser("param", help="list/get/set/describe/dump parameters of a running node")
     sub = p.add_subparsers(dest="param_cmd", required=True)
     for name, fn, extra in (
         ("list", cmd_list, ()),
         ("get", cmd_get, ("name",)),
         ("set", cmd_set, ("name", "value")),
+        ("describe", cmd_describe, ("name",)),
+        ("dump", cmd_dump, ()),
     ):
         sp = sub.add_parser(name)
         sp.add_argument("node", help="node name, e.g. /cartesian_impedance_controller")

@@ -97,6 +97,7 @@ from pandahrc.ros.parameters import (
     declare_parameters,
     finite_array,
     finite_in,
+    integer_in,
     joint_positions,
     names,
     one_of,
@@ -120,16 +121,6 @@ from pandahrc.stages.cbf_safety_filter import (
     SafetyFilterStage,
 )
 
-
-def _int_check(lo: int, hi: int):
-    def check(v: Any) -> str | None:
-        if isinstance(v, bool) or not isinstance(v, int):
-            return f"must be an integer, got {v!r}"
-        return None if lo <= v <= hi else f"must be in [{lo}, {hi}], got {v}"
-
-    return check
-
-
 PARAMETERS = (
     ParameterSpec("enabled", True, "false: republish the nominal command unchanged"),
     ParameterSpec(
@@ -138,9 +129,9 @@ PARAMETERS = (
         "cartesian (Paper IV) | nullspace (Paper V) | both",
         one_of("cartesian", "nullspace", "both"),
     ),
-    ParameterSpec("dof", 6, "Cartesian filter: 6 (joint 7 locked, Paper IV) or 7", _int_check(6, 7)),
+    ParameterSpec("dof", 6, "Cartesian filter: 6 (joint 7 locked, Paper IV) or 7", integer_in(6, 7)),
     ParameterSpec("gamma", 1.0, "kappa(h) = gamma h^Z, gamma > 0", finite_in(-1e6, 1e6)),
-    ParameterSpec("exponent", 3, "Z of kappa, a positive odd integer", _int_check(-1000, 1000)),
+    ParameterSpec("exponent", 3, "Z of kappa, a positive odd integer", integer_in(-1000, 1000)),
     ParameterSpec(
         "safety_distance",
         0.05,

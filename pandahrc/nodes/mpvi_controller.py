@@ -72,10 +72,12 @@ from pandahrc.ros.parameters import (
     finite_in,
     integer_in,
     one_of,
+    stated,
 )
 from pandahrc.ros.transport import STATE_QOS, TRANSPORT_PARAMETER, Outlet, subscribe
 from pandahrc.safety.qp_solver import QP_SOLVERS
 from pandahrc.stages.mpvi_controller import (
+    MAX_OBSTACLES,
     MpviCommand,
     MpviInput,
     MpviStage,
@@ -96,8 +98,14 @@ def _magnitude(hi: float) -> Check:
     return finite_in(-hi, hi)
 
 
-def _obstacle_array(v: Any) -> str | None:
+def _obstacle_array_reason(v: Any) -> str | None:
     return obstacle_array_reason(list(v))
+
+
+_obstacle_array = stated(
+    _obstacle_array_reason,
+    f"[x, y, z, radius] per obstacle, at most {MAX_OBSTACLES} obstacles, finite values in [-10, 10] m",
+)
 
 
 PARAMETERS = (

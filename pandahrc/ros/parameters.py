@@ -34,6 +34,18 @@ from rclpy.parameter import Parameter
 Check = Callable[[Any], str | None]  # returns a reason when invalid
 
 
+def stated(check: Check, constraint: str) -> Check:
+    """``check`` with the constraint it enforces in words (``check.constraint``), which the
+    parameter's descriptor carries as ``additional_constraints`` (``param describe`` prints it)."""
+    check.constraint = constraint  # type: ignore[attr-defined]
+    return check
+
+
+def constraint_of(check: Check | None) -> str:
+    """The words :func:`stated` gave a check ('' for a check without them)."""
+    return str(getattr(check, "constraint", ""))
+
+
 @dataclass(frozen=True)
 class ParameterSpec:
     name: str
@@ -55,7 +67,7 @@ def finite_in(lo: float, hi: float) -> Check:
             return f"must be in [{lo}, {hi}], got {v}"
         return None
 
-    return check
+    return stated(check, f"a finite number in [{lo}, {hi}]")
 
 
 def integer_in(lo: int, hi: int, why: str = "") -> Check:
@@ -70,7 +82,7 @@ def integer_in(lo: int, hi: int, why: str = "") -> Check:
             return f"must be an integer <= {hi}{f' ({why})' if why else ''}, got {v}"
         return None
 
-    return check
+    return stated(check, f"an integer in [{lo}, {hi}]" + (f" ({why})" if why else ""))
 
 
 def finite_array(length: int | Sequence[int], lo: float = -math.inf, hi: float = math.inf) -> Check:
@@ -90,7 +102,9 @@ def finite_array(length: int | Sequence[int], lo: float = -math.inf, hi: float =
                 return f"values must be in [{lo}, {hi}], got {x}"
         return None
 
-    return check
+    count = f"at most {max(lengths)}" if len(lengths) > 8 else " or ".join(map(str, lengths))
+    bounds = f" in [{lo}, {hi}]" if math.isfinite(lo) or math.isfinite(hi) else ""
+    return stated(check, f"{count} finite values{bounds}")
 
 
 def joint_positions(*, allow_empty: bool) -> Check:
@@ -112,7 +126,7 @@ def joint_positions(*, allow_empty: bool) -> Check:
                 return f"{name} = {x} rad is outside the joint limits [{q_lo}, {q_hi}]"
         return None
 
-    return check
+    return stated(check, f"{'[] or ' if allow_empty else ''}7 joint angles inside the Panda's limits [rad]")
 
 
 def text(max_chars: int = 1_000_000) -> Check:
@@ -123,7 +137,7 @@ def text(max_chars: int = 1_000_000) -> Check:
             return f"must be a string, got {v!r}"
         return None if len(v) <= max_chars else f"must be at most {max_chars} characters, got {len(v)}"
 
-    return check
+    return stated(check, f"a string of at most {max_chars} characters")
 
 
 def names(max_count: int, max_chars: int = 256) -> Check:
@@ -137,14 +151,14 @@ def names(max_count: int, max_chars: int = 256) -> Check:
             return f"names must be at most {max_chars} characters"
         return None if len(set(items)) == len(items) else f"names must be unique, got {items}"
 
-    return check
+    return stated(check, f"at most {max_count} unique names of at most {max_chars} characters")
 
 
 def one_of(*choices: str) -> Check:
     def check(v: Any) -> str | None:
         return None if v in choices else f"must be one of {list(choices)}, got {v!r}"
 
-    return check
+    return stated(check, f"one of: {', '.join(choices)}")
 
 
 _ARRAY_TYPES = frozenset(
@@ -234,7 +248,11 @@ def declare_parameters(
                 empty_given = False
         else:
             empty_given = False
-        desc = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+        desc = ParameterDescriptor(
+            description=spec.description,
+            read_only=spec.read_only,
+            additional_constraints=constraint_of(spec.check),
+        )
         if spec.float_range is not None:
             desc.floating_point_range = [
                 FloatingPointRange(from_value=spec.float_range[0], to_value=spec.float_range[1], step=0.0)
