@@ -29,6 +29,24 @@ def _one_line(r: subprocess.CompletedProcess[str], fragment: str) -> None:
     assert len(lines) == 1 and lines[0].startswith("pandahrc: error: ") and fragment in lines[0], r.stderr
 
 
+def _cli_beside(node: Any, *args: str) -> subprocess.CompletedProcess[str]:
+    """The CLI run while ``node`` (of this test's process) spins in a thread of its own; the node
+    is destroyed afterwards."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    stop = threading.Event()
+    t = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.02) for _ in iter(stop.is_set, True)])
+    t.start()
+    try:
+        return _cli(*args)
+    finally:
+        stop.set()
+        t.join(timeout=5)
+        node.destroy_node()
+
+
 @pytest.fixture
 def hardware(ros: Any) -> Iterator[Any]:
     from rclpy.parameter import Parameter
@@ -87,7 +105,6 @@ def test_service_list_hides_the_tools_own_node_unless_asked(hardware: Any) -> No
 @pytest.mark.slow
 def test_topic_echo_once_prints_one_message_as_yaml(ros: Any) -> None:
     import yaml
-    from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
     node = ros.create_node("echo_source")
@@ -95,19 +112,8 @@ def test_topic_echo_once_prints_one_message_as_yaml(ros: Any) -> None:
     msg = JointState(name=["a", "b"], position=[0.5, -1.25])
     msg.header.frame_id = "base"
     msg.header.stamp.sec = 7
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    stop = threading.Event()
-    timer = node.create_timer(0.02, lambda: pub.publish(msg))
-    t = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.02) for _ in iter(stop.is_set, True)])
-    t.start()
-    try:
-        r = _cli("topic", "echo", "/cli_echo/joints", "--once", "--wait", "15", "--timeout", "30")
-    finally:
-        stop.set()
-        t.join(timeout=5)
-        node.destroy_timer(timer)
-        node.destroy_node()
+    node.create_timer(0.02, lambda: pub.publish(msg))
+    r = _cli_beside(node, "topic", "echo", "/cli_echo/joints", "--once", "--wait", "15", "--timeout", "30")
     assert r.returncode == 0, r.stderr
     assert r.stdout.endswith("\n---\n") and r.stdout.count("---") == 1, r.stdout
     printed = yaml.safe_load(r.stdout.removesuffix("---\n"))
@@ -122,24 +128,13 @@ def test_topic_echo_once_prints_one_message_as_yaml(ros: Any) -> None:
 
 @pytest.mark.slow
 def test_topic_pub_delivers_the_messages(ros: Any) -> None:
-    from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float64MultiArray
 
     node = ros.create_node("pub_listener")
     got: list[list[float]] = []
     node.create_subscription(Float64MultiArray, "/cli_pub/values", lambda m: got.append(list(m.data)), 10)
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    stop = threading.Event()
-    t = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.02) for _ in iter(stop.is_set, True)])
-    t.start()
-    try:
-        args = ("/cli_pub/values", "std_msgs/msg/Float64MultiArray", "{data: [1, 2.5]}")
-        r = _cli("topic", "pub", *args, "--times", "3", "--rate", "20", "--wait", "15")
-    finally:
-        stop.set()
-        t.join(timeout=5)
-        node.destroy_node()
+    args = ("/cli_pub/values", "std_msgs/msg/Float64MultiArray", "{data: [1, 2.5]}")
+    r = _cli_beside(node, "topic", "pub", *args, "--times", "3", "--rate", "20", "--wait", "15")
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines() == ["publishing #1", "publishing #2", "publishing #3"]
     assert got == [[1.0, 2.5]] * 3
@@ -178,22 +173,11 @@ def test_bad_requests_and_messages_are_one_line(args: tuple[str, ...], fragment:
 @pytest.mark.slow
 def test_topic_echo_receives_a_latched_message_published_before_it_started(ros: Any) -> None:
     """``/robot_description`` is published once, transient-local: echo subscribes to match."""
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from std_msgs.msg import String
 
     node = ros.create_node("latched_source")
     qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     node.create_publisher(String, "/cli_echo/latched", qos).publish(String(data="<robot/>"))
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    stop = threading.Event()
-    t = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.02) for _ in iter(stop.is_set, True)])
-    t.start()
-    try:
-        r = _cli("topic", "echo", "/cli_echo/latched", "--once", "--wait", "15", "--timeout", "30")
-    finally:
-        stop.set()
-        t.join(timeout=5)
-        node.destroy_node()
+    r = _cli_beside(node, "topic", "echo", "/cli_echo/latched", "--once", "--wait", "15", "--timeout", "30")
     assert r.returncode == 0 and r.stdout == "data: <robot/>\n---\n", (r.stdout, r.stderr)
