@@ -106,6 +106,29 @@ def test_param_describe_and_dump_via_cli(running_chain):
 
 
 @pytest.mark.slow
+def test_node_list_node_info_and_topic_info(running_chain):
+    for _ in range(4):  # cross-process discovery on loopback takes 0-3 s
+        r = _cli("node", "list", "--wait", "3")
+        if {"/hardware", "/cartesian_impedance_controller"} <= set(r.stdout.split()):
+            break
+    assert {"/hardware", "/cartesian_impedance_controller"} <= set(r.stdout.split()), r.stdout
+    assert not [n for n in r.stdout.split() if "/_" in n]  # the tool's own node is hidden
+    r = _cli("node", "info", "/cartesian_impedance_controller", "--wait", "3")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    subscribers, publishers = lines.index("  Subscribers:"), lines.index("  Publishers:")
+    assert "    /joint_states: sensor_msgs/msg/JointState" in lines[subscribers:publishers]
+    assert "    /hardware/torque_command: sensor_msgs/msg/JointState" in lines[publishers:]
+    r = _cli("topic", "info", "/hardware/torque_command")
+    assert r.returncode == 0, r.stderr
+    head, pubs, subs = r.stdout.splitlines()
+    assert head == "Type: sensor_msgs/msg/JointState" and pubs == "Publisher count: 1"
+    assert subs == "Subscription count: 1"
+    r = _cli("node", "info", "/no_such_node", "--wait", "1")
+    assert r.returncode == 2 and "not found" in r.stderr and r.stderr.count("\n") == 1
+
+
+@pytest.mark.slow
 def test_topic_list_and_hz(running_chain):
     # cross-process discovery on loopback takes 0-3 s (more under load): retry a few times
     for _ in range(4):

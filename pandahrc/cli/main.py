@@ -18,6 +18,7 @@ VERB_MODULES = (
     "pandahrc.cli.run",
     "pandahrc.cli.param",
     "pandahrc.cli.topic",
+    "pandahrc.cli.node",
     "pandahrc.cli.service",
     "pandahrc.cli.scenario",
     "pandahrc.cli.bench",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import os
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -29,6 +30,14 @@ def cli_node(name: str = "_pandahrc_cli") -> Iterator[Node]:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def spin_for(node: Node, seconds: float) -> None:
+    """Let discovery run for ``seconds`` (the graph of another process appears in 0-3 s on
+    loopback)."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
 
 
 def message_class(type_name: str) -> Any:

@@ -18,7 +18,7 @@ import yaml
 
 from pandahrc.cli.argument_types import positive_float
 from pandahrc.cli.errors import CliError
-from pandahrc.cli.ros_context import cli_node
+from pandahrc.cli.ros_context import cli_node, spin_for
 from pandahrc.ros.message_fields import FieldError, fill_message, interface_class, message_to_plain
 from pandahrc.ros.topics import is_hidden
 from pandahrc.ros.yaml_values import load_yaml
@@ -56,9 +56,7 @@ def spin_until_done(node: Any, future: Any, timeout: float, what: str) -> Any:
 def settle(node: Any, seconds: float = 0.5) -> None:
     """The server sees the request topic before its reply writer has matched this client's reader:
     a request sent at once can be answered into the void, so let discovery finish first."""
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.05)
+    spin_for(node, seconds)
 
 
 def cmd_call(args: argparse.Namespace) -> int:

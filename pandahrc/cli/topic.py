@@ -1,7 +1,8 @@
-"""``pandahrc topic list|echo|hz|pub``.
+"""``pandahrc topic list|info|echo|hz|pub``.
 
-``echo TOPIC`` prints each message as YAML followed by ``---``, as ``ros2 topic echo`` does;
-``--once`` or ``--count N`` stop after one or N messages.
+``info TOPIC`` gives the topic's type and its publisher and subscription counts. ``echo TOPIC``
+prints each message as YAML followed by ``---``, as ``ros2 topic echo`` does; ``--once`` or
+``--count N`` stop after one or N messages.
 
 ``pub TOPIC TYPE VALUES`` publishes a message built from YAML, as ``ros2 topic pub`` does: once
 (``--once``, after a subscriber has matched or ``--wait`` has passed), ``--times N`` at ``--rate``,
@@ -22,18 +23,14 @@ from rclpy.qos import QoSProfile
 from pandahrc.bags.qos import subscription_qos
 from pandahrc.cli.argument_types import non_negative_float, non_negative_int, positive_float, positive_int
 from pandahrc.cli.errors import CliError
-from pandahrc.cli.ros_context import cli_node, message_class
+from pandahrc.cli.ros_context import cli_node, message_class, spin_for
 from pandahrc.ros.message_fields import message_to_plain
 from pandahrc.ros.topics import is_hidden
 
 
 def _discover(node: Any, wait: float) -> dict[str, list[str]]:
-    end = time.monotonic() + wait
-    found: dict[str, list[str]] = {}
-    while time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.05)
-        found = dict(node.get_topic_names_and_types())
-    return found
+    spin_for(node, wait)
+    return dict(node.get_topic_names_and_types())
 
 
 def _qos_for(node: Any, topic: str) -> QoSProfile:
@@ -59,6 +56,17 @@ def cmd_list(args: argparse.Namespace) -> int:
             if is_hidden(name) and not args.include_hidden_topics:
                 continue
             print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """``ros2 topic info``: the type and how many publishers and subscriptions the topic has."""
+    with cli_node() as node:
+        type_name = _topic_type(node, args.topic, args.wait)
+        spin_for(node, 0.3)  # the counts of a topic just found may still be growing
+        publishers = node.count_publishers(args.topic)
+        subscriptions = node.count_subscribers(args.topic)
+    print(f"Type: {type_name}\nPublisher count: {publishers}\nSubscription count: {subscriptions}")
     return 0
 
 
@@ -140,13 +148,17 @@ def cmd_pub(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: Any) -> None:
-    p = subparsers.add_parser("topic", help="list/echo/hz topics of the running graph")
+    p = subparsers.add_parser("topic", help="list/info/echo/hz/pub topics of the running graph")
     sub = p.add_subparsers(dest="topic_cmd", required=True)
     sp = sub.add_parser("list")
     sp.add_argument("-t", "--show-types", action="store_true")
     sp.add_argument("--wait", type=positive_float, default=2.0, help="discovery time [s] (loopback: 0-3 s)")
     sp.add_argument("--include-hidden-topics", action="store_true", help="also names with a '_' token")
     sp.set_defaults(func=cmd_list)
+    sp = sub.add_parser("info")
+    sp.add_argument("topic")
+    sp.add_argument("--wait", type=positive_float, default=3.0, help="wait for the topic [s]")
+    sp.set_defaults(func=cmd_info)
     sp = sub.add_parser("echo")
     sp.add_argument("topic")
     many = sp.add_mutually_exclusive_group()
