@@ -106,6 +106,26 @@ def test_param_describe_and_dump_via_cli(running_chain):
 
 
 @pytest.mark.slow
+def test_param_load_sets_a_dumped_file_back(running_chain, tmp_path):
+    hw, ctrl = running_chain
+    r = _cli("param", "dump", "/cartesian_impedance_controller")
+    assert r.returncode == 0, r.stderr
+    dumped = tmp_path / "impedance.yaml"
+    dumped.write_text(r.stdout.replace("translational_stiffness: 200.0", "translational_stiffness: 321"))
+    r = _cli("param", "load", "/cartesian_impedance_controller", str(dumped))
+    assert r.returncode == 0, r.stderr
+    assert "Set parameter translational_stiffness successful" in r.stdout.splitlines()
+    assert "transport: read only, left as it is" in r.stdout.splitlines()
+    assert ctrl.law.gains.stiffness[0] == 321.0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    rotational_stiffness: -4\n    no_such: 1\n")
+    r = _cli("param", "load", "/cartesian_impedance_controller", str(bad))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "2 of 2 parameters refused" in r.stderr and "no_such: not declared" in r.stderr
+    assert ctrl.get_parameter("rotational_stiffness").value != -4
+
+
+@pytest.mark.slow
 def test_node_list_node_info_and_topic_info(running_chain):
     for _ in range(4):  # cross-process discovery on loopback takes 0-3 s
         r = _cli("node", "list", "--wait", "3")

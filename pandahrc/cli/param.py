@@ -2,7 +2,9 @@
 
 ``describe NODE NAME`` prints a parameter's type, description and constraints (its range, read
 only) as ``ros2 param describe`` does; ``dump NODE`` prints every parameter as a params file
-(``NODE: {ros__parameters: ...}``) that ``--ros-args --params-file`` and launch files load.
+(``NODE: {ros__parameters: ...}``) that ``--ros-args --params-file`` and launch files load;
+``load NODE FILE`` sets a running node's parameters from such a file (its entry for the node, or
+``/**``), each as ``param set`` would; a read-only parameter is left as it is and said so.
 """
 
 from __future__ import annotations
@@ -161,8 +163,69 @@ def cmd_dump(args: argparse.Namespace) -> int:
     return 0
 
 
+def _flatten(values: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{a: {b: 1}}`` -> ``{'a.b': 1}`` (a params file nests a parameter's dotted name)."""
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(_flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def file_parameters(path: str, node_name: str) -> dict[str, Any]:
+    """The parameters a params file gives ``node_name`` (``/name``): its own entry over ``/**``."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = load_yaml(f)
+    except OSError as exc:
+        raise CliError(f"cannot read {path}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise CliError(f"{path} is not YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(data, dict):
+        raise CliError(f"{path}: a params file maps node names to {{ros__parameters: ...}}")
+    found: dict[str, Any] = {}
+    for key in ("/**", node_name.lstrip("/"), node_name):
+        entry = data.get(key)
+        if entry is None:
+            continue
+        if not isinstance(entry, dict) or not isinstance(entry.get("ros__parameters"), dict):
+            raise CliError(f"{path}: the entry {key!r} has no ros__parameters mapping")
+        found.update(_flatten(entry["ros__parameters"]))
+    if not found:
+        raise CliError(f"{path} has no parameters for {node_name} (nor for /**)")
+    return found
+
+
+def cmd_load(args: argparse.Namespace) -> int:
+    node_name = args.node if args.node.startswith("/") else "/" + args.node
+    wanted = file_parameters(args.file, node_name)
+    refused: list[str] = []
+    with cli_node() as node:
+        client = _client(node, args.node, args.timeout)
+        declared = set(_wait(node, client.list_parameters([], 0), args.timeout).result.names)
+        refused += [f"{name}: not declared on {node_name}" for name in wanted if name not in declared]
+        names = [name for name in wanted if name in declared]
+        described = _wait(node, client.describe_parameters(names), args.timeout).descriptors if names else []
+        for name, descriptor in zip(names, described, strict=True):
+            if descriptor.read_only:
+                print(f"{name}: read only, left as it is")
+                continue
+            param = _parameter(name, wanted[name], descriptor.type)
+            result = _wait(node, client.set_parameters([param]), args.timeout).results[0]
+            if result.successful:
+                print(f"Set parameter {name} successful")
+            else:
+                refused.append(f"{name}: {result.reason}")
+    if refused:
+        raise CliError(f"{len(refused)} of {len(wanted)} parameters refused: " + "; ".join(refused))
+    return 0
+
+
 def register(subparsers: Any) -> None:
-    p = subparsers.add_parser("param", help="list/get/set/describe/dump parameters of a running node")
+    p = subparsers.add_parser("param", help="list/get/set/describe/dump/load parameters of a running node")
     sub = p.add_subparsers(dest="param_cmd", required=True)
     for name, fn, extra in (
         ("list", cmd_list, ()),
@@ -170,6 +233,7 @@ def register(subparsers: Any) -> None:
         ("set", cmd_set, ("name", "value")),
         ("describe", cmd_describe, ("name",)),
         ("dump", cmd_dump, ()),
+        ("load", cmd_load, ("file",)),
     ):
         sp = sub.add_parser(name)
         sp.add_argument("node", help="node name, e.g. /cartesian_impedance_controller")
