@@ -48,6 +48,16 @@ def test_a_lockstep_chain_writes_its_bag_in_its_own_thread(tmp_path, monkeypatch
         init(self, *args, **kwargs)
 
     monkeypatch.setattr(BagWriter, "__init__", spy)
+    from pandahrc.bags.recorder import LOCKSTEP_DRAIN_PERIOD, Recorder
+
+    drains = []
+    recorder_init = Recorder.__init__
+
+    def recorder_spy(self, *args, **kwargs):
+        drains.append(kwargs.get("drain_period"))
+        recorder_init(self, *args, **kwargs)
+
+    monkeypatch.setattr(Recorder, "__init__", recorder_spy)
     out = run_scenario(
         "impedance_push",
         seed=1,
@@ -55,4 +65,7 @@ def test_a_lockstep_chain_writes_its_bag_in_its_own_thread(tmp_path, monkeypatch
         record=str(tmp_path / "bag"),
     )
     assert threaded == [False]  # no writer thread to hand the GIL to between the chain's steps
+    assert drains == [LOCKSTEP_DRAIN_PERIOD]
+    counts = out["recording"]["counts"]
+    assert counts["/joint_states"] >= 300 and counts["/clock"] >= 300  # every cycle, none lost
     assert bag_info(tmp_path / "bag").message_count == sum(out["recording"]["counts"].values()) > 0

@@ -105,6 +105,17 @@ class RecordStats(WriteStats):
         return text
 
 
+DRAIN_PERIOD = 0.005
+"""Seconds of wall time between two drains by default: 5 messages a topic at 1 kHz in real time,
+far inside the subscriptions' depth, and the writer's queue never waits long."""
+
+LOCKSTEP_DRAIN_PERIOD = 0.02
+"""The drain period of a recorder in a lockstep chain's own thread: 4x fewer drains, each taking
+what 20 ms of the chain published (up to 200 messages a topic at a real-time factor of 10, a
+fifth of the depth). Each drain also asks every subscription once for a message it does not
+have; at 5 ms those empty takes were a quarter of the drain's cost (3 s of the teach_session
+chain, three alternating runs: the drain 0.37-0.40 s instead of 0.45-0.55 s)."""
+
 PENDING_CLOCKS = 1000
 """``/clock`` messages a recorder under sim time keeps for messages not yet taken (1 s at 1 kHz)."""
 
@@ -148,7 +159,7 @@ class Recorder(Node):
         depth: int = 1000,
         flush_period: float = 1.0,
         tf_rate: float | None = 100.0,
-        drain_period: float = 0.005,
+        drain_period: float = DRAIN_PERIOD,
         writer_thread: bool = True,
         **node_kwargs: Any,
     ) -> None:

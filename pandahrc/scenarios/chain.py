@@ -215,18 +215,20 @@ def run_chain(
         nodes.append(probe)
         recorder = None
         if ctx.record:
-            from pandahrc.bags.recorder import Recorder  # optional: the bag package
+            from pandahrc.bags.recorder import DRAIN_PERIOD, LOCKSTEP_DRAIN_PERIOD, Recorder
 
             # log_time = simulated time (the hardware's /clock), as rosbag2 does under sim time;
             # in lockstep the chain's own thread writes the bag between its steps (no writer
-            # thread to hand the GIL to), in realtime a writer thread keeps the chunk
-            # compression off the paced thread
+            # thread to hand the GIL to) and drains less often, in realtime a writer thread keeps
+            # the chunk compression off the paced thread
+            lockstep = ctx.mode == "lockstep"
             recorder = Recorder(
                 "scenario_recorder",
                 ctx.record,
                 topics=None,
                 use_sim_time=True,
-                writer_thread=ctx.mode != "lockstep",
+                writer_thread=not lockstep,
+                drain_period=LOCKSTEP_DRAIN_PERIOD if lockstep else DRAIN_PERIOD,
             )
             nodes.append(recorder)
         for n in nodes:
